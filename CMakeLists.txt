@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.16)
+project(laser_node)
+
+if(NOT CMAKE_BUILD_TYPE)
+  # ICP is the hot path; an unoptimised build is 10x slower and misleading.
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS
+  message_generation
+  std_msgs
+  sensor_msgs
+  geometry_msgs
+  nav_msgs
+)
+
+# Must come before generate_messages() (catkin's rule).
+catkin_python_setup()
+
+add_message_files(FILES Target.msg)
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs nav_msgs)
+
+# ---------------------------------------------------------------- ICP binding
+# A private compiled module laser_node._icp behind the Python API in
+# src/laser_node/icp.py (the tf2_py layout).
+find_package(PCL 1.13 REQUIRED COMPONENTS common io search kdtree registration filters features)
+find_package(Eigen3 REQUIRED)
+# Without this pybind11 picks its own Python and overwrites catkin's choice.
+set(PYBIND11_PYTHON_VERSION ${PYTHON_VERSION_STRING})
+find_package(pybind11 REQUIRED)
+# Header-only; the k-d tree behind the ICP's correspondence search.
+find_package(nanoflann REQUIRED)
+
+pybind11_add_module(_icp MODULE
+  src/icp_module.cpp
+  src/icp_aligner.cpp
+)
+target_include_directories(_icp PRIVATE include ${PCL_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
+target_compile_definitions(_icp PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(_icp PRIVATE ${PCL_LIBRARIES} nanoflann::nanoflann)
+set_target_properties(_icp PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+add_dependencies(_icp ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS _icp LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+
+# ---------------------------------------------------------------- executables
+catkin_install_python(PROGRAMS
+  scripts/calibration
+  scripts/scan_combiner
+  scripts/aligner
+  scripts/controller
+  scripts/simulator
+  scripts/experiments
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(DIRECTORY launch config msg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

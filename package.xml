@@ -1,0 +1,39 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>laser_node</name>
+  <version>0.1.0</version>
+  <description>
+    Precise docking of a mobile robot into a right-angle dock with two 2D laser
+    scanners: ICP extrinsic calibration, a real-time combined cloud, ICP of a
+    reference scan onto it, and a controller that drives the robot to the goal
+    to millimetres. After "Precise docking of mobile robot with laser scanners"
+    (CTU, 2019).
+  </description>
+  <maintainer email="dev@laser-node.invalid">laser_node developers</maintainer>
+  <license>BSD</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <build_depend>message_generation</build_depend>
+  <build_depend>libpcl-all-dev</build_depend>
+  <build_depend>pybind11-dev</build_depend>
+  <build_depend>python3-dev</build_depend>
+
+  <depend>std_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>laser_geometry</exec_depend>
+  <exec_depend>message_filters</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>

@@ -1,0 +1,56 @@
+"""Run a rostest suite from pytest and judge it by its result XML.
+
+rostest's exit status and --text summary can say OK when a test node crashed
+before writing results (Debian's hztest under a wrong PATH does). The XML
+that rostest writes per suite records such a node as an error, so that is what
+we assert on.
+"""
+import os
+import subprocess
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+SHARED_DATA = PACKAGE_ROOT.parent / 'shared' / 'data' / 'real_scans'
+REAL_BAG = SHARED_DATA / 'ccny_laser_scan_matcher_demo_urg04lx.bag'
+
+
+def ros_env(extra=None):
+    """Environment for ROS tools: Debian's /usr/bin first, as rostest needs."""
+    env = dict(os.environ)
+    env['PATH'] = '/usr/bin:/bin:' + env.get('PATH', '')
+    env.pop('PYTHONHOME', None)
+    if extra:
+        env.update(extra)
+    return env
+
+
+def run_rostest(launch_file, results_dir, args=(), timeout=300):
+    """Run `rostest <launch_file> args...`; return (testcases, log) after checking the XML.
+
+    Raises AssertionError with rostest's output when the suite has no results,
+    failures or errors.
+    """
+    results_dir = Path(results_dir)
+    results_dir.mkdir(parents=True, exist_ok=True)
+    env = ros_env({'ROS_TEST_RESULTS_DIR': str(results_dir),
+                   'ROS_HOME': str(results_dir / 'ros_home'),
+                   'ROS_LOG_DIR': str(results_dir / 'log')})
+    cmd = ['rostest', '--results-base-dir', str(results_dir), str(launch_file)] + list(args)
+    proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          timeout=timeout, universal_newlines=True)
+    log = proc.stdout
+    xmls = sorted(results_dir.rglob('rostest-*.xml'))
+    assert xmls, 'rostest wrote no result XML (exit %d):\n%s' % (proc.returncode, log[-6000:])
+    cases = []
+    for xml in xmls:
+        root = ET.parse(str(xml)).getroot()
+        for case in root.iter('testcase'):
+            problems = [c for c in case if c.tag in ('failure', 'error')]
+            cases.append((case.get('name'), problems))
+    assert cases, 'rostest result XML holds no test case:\n%s' % log[-6000:]
+    bad = ['%s: %s' % (name, '; '.join((p.get('message') or '') + ' ' + (p.text or '') for p in problems))
+           for name, problems in cases if problems]
+    assert not bad, 'rostest failures:\n%s\n--- rostest output ---\n%s' % ('\n'.join(bad), log[-8000:])
+    assert proc.returncode == 0, 'rostest exit %d:\n%s' % (proc.returncode, log[-6000:])
+    return cases, log

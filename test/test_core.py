@@ -1,0 +1,151 @@
+"""Core helpers without a ROS master: scan projection, SE(2), clouds, transform.txt."""
+import math
+import os
+import stat
+
+import numpy as np
+import pytest
+from std_msgs.msg import Header
+
+from laser_node import cloud, files, geometry, scan
+from rostest_util import REAL_BAG
+
+
+def real_scans(limit=None):
+    if not REAL_BAG.exists():
+        pytest.skip('real URG-04LX bag not found at %s (the ../shared folder beside the clone); '
+                    'these tests need it' % REAL_BAG)
+    import rosbag
+    with rosbag.Bag(str(REAL_BAG)) as bag:
+        for i, (_, msg, _) in enumerate(bag.read_messages(topics=['/scan'])):
+            if limit is not None and i >= limit:
+                break
+            yield msg
+
+
+def test_projection_matches_polar_formula_on_every_valid_beam_of_real_scans():
+    checked = dropped = 0
+    for msg in real_scans():
+        pts = scan.laser_scan_to_points(msg)
+        r = np.asarray(msg.ranges)
+        theta = msg.angle_min + msg.angle_increment * np.arange(r.size)
+        ok = np.isfinite(r) & (r >= msg.range_min) & (r <= msg.range_max)
+        expected = np.column_stack((r[ok] * np.cos(theta[ok]), r[ok] * np.sin(theta[ok])))
+        assert pts.shape == expected.shape
+        np.testing.assert_allclose(pts, expected, rtol=0, atol=1e-12)
+        # no projected point comes from an error code: all lie beyond range_min
+        assert np.all(np.hypot(pts[:, 0], pts[:, 1]) >= msg.range_min - 1e-12)
+        checked += ok.sum()
+        dropped += (~ok).sum()
+    # the bag's README counts 13,342 error codes below range_min
+    assert dropped >= 13000
+    assert checked > 200000
+
+
+def test_projection_drops_inf_nan_codes_and_far():
+    ranges = [1.0, float('inf'), float('nan'), 0.0, 0.007, 0.015, 6.0, 2.0]
+    pts = scan.scan_to_points(ranges, 0.0, math.pi / 2, 0.02, 5.6)
+    np.testing.assert_allclose(pts, [[1.0, 0.0], [2.0 * math.cos(7 * math.pi / 2), 2.0 * math.sin(7 * math.pi / 2)]],
+                               atol=1e-12)
+
+
+def test_check_scan_shape_catches_wrong_length():
+    class Scan:
+        angle_min, angle_max, angle_increment = -2.08621, 2.09235, 0.00613592
+        ranges = [1.0] * 682
+    assert scan.check_scan_shape(Scan) is None
+    Scan.ranges = [1.0] * 500
+    assert '500 ranges' in scan.check_scan_shape(Scan)
+    Scan.ranges = []
+    assert scan.check_scan_shape(Scan) == 'scan has no ranges'
+
+
+@pytest.mark.parametrize('pose', [(0.0, 0.0, 0.0), (0.3, -0.2, 0.35), (-1.0, 2.0, -3.0)])
+def test_se2_round_trip_and_inverse(pose):
+    m = geometry.se2_to_matrix(*pose)
+    x, y, yaw = geometry.matrix_to_se2(m)
+    assert (x, y) == pytest.approx(pose[:2])
+    assert geometry.wrap_angle(yaw - pose[2]) == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(geometry.invert(m) @ m, np.eye(4), atol=1e-12)
+    a, b = (0.5, 0.1, 0.3), pose
+    composed = geometry.compose_se2(a, b)
+    np.testing.assert_allclose(geometry.se2_to_matrix(*composed),
+                               geometry.se2_to_matrix(*a) @ geometry.se2_to_matrix(*b), atol=1e-12)
+    np.testing.assert_allclose(geometry.relative_se2(a, composed), b[:2] + (geometry.wrap_angle(b[2]),),
+                               atol=1e-12)
+
+
+def test_transform_points_2d_and_3d():
+    m = geometry.se2_to_matrix(1.0, 2.0, math.pi / 2)
+    np.testing.assert_allclose(geometry.transform_points(m, [[1.0, 0.0]]), [[1.0, 3.0]], atol=1e-12)
+    np.testing.assert_allclose(geometry.transform_points(m, [[1.0, 0.0, 0.5]]), [[1.0, 3.0, 0.5]], atol=1e-12)
+    with pytest.raises(ValueError):
+        geometry.transform_points(m, [1.0, 2.0])
+
+
+def test_point_cloud2_round_trip():
+    pts = np.random.default_rng(1).normal(size=(500, 3))
+    msg = cloud.points_to_cloud(pts, Header(frame_id='base_footprint'))
+    assert msg.width == 500 and msg.point_step == 12 and len(msg.data) == 6000
+    np.testing.assert_allclose(cloud.cloud_to_points(msg), pts.astype(np.float32), atol=0)
+    flat = cloud.cloud_to_points(cloud.points_to_cloud(pts[:, :2], Header()))
+    assert np.all(flat[:, 2] == 0.0)
+    assert cloud.cloud_to_points(cloud.points_to_cloud(np.zeros((0, 2)), Header())).shape == (0, 3)
+
+
+def test_transform_file_round_trip(tmp_path):
+    m = geometry.se2_to_matrix(0.0123, -0.1999, 3.92699)
+    path = tmp_path / 'sub' / 'transform.txt'
+    files.write_transform(str(path), m)
+    np.testing.assert_allclose(np.loadtxt(str(path)), m, atol=1e-11)
+    np.testing.assert_allclose(files.read_transform(str(path)), m, atol=1e-11)
+    assert not [p for p in path.parent.iterdir() if p.name != 'transform.txt'], 'temp file left behind'
+
+
+@pytest.mark.parametrize('content, words', [
+    (None, 'does not exist'),
+    ('1 0 0\n0 1 0\n0 0 1\n', '3x3'),
+    ('garbage here\n', 'not readable'),
+    ('1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 nan\n', 'NaN'),
+    ('2 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n', 'not a rigid'),
+])
+def test_transform_file_errors_name_the_file_and_the_fix(tmp_path, content, words):
+    path = tmp_path / 'transform.txt'
+    if content is not None:
+        path.write_text(content)
+    with pytest.raises(files.TransformFileError) as err:
+        files.read_transform(str(path))
+    assert str(path) in str(err.value) and words in str(err.value)
+    assert 'calibration' in str(err.value)
+
+
+def test_failed_atomic_write_keeps_the_old_file(tmp_path):
+    path = tmp_path / 'transform.txt'
+    path.write_text('the user made this\n')
+
+    def broken(tmp):
+        with open(tmp, 'w') as f:
+            f.write('half')
+        raise RuntimeError('disk full')
+    with pytest.raises(RuntimeError):
+        files.atomic_write(str(path), broken)
+    assert path.read_text() == 'the user made this\n'
+    assert os.listdir(str(tmp_path)) == ['transform.txt']
+    with pytest.raises(ValueError):
+        files.write_transform(str(path), np.full((4, 4), np.nan))
+    assert path.read_text() == 'the user made this\n'
+
+
+def test_check_writable(tmp_path):
+    assert files.check_writable(str(tmp_path / 'new' / 'deeper' / 'f.txt')) is None
+    ro = tmp_path / 'ro'
+    ro.mkdir()
+    ro.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    try:
+        if os.access(str(ro), os.W_OK):
+            pytest.skip('running as root: permissions are not enforced')
+        assert 'not writable' in files.check_writable(str(ro / 'f.txt'))
+    finally:
+        ro.chmod(stat.S_IRWXU)
+    (tmp_path / 'file').write_text('')
+    assert 'not a directory' in files.check_writable(str(tmp_path / 'file' / 'x.txt'))

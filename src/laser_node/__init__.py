@@ -8,3 +8,8 @@ Modules:
   icp       the PCL ICP binding (point-to-point and point-to-line)
   sim       the simulator's world, scanners and base (no ROS)
 """
+
+# In a catkin devel space the compiled laser_node._icp and the generated
+# laser_node.msg live in devel/, this source in src/: whichever of the two is
+# imported first must see the other's modules too.
+__path__ = __import__('pkgutil').extend_path(__path__, __name__)

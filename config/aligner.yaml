@@ -1,0 +1,37 @@
+# aligner (rosrun laser_node aligner). Units: metres, radians, seconds; fitness in m^2.
+fitness_threshold: 0.0001 # [m^2] PCL fitness (mean squared distance) above which the fit is lost: 1 cm RMS
+min_inlier_fraction: 0.5  # share of the reference that must lie within inlier_distance of the live cloud
+inlier_distance: 0.03     # [m]
+max_linear_speed: 0.3     # [m/s] apparent goal motion faster than this (plus the margin) is a jump, not trusted
+max_angular_speed: 1.5    # [rad/s]
+jump_margin_linear: 0.03  # [m]
+jump_margin_angular: 0.05 # [rad]
+reacquire_after: 5        # untrusted frames in a row before the hypotheses are searched again
+# Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
+# It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.
+hypothesis_x: [-0.4, 0.0, 0.4, 0.8, 1.2]
+hypothesis_y: [-0.8, -0.4, 0.0, 0.4, 0.8]
+hypothesis_yaw: [-0.7, -0.35, 0.0, 0.35, 0.7]
+refine_best: 8            # best hypotheses whose inliers are counted to pick the winner
+icp:
+  metric: point_to_line
+  max_iterations: 50
+  transformation_epsilon: 1.0e-8
+  euclidean_fitness_epsilon: 1.0e-10
+  max_correspondence_distance: 0.1  # [m] final stage
+  coarse_distances: [0.6, 0.25]     # [m] stages before it: a far start is pulled in, then refined
+  voxel_size: 0.01        # [m] VoxelGrid leaf on the live cloud: 3x fewer points, same accuracy
+  normal_radius: 0.05     # [m]
+# Run after icp from its result: point-to-point, short correspondences. Line normals are biased
+# where the dock bends (corner, battens) and the corner's bisector is the docking axis, so
+# point-to-line alone ends 1-2 mm short along it; point-to-point from so close is unbiased.
+icp_refine:
+  enabled: true
+  metric: point_to_point
+  max_iterations: 30
+  transformation_epsilon: 1.0e-10
+  euclidean_fitness_epsilon: 1.0e-12
+  max_correspondence_distance: 0.03  # [m]
+  coarse_distances: []
+  voxel_size: 0.01
+  normal_radius: 0.05

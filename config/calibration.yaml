@@ -1,0 +1,44 @@
+# laser_calibration (rosrun laser_node calibration). Units: metres, radians, seconds.
+cycles: 0                 # exit after this many cycles (0: run until shutdown)
+scans_per_cycle: 10       # scan pairs per cycle. All scans since the robot last moved are averaged
+                          # beam by beam: range noise falls with sqrt(n), nothing blurs
+save_transform: true      # false: keep transform.txt, take only a new reference (a new goal)
+left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] measured mounting of laser_left in base_footprint
+initial_yaw: 3.92699      # [rad] ICP initial guess of the right -> left rotation (225 deg, thesis)
+initial_translation: []   # [m] [x, y] of the guess in laser_left; [] = the right scanner mounted as the
+                          # mirror image of the left one (with the thesis' mounting, exactly 225 deg)
+reference_radius: 0.8     # [m] the reference keeps points closer than this to the robot centre
+self_filter_radius: 0.2   # [m] closer points are the robot's own body (TurtleBot 2 radius 0.178 m)
+calibration_radius: 1.5   # [m] only points this close take part in the alignment (the dock, not the room)
+max_rms: 0.01             # [m] refuse a cycle whose RMS over the overlapping points is above this
+min_overlap_points: 60    # refuse when fewer right points have a left point within overlap_distance
+overlap_distance: 0.01    # [m]
+min_dock_points: 100      # refuse when a scanner sees fewer points within reference_radius
+free_space_margin: 0.05   # [m] a point this far in front of where the other scanner's beam ended lies in free space
+max_free_space_violations: 0.02  # share of such points above which the alignment is wrong (refused)
+max_cycle_change_xy: 0.002    # [m] a cycle is accepted when it agrees with the previous one this well
+max_cycle_change_yaw: 0.0017  # [rad] (0.1 deg)
+initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] tried around initial_yaw on the first cycle
+scene_change: 0.01        # [m] median change of the beams that means the robot moved: the average restarts
+pair_slop: 0.06           # [s] scans of the two scanners further apart are not paired
+scan_timeout: 5.0         # [s] a scanner silent this long is reported by topic name (and the run fails)
+# Stage 1: point-to-line with long correspondences pulls in a start tens of degrees off.
+icp_coarse:
+  metric: point_to_line
+  max_iterations: 100
+  transformation_epsilon: 1.0e-10     # PCL: converged when the squared translation step is below [m^2]
+  euclidean_fitness_epsilon: 1.0e-12  # PCL: relative change of the mean squared error
+  max_correspondence_distance: 0.05   # [m] final stage
+  coarse_distances: [0.2, 0.1]        # [m] stages run before it
+  voxel_size: 0.0                     # [m] no voxel filter: every point counts
+  normal_radius: 0.02                 # [m] short: the overlap is near the dock's corner and battens
+# Stage 2: point-to-point with short correspondences, from stage 1's result.
+icp_fine:
+  metric: point_to_point
+  max_iterations: 100
+  transformation_epsilon: 1.0e-12
+  euclidean_fitness_epsilon: 1.0e-14
+  max_correspondence_distance: 0.01
+  coarse_distances: [0.03, 0.02]
+  voxel_size: 0.0
+  normal_radius: 0.02

@@ -1,0 +1,34 @@
+<?xml version="1.0"?>
+<!-- The docking pipeline: scan_combiner, aligner, controller. Starts no drivers:
+     whatever publishes /laser_left/scan, /laser_right/scan and /odom and obeys
+     /mobile_base/commands/velocity (real robot, simulator, bag) is the other side. -->
+<launch>
+  <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>
+  <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>
+  <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] laser_left in base_footprint -->
+  <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
+  <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
+  <arg name="fitness_threshold" default="$(eval 0.01 if profile == 'thesis' else 0.0001)"/>  <!-- [m^2] -->
+  <arg name="cmd_vel" default="/mobile_base/commands/velocity"/>
+  <arg name="output" default="screen"/>
+
+  <node pkg="laser_node" type="scan_combiner" name="scan_combiner" output="$(arg output)" required="true">
+    <rosparam file="$(find laser_node)/config/scan_combiner.yaml" command="load"/>
+    <param name="transform_file" value="$(arg transform_file)"/>
+    <rosparam param="left_to_base" subst_value="true">$(arg left_to_base)</rosparam>
+    <param name="crop_radius" value="$(arg crop_radius)"/>
+  </node>
+
+  <node pkg="laser_node" type="aligner" name="aligner" output="$(arg output)" required="true">
+    <rosparam file="$(find laser_node)/config/aligner.yaml" command="load"/>
+    <param name="reference_file" value="$(arg reference_file)"/>
+    <param name="fitness_threshold" value="$(arg fitness_threshold)"/>
+  </node>
+
+  <node pkg="laser_node" type="controller" name="controller" output="$(arg output)" required="true">
+    <rosparam file="$(find laser_node)/config/controller.yaml" command="load" unless="$(eval profile == 'thesis')"/>
+    <rosparam file="$(find laser_node)/config/controller_thesis.yaml" command="load" if="$(eval profile == 'thesis')"/>
+    <param name="fitness_threshold" value="$(arg fitness_threshold)"/>
+    <remap from="cmd_vel" to="$(arg cmd_vel)"/>
+  </node>
+</launch>

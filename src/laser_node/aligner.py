@@ -1,0 +1,176 @@
+"""The aligner (thesis 4.3): where is the goal, seen from the robot?
+
+The reference is the dock as seen from the goal, in the goal's
+base_footprint. ICP of the reference (source) onto the live cloud (target)
+gives the 4x4 that maps goal-frame points into the robot frame now: the goal's
+pose in the robot frame, which is the Target. The binding does it the cheap
+way round (live onto the fixed reference, whose search tree and normals are
+built once, then inverted).
+
+Tracking is warm-started from the last frame. On the first frame, and when the
+fit is lost, a set of hypotheses spread over the region the dock can be in is
+tried and the best kept (acquisition). A result that moved more since the last
+good one than the robot can move in that time is not trusted.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from laser_node import geometry
+
+TRACKING, ACQUIRED, JUMPED, LOST = 'tracking', 'acquired', 'jumped', 'lost'
+
+
+@dataclass
+class AlignerParams:
+    fitness_threshold: float = 0.0001     # [m^2] a fit above this is lost (1 cm RMS)
+    min_inlier_fraction: float = 0.5      # share of reference points with a live point within inlier_distance
+    inlier_distance: float = 0.03         # [m]
+    max_linear_speed: float = 0.3         # [m/s] the most the robot moves; faster apparent motion is a jump
+    max_angular_speed: float = 1.5        # [rad/s]
+    jump_margin_linear: float = 0.03      # [m] allowed on top of speed x time
+    jump_margin_angular: float = 0.05     # [rad]
+    reacquire_after: int = 5              # untrusted frames in a row before searching again
+    hypothesis_x: tuple = (-0.4, 0.0, 0.4, 0.8, 1.2)          # [m] goal positions tried, robot frame
+    hypothesis_y: tuple = (-0.8, -0.4, 0.0, 0.4, 0.8)          # [m]
+    hypothesis_yaw: tuple = (-0.7, -0.35, 0.0, 0.35, 0.7)      # [rad]
+    refine_best: int = 8                  # hypotheses whose inliers are counted to pick the winner
+
+
+@dataclass
+class Alignment:
+    goal_in_robot: np.ndarray   # 4x4: goal frame -> robot frame
+    fitness_score: float        # [m^2]
+    rms: float                  # [m]
+    inlier_fraction: float
+    good: bool
+    status: str                 # tracking, acquired, jumped or lost
+    iterations: int = 0
+
+    @property
+    def pose(self):
+        """(x [m], y [m], angle [rad]) of the goal in the robot frame: the Target."""
+        return geometry.matrix_to_se2(self.goal_in_robot)
+
+
+class DockAligner:
+    """Tracks the reference in a stream of live clouds.
+
+    `icp` is a laser_node.icp.IcpAligner (point-to-line: a wide basin);
+    `refine`, optional, a point-to-point one run from its result. Line normals
+    are biased where the dock bends (its corner and battens), and the corner's
+    bisector is the docking axis: point-to-line alone ends 1-2 mm short along
+    it; point-to-point from a start that close is unbiased. Both get the
+    reference as their fixed target (search tree and normals built once).
+    """
+
+    def __init__(self, reference, icp, params=None, refine=None):
+        self.params = params or AlignerParams()
+        self.reference = np.asarray(reference, dtype=float)[:, :2]
+        self.icp = icp
+        self.icp.set_target(self.reference)
+        self.refine = refine
+        if refine is not None:
+            refine.set_target(self.reference)
+        # a sparse copy of the reference for counting inliers cheaply
+        step = max(1, len(self.reference) // 150)
+        self.reference_sparse = self.reference[::step]
+        self.last = None            # last good Alignment
+        self.last_time = None       # [s] stamp of its cloud
+        self.untrusted = 0
+
+    def fit(self, goal_in_robot, live):
+        """(fitness [m^2], share of the reference seen) of the reference placed at `goal_in_robot`.
+
+        The fitness is PCL's getFitnessScore(max_range): the mean squared
+        distance from each reference point to the nearest live point, over the
+        points that have one within inlier_distance. Parts of the dock hidden
+        from the robot's start (occluded, out of view) then do not count as a
+        bad fit; the share of the reference seen says how much of it is there.
+        """
+        moved = geometry.transform_points(goal_in_robot, self.reference_sparse)
+        best = np.full(len(moved), np.inf)
+        for start in range(0, len(live), 1024):
+            block = live[start:start + 1024, :2]
+            d2 = ((moved[:, None, :] - block[None, :, :]) ** 2).sum(axis=2)
+            best = np.minimum(best, d2.min(axis=1))
+        seen = best < self.params.inlier_distance ** 2
+        if not seen.any():
+            return math.inf, 0.0
+        return float(np.mean(best[seen])), float(np.mean(seen))
+
+    def _alignment(self, result, live, status):
+        fitness, seen = self.fit(result.transform, live)
+        good = fitness <= self.params.fitness_threshold and seen >= self.params.min_inlier_fraction
+        return Alignment(result.transform, fitness, math.sqrt(fitness), seen,
+                         good, status if good else LOST, int(result.iterations))
+
+    def acquire(self, live):
+        """Best alignment over the hypothesis grid (no prior needed)."""
+        p = self.params
+        results = []
+        for yaw in p.hypothesis_yaw:
+            for x in p.hypothesis_x:
+                for y in p.hypothesis_y:
+                    try:
+                        r = self.icp.align_reference_onto(live, geometry.se2_to_matrix(x, y, yaw))
+                    except ValueError:
+                        continue
+                    if math.isfinite(r.fitness_score):
+                        results.append(r)
+        if not results:
+            return None
+        results.sort(key=lambda r: r.fitness_score)
+        if self.refine is not None:
+            results = [self.refine.align_reference_onto(live, r.transform) for r in results[:p.refine_best]]
+        candidates = [self._alignment(r, live, ACQUIRED) for r in results[:p.refine_best]]
+        return max(candidates, key=lambda a: (a.good, a.inlier_fraction, -a.fitness_score))
+
+    def update(self, live, stamp):
+        """Alignment for a live cloud ((N,2) or (N,3), base_footprint) taken at `stamp` [s]."""
+        live = np.asarray(live, dtype=float)
+        if len(live) < 10:
+            return self._lose('live cloud has %d points' % len(live))
+        if self.last is None:
+            found = self.acquire(live)
+            if found is None or not found.good:
+                return found or self._lose('no hypothesis aligned')
+            return self._accept(found, stamp)
+        try:
+            result = self.icp.align_reference_onto(live, self.last.goal_in_robot)
+            if self.refine is not None:
+                result = self.refine.align_reference_onto(live, result.transform)
+        except ValueError:
+            return self._untrusted(None, live, stamp)
+        tracked = self._alignment(result, live, TRACKING)
+        if not tracked.good:
+            return self._untrusted(tracked, live, stamp)
+        if not self.plausible(tracked, stamp):
+            tracked.good, tracked.status = False, JUMPED
+            return self._untrusted(tracked, live, stamp)
+        return self._accept(tracked, stamp)
+
+    def plausible(self, alignment, stamp):
+        p = self.params
+        dt = max(0.0, stamp - self.last_time)
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(self.last.goal_in_robot) @ alignment.goal_in_robot)
+        return (math.hypot(dx, dy) <= p.jump_margin_linear + p.max_linear_speed * dt
+                and abs(dyaw) <= p.jump_margin_angular + p.max_angular_speed * dt)
+
+    def _accept(self, alignment, stamp):
+        self.last, self.last_time, self.untrusted = alignment, stamp, 0
+        return alignment
+
+    def _untrusted(self, alignment, live, stamp):
+        self.untrusted += 1
+        if self.untrusted >= self.params.reacquire_after:
+            # Lost for a while: forget the last pose and search from scratch.
+            self.last = None
+            found = self.acquire(live)
+            if found is not None and found.good:
+                return self._accept(found, stamp)
+        return alignment or self._lose('alignment failed')
+
+    def _lose(self, _reason):
+        return Alignment(np.eye(4), math.inf, math.inf, 0.0, False, LOST)

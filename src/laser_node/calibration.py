@@ -1,0 +1,310 @@
+"""Extrinsic calibration of the two scanners and the reference scan (thesis 4.1).
+
+The robot stands still at the goal in front of the dock. Scans are averaged
+beam by beam for as long as the robot stays still (the range noise falls with
+the square root of the number of scans; a scene that changes, because the
+operator nudged the robot, restarts the average). Each cycle aligns the right
+scanner's averaged cloud onto the left one's, warm-started from the previous
+cycle:
+
+1. a coarse point-to-line ICP with long correspondences, which pulls in a
+   start tens of degrees off;
+2. a fine point-to-point ICP with short correspondences: the two scanners
+   overlap only near the dock's corner, where line normals are biased.
+
+A result is judged by physics as well as by its fit: once aligned, no point of
+one scanner may lie where the other scanner's beams passed through empty
+space (a free-space violation). The right-angle dock looks much like itself
+turned by 90 deg, and such a wrong alignment can fit well; it cannot respect
+free space.
+"""
+import math
+from dataclasses import dataclass
+from typing import List, Optional
+
+import numpy as np
+
+from laser_node import geometry
+from laser_node.scan import beam_angles, valid_beams
+
+
+@dataclass
+class CalibrationParams:
+    initial_yaw: float = 3.92699            # [rad] ICP initial guess of the right -> left rotation
+    initial_translation: tuple = ()         # [m] (x, y) of the guess in laser_left; () = mirror of left_to_base
+    left_to_base: tuple = (0.10, 0.10, 1.1781)  # [m, m, rad] pose of laser_left in base_footprint
+    reference_radius: float = 0.8           # [m] reference keeps points closer than this to the robot centre
+    self_filter_radius: float = 0.2         # [m] points closer than this to the robot centre are the robot itself
+    calibration_radius: float = 1.5         # [m] only points this close to the robot take part in the alignment
+    max_rms: float = 0.01                   # [m] refuse a cycle whose overlap RMS is above this
+    min_overlap_points: int = 60            # refuse when fewer right points have a left partner
+    min_dock_points: int = 100              # refuse when a scanner has fewer points within reference_radius
+    overlap_distance: float = 0.01          # [m] a right point overlaps when a left point is this close
+    free_space_margin: float = 0.05         # [m] a point this far in front of the other scanner's return violates
+    max_free_space_violations: float = 0.02  # share of points allowed to violate free space (noise, edges)
+    max_cycle_change_xy: float = 0.002      # [m] an accepted cycle agrees with the previous one this well
+    max_cycle_change_yaw: float = 0.0017    # [rad] (0.1 deg)
+    initial_yaw_hypotheses: tuple = (0.0, -0.35, 0.35, -0.7, 0.7)  # [rad] tried around initial_yaw on cycle 1
+    scene_change: float = 0.01              # [m] median beam change that restarts the scan average
+
+
+class BeamAverager:
+    """Running beam-wise mean of a static scanner's scans."""
+
+    def __init__(self):
+        self.sum = self.count = None
+        self.scans = 0
+        self.geometry = None  # (angle_min, angle_increment, range_min, range_max, beams)
+
+    def mean_ranges(self):
+        """Per-beam mean range [m], NaN where a beam was valid in fewer than half the scans."""
+        keep = self.count >= max(1, math.ceil(0.5 * self.scans))
+        out = np.full(len(self.sum), np.nan)
+        out[keep] = self.sum[keep] / self.count[keep]
+        return out
+
+    def add(self, scans, scene_change):
+        """Add a batch of scans; restart first if the scene changed or the scan shape did.
+
+        Returns True when the average was restarted.
+        """
+        first = scans[0]
+        shape = (first.angle_min, first.angle_increment, first.range_min, first.range_max, len(first.ranges))
+        ranges = np.array([np.asarray(s.ranges, dtype=float) for s in scans if len(s.ranges) == shape[4]])
+        valid = valid_beams(ranges, first.range_min, first.range_max)
+        restarted = False
+        if self.geometry != shape:
+            restarted = self.sum is not None
+            self.sum, self.count, self.scans, self.geometry = np.zeros(shape[4]), np.zeros(shape[4]), 0, shape
+        elif self.scans:
+            batch = np.where(valid, ranges, 0.0).sum(axis=0) / np.maximum(valid.sum(axis=0), 1)
+            both = (valid.sum(axis=0) > 0) & np.isfinite(self.mean_ranges())
+            if both.any() and np.median(np.abs(batch[both] - self.mean_ranges()[both])) > scene_change:
+                self.sum[:], self.count[:], self.scans, restarted = 0.0, 0.0, 0, True
+        self.sum += np.where(valid, ranges, 0.0).sum(axis=0)
+        self.count += valid.sum(axis=0)
+        self.scans += len(ranges)
+        return restarted
+
+    def points(self):
+        """(N,2) points of the averaged scan in the scanner frame."""
+        r = self.mean_ranges()
+        ok = np.isfinite(r)
+        theta = beam_angles(self.geometry[0], self.geometry[1], len(r))[ok]
+        return np.column_stack((r[ok] * np.cos(theta), r[ok] * np.sin(theta)))
+
+
+def free_space_violations(points, ranges, angle_min, angle_increment, margin):
+    """Share of `points` (in a scanner's frame) lying where that scanner saw through.
+
+    A point at range r on beam i violates free space when beam i returned
+    beyond r + margin: the scanner looked past the place where the point is.
+    Points outside the field of view or on beams with no return say nothing.
+    """
+    r = np.hypot(points[:, 0], points[:, 1])
+    idx = np.round((np.arctan2(points[:, 1], points[:, 0]) - angle_min) / angle_increment).astype(int)
+    inside = (idx >= 0) & (idx < len(ranges))
+    beam = np.full(len(points), np.nan)
+    beam[inside] = ranges[idx[inside]]
+    seen = np.isfinite(beam)
+    if not seen.any():
+        return 0.0
+    return float(np.sum(seen & (beam > r + margin)) / seen.sum())
+
+
+def nearest_distances(points, other):
+    """Distance from each point to its nearest neighbour in `other` (brute force, small clouds)."""
+    if len(other) == 0:
+        return np.full(len(points), np.inf)
+    best = np.full(len(points), np.inf)
+    for start in range(0, len(other), 512):
+        block = other[start:start + 512]
+        d = np.hypot(points[:, None, 0] - block[None, :, 0], points[:, None, 1] - block[None, :, 1])
+        best = np.minimum(best, d.min(axis=1))
+    return best
+
+
+@dataclass
+class CycleResult:
+    cycle: int
+    right_to_left: np.ndarray
+    fitness_score: float        # [m^2] PCL's mean squared distance of the fine alignment
+    rms: float                  # [m] RMS distance of the overlapping points
+    overlap_points: int
+    free_space_violations: float  # share of points contradicting the other scanner
+    scans: int                  # scans averaged per scanner
+    change_xy: Optional[float]  # [m] from the previous cycle (None on the first)
+    change_yaw: Optional[float]  # [rad]
+    accepted: bool
+    reason: str                 # why it was refused, or 'ok'
+    reference: Optional[np.ndarray] = None  # (N,2) in base_footprint when accepted
+
+    def describe(self):
+        x, y, yaw = geometry.matrix_to_se2(self.right_to_left)
+        change = ('first cycle' if self.change_xy is None else
+                  'change %.2f mm %.3f deg' % (self.change_xy * 1e3, math.degrees(self.change_yaw)))
+        return ('cycle %d (%d scans): right->left x %.4f m y %.4f m yaw %.3f deg, fitness %.3g m^2, '
+                'RMS %.2f mm, %d overlapping points, %.1f %% free-space violations, %s: %s'
+                % (self.cycle, self.scans, x, y, math.degrees(yaw) % 360.0, self.fitness_score,
+                   self.rms * 1e3, self.overlap_points, 100.0 * self.free_space_violations, change,
+                   'accepted' if self.accepted else 'refused, ' + self.reason))
+
+
+class Calibrator:
+    """Aligns cycle after cycle; each cycle's result seeds the next.
+
+    `coarse` and `fine` are laser_node.icp.IcpAligner instances (point-to-line
+    with coarse-to-fine stages, and point-to-point with short correspondences).
+    """
+
+    def __init__(self, params, coarse, fine):
+        self.params = params
+        self.coarse, self.fine = coarse, fine
+        self.left_to_base = geometry.se2_to_matrix(*params.left_to_base)
+        self.left = BeamAverager()
+        self.right = BeamAverager()
+        self.last: Optional[CycleResult] = None
+        self.history: List[CycleResult] = []
+
+    def initial_guess(self):
+        p = self.params
+        if len(p.initial_translation) == 2:
+            tx, ty = p.initial_translation
+        else:
+            # The right scanner as the mirror image of the left one: for the
+            # thesis' mounting this is exactly the 225 deg of initial_yaw.
+            lx, ly, lyaw = p.left_to_base
+            mirror = geometry.invert(self.left_to_base) @ geometry.se2_to_matrix(lx, -ly, -lyaw)
+            tx, ty = mirror[0, 3], mirror[1, 3]
+        return geometry.se2_to_matrix(tx, ty, p.initial_yaw)
+
+    def _near(self, points_sensor, sensor_to_base, radius):
+        base = geometry.transform_points(sensor_to_base, points_sensor)
+        r = np.hypot(base[:, 0], base[:, 1])
+        return (r < radius) & (r > self.params.self_filter_radius)
+
+    def add_scans(self, left_scans, right_scans):
+        """Feed one cycle's scans; True if the average restarted (the scene changed)."""
+        a = self.left.add(left_scans, self.params.scene_change)
+        b = self.right.add(right_scans, self.params.scene_change)
+        if a or b:
+            self.last = None  # the robot moved: the old result says nothing any more
+        return a or b
+
+    def violations(self, right_to_left, left_points, right_points):
+        """Free-space violations both ways, the larger share."""
+        p = self.params
+        lg, rg = self.left.geometry, self.right.geometry
+        right_in_left = geometry.transform_points(right_to_left, right_points)
+        left_in_right = geometry.transform_points(geometry.invert(right_to_left), left_points)
+        return max(free_space_violations(right_in_left, self.left.mean_ranges(), lg[0], lg[1], p.free_space_margin),
+                   free_space_violations(left_in_right, self.right.mean_ranges(), rg[0], rg[1],
+                                         p.free_space_margin))
+
+    def hypotheses(self):
+        return [self.initial_guess() @ geometry.se2_to_matrix(0.0, 0.0, d)
+                for d in self.params.initial_yaw_hypotheses]
+
+    def _best_alignment(self, left_sel, right_points, guesses):
+        """(score, result, right_sel, dist, overlap, violations) of the best guess, or None."""
+        p = self.params
+        best = None
+        for guess in guesses:
+            # The robot's own body and the room beyond the dock say nothing about the mounting.
+            right_sel = right_points[self._near(right_points, self.left_to_base @ guess, p.calibration_radius)]
+            try:
+                result = self.align(right_sel, left_sel, guess)
+            except ValueError:
+                continue
+            right_sel = right_points[self._near(right_points, self.left_to_base @ result.transform,
+                                                p.calibration_radius)]
+            violations = self.violations(result.transform, left_sel, right_sel)
+            dist = nearest_distances(geometry.transform_points(result.transform, right_sel), left_sel)
+            overlap = dist < p.overlap_distance
+            score = (-violations, int(overlap.sum()))
+            if best is None or score > best[0]:
+                best = (score, result, right_sel, dist, overlap, violations)
+        return best
+
+    def align(self, right_sel, left_sel, guess):
+        coarse = self.coarse.align(right_sel, left_sel, guess)
+        return self.fine.align(right_sel, left_sel, coarse.transform)
+
+    def cycle(self):
+        """One calibration cycle on the scans averaged so far."""
+        p = self.params
+        number = len(self.history) + 1
+        left_points, right_points = self.left.points(), self.right.points()
+        left_dock = int(self._near(left_points, self.left_to_base, p.reference_radius).sum())
+        left_sel = left_points[self._near(left_points, self.left_to_base, p.calibration_radius)]
+        guesses = [self.last.right_to_left] if self.last is not None else self.hypotheses()
+
+        def refuse(reason):
+            result = CycleResult(number, np.eye(4), math.inf, math.inf, 0, math.nan, self.left.scans,
+                                 None, None, False, reason)
+            self.history.append(result)
+            return result
+
+        if left_dock < p.min_dock_points:
+            return refuse('laser_left sees %d points within %.2f m of the robot (need %d): '
+                          'is the robot standing in front of the dock?'
+                          % (left_dock, p.reference_radius, p.min_dock_points))
+        if len(right_points) < p.min_dock_points:
+            return refuse('laser_right has %d valid points (need %d)' % (len(right_points), p.min_dock_points))
+
+        best = self._best_alignment(left_sel, right_points, guesses)
+        if best is None:
+            return refuse('alignment impossible: too few points near the robot')
+        if self.last is not None and best[-1] > p.max_free_space_violations:
+            # The warm start slid into a wrong minimum: search from the initial guesses again.
+            best = self._best_alignment(left_sel, right_points, self.hypotheses()) or best
+        _, result, right_sel, dist, overlap, violations = best
+        right_to_left = result.transform
+        overlap_points = int(overlap.sum())
+        rms = float(np.sqrt(np.mean(dist[overlap] ** 2))) if overlap_points else math.inf
+        right_to_base = self.left_to_base @ right_to_left
+        right_dock = int(self._near(right_points, right_to_base, p.reference_radius).sum())
+
+        change_xy = change_yaw = None
+        if self.last is not None:
+            dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(self.last.right_to_left) @ right_to_left)
+            change_xy, change_yaw = math.hypot(dx, dy), abs(dyaw)
+
+        reason = 'ok'
+        if right_dock < p.min_dock_points:
+            reason = ('laser_right sees %d points within %.2f m of the robot (need %d): '
+                      'the dock must be in view of both scanners' % (right_dock, p.reference_radius,
+                                                                    p.min_dock_points))
+        elif violations > p.max_free_space_violations:
+            reason = ('%.0f %% of the points lie where the other scanner sees empty space: the alignment '
+                      'is wrong (started too far from the true mounting? check ~initial_yaw and '
+                      '~left_to_base)' % (100.0 * violations))
+        elif overlap_points < p.min_overlap_points:
+            reason = ('only %d right points overlap the left cloud within %.0f mm (need %d): '
+                      'the scanners do not see the same part of the dock'
+                      % (overlap_points, p.overlap_distance * 1e3, p.min_overlap_points))
+        elif rms > p.max_rms:
+            reason = 'overlap RMS %.1f mm is above ~max_rms %.1f mm' % (rms * 1e3, p.max_rms * 1e3)
+        elif change_xy is None:
+            reason = 'first cycle: waiting for a second one that agrees'
+        elif change_xy > p.max_cycle_change_xy or change_yaw > p.max_cycle_change_yaw:
+            reason = ('not settled: moved %.2f mm / %.3f deg since the last cycle (limits %.1f mm / %.2f deg)'
+                      % (change_xy * 1e3, math.degrees(change_yaw), p.max_cycle_change_xy * 1e3,
+                         math.degrees(p.max_cycle_change_yaw)))
+        accepted = reason == 'ok'
+        cycle = CycleResult(number, right_to_left, float(result.fitness_score), rms, overlap_points, violations,
+                            self.left.scans, change_xy, change_yaw, accepted, reason)
+        if accepted:
+            cycle.reference = self.reference(left_points, geometry.transform_points(right_to_left, right_points))
+        # A refused cycle still seeds the next one unless it is plainly wrong.
+        if violations <= p.max_free_space_violations and overlap_points >= p.min_overlap_points:
+            self.last = cycle
+        self.history.append(cycle)
+        return cycle
+
+    def reference(self, left_points, right_in_left):
+        """Merged cloud in base_footprint within the reference radius, robot itself removed."""
+        merged = np.vstack((left_points, right_in_left))
+        base = geometry.transform_points(self.left_to_base, merged)
+        r = np.hypot(base[:, 0], base[:, 1])
+        return base[(r < self.params.reference_radius) & (r > self.params.self_filter_radius)]

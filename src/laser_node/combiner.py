@@ -1,0 +1,35 @@
+"""The combined cloud (thesis 4.2): both scanners in base_footprint, cropped."""
+import numpy as np
+
+from laser_node import geometry
+
+
+class ScanCombiner:
+    """Merges the two scanners' points with the calibrated transform.
+
+    right_to_left: the 4x4 of transform.txt; left_to_base: (x, y, yaw) of
+    laser_left in base_footprint. Points closer than `self_filter_radius` to
+    the robot centre are the robot's own body; farther than `crop_radius`
+    they are room, not dock, and only slow the alignment down.
+    """
+
+    def __init__(self, right_to_left, left_to_base, crop_radius=2.0, self_filter_radius=0.2):
+        self.left_to_base = geometry.se2_to_matrix(*left_to_base)
+        self.right_to_base = self.left_to_base @ np.asarray(right_to_left, dtype=float)
+        self.crop_radius = crop_radius
+        self.self_filter_radius = self_filter_radius
+
+    def _crop(self, points):
+        r2 = points[:, 0] ** 2 + points[:, 1] ** 2
+        return points[(r2 <= self.crop_radius ** 2) & (r2 >= self.self_filter_radius ** 2)]
+
+    def combine(self, left_points=None, right_points=None):
+        """(N,2) points in base_footprint from either or both scanners' (M,2) points."""
+        parts = []
+        if left_points is not None and len(left_points):
+            parts.append(geometry.transform_points(self.left_to_base, left_points))
+        if right_points is not None and len(right_points):
+            parts.append(geometry.transform_points(self.right_to_base, right_points))
+        if not parts:
+            return np.zeros((0, 2))
+        return self._crop(np.vstack(parts))

@@ -1,0 +1,82 @@
+"""aligner: ICP of the reference onto each combined cloud; publishes the Target.
+
+Subscribed topics
+  combined_cloud (sensor_msgs/PointCloud2, base_footprint)
+
+Published topics
+  target (laser_node/Target)       goal pose in the robot frame and the fit, stamped with the cloud's time;
+                                   fitness_score is +inf when the frame is not trusted (lost, or an
+                                   implausible jump)
+  aligned_reference (sensor_msgs/PointCloud2, base_footprint)  the reference where it was aligned, for rviz
+
+Parameters
+  ~reference_file (str, ~/.ros/laser_node/reference.pcd)
+  ~fitness_threshold (m^2, 0.0001)   a fit above this is lost (1 cm RMS)
+  ~min_inlier_fraction (0.5), ~inlier_distance (m, 0.03)  share of the reference that must be seen
+  ~max_linear_speed (m/s, 0.3), ~max_angular_speed (rad/s, 1.5),
+  ~jump_margin_linear (m, 0.03), ~jump_margin_angular (rad, 0.05)  beyond this a result is a jump
+  ~reacquire_after (int, 5)          untrusted frames in a row before searching the hypotheses again
+  ~hypothesis_x, ~hypothesis_y ([m]), ~hypothesis_yaw ([rad])  the acquisition grid (goal in robot frame)
+  ~icp/... (see config/aligner.yaml)  metric, iterations, epsilons, correspondence distance, voxel size
+"""
+import dataclasses
+import os
+
+import rospy
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+
+from laser_node import cloud, geometry, icp
+from laser_node.aligner import ACQUIRED, AlignerParams, DockAligner
+from laser_node.msg import Target
+from laser_node_ros.common import DEFAULT_REFERENCE_FILE, ParameterError, icp_params, param, path_param, run_node
+
+
+class AlignerNode:
+    def __init__(self):
+        reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)
+        if not os.path.exists(reference_file):
+            raise ParameterError('reference file %s does not exist: take one with the calibration at the goal '
+                                 '(roslaunch laser_node calibration.launch reference_file:=%s)'
+                                 % (reference_file, reference_file))
+        try:
+            reference = icp.read_pcd(reference_file)
+        except ValueError as exc:
+            raise ParameterError('reference file %s is unusable (%s): take a new one with the calibration '
+                                 'at the goal (roslaunch laser_node calibration.launch)' % (reference_file, exc))
+        if len(reference) < 50:
+            raise ParameterError('reference file %s holds only %d points: take a new one with the robot at '
+                                 'the goal in front of the dock' % (reference_file, len(reference)))
+        values = {f.name: param(f.name, f.default) for f in dataclasses.fields(AlignerParams)}
+        self.aligner = DockAligner(reference, icp.IcpAligner(**icp_params()), AlignerParams(**values))
+        self.pub_target = rospy.Publisher('target', Target, queue_size=2)
+        self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
+        self.last_status = None
+        rospy.Subscriber('combined_cloud', PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 22)
+        rospy.loginfo('aligner: reference %s (%d points)', reference_file, len(reference))
+
+    def on_cloud(self, msg):
+        try:
+            live = cloud.cloud_to_points(msg)
+        except ValueError as exc:
+            rospy.logerr_throttle(5.0, 'aligner: unusable combined cloud: %s' % exc)
+            return
+        result = self.aligner.update(live, msg.header.stamp.to_sec())
+        x, y, angle = result.pose
+        header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
+        self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
+                                       fitness_score=result.fitness_score if result.good else float('inf')))
+        if result.good:
+            self.pub_aligned.publish(cloud.points_to_cloud(
+                geometry.transform_points(result.goal_in_robot, self.aligner.reference), header))
+        status = result.status
+        if status != self.last_status:
+            log = rospy.loginfo if result.good else rospy.logwarn
+            log('aligner: %s (fitness %.3g m^2, %.0f %% of the reference seen)', status,
+                result.fitness_score, 100.0 * result.inlier_fraction)
+            self.last_status = status if status != ACQUIRED else 'tracking'
+
+
+def main():
+    run_node('aligner', AlignerNode)
+    rospy.spin()

@@ -1,0 +1,216 @@
+"""laser_calibration: ICP extrinsic calibration of the two scanners and the reference.
+
+Stand the robot at the goal in front of the dock and run it. Each cycle
+averages ``~scans_per_cycle`` time-paired scans per scanner, aligns the right
+cloud onto the left one (warm-started from the previous cycle), logs the fit
+and, when the cycle is accepted, saves ``transform.txt`` and ``reference.pcd``
+atomically.
+
+Subscribed topics
+  laser_left/scan, laser_right/scan (sensor_msgs/LaserScan)  the two scanners
+
+Published topics (latched)
+  calibration/left_cloud (sensor_msgs/PointCloud2, laser_left)      left scanner, averaged
+  calibration/right_cloud (sensor_msgs/PointCloud2, laser_left)     right scanner moved by the result
+  calibration/combined_cloud (sensor_msgs/PointCloud2, base_footprint)  the reference
+
+Parameters
+  ~cycles (int, 0)               exit after this many cycles; 0 runs until shutdown
+  ~scans_per_cycle (int, 10)     scan pairs averaged per cycle (robot static)
+  ~save_transform (bool, true)   false: keep the existing transform file, take only a new reference
+  ~transform_file (str, ~/.ros/laser_node/transform.txt)
+  ~reference_file (str, ~/.ros/laser_node/reference.pcd)
+  ~left_to_base ([m, m, rad], [0.10, 0.10, 1.1781])  pose of laser_left in base_footprint
+  ~initial_yaw (rad, 3.92699)    ICP initial guess of the right -> left rotation (225 deg)
+  ~reference_radius (m, 0.8)     the reference keeps points closer than this to the robot centre
+  ~self_filter_radius (m, 0.2)   closer points are the robot itself
+  ~calibration_radius (m, 1.5)   only points this close take part in the alignment
+  ~max_rms (m, 0.015)            refuse a cycle whose overlap RMS is above this
+  ~min_overlap_points (int, 80)  refuse when fewer right points have a left partner
+  ~overlap_distance (m, 0.02)    distance that makes a right point overlap a left one
+  ~min_dock_points (int, 100)    refuse when a scanner sees fewer points within reference_radius
+  ~max_cycle_change_xy (m, 0.003), ~max_cycle_change_yaw (rad, 0.0035)
+                                 a cycle is accepted only when it agrees this well with the previous one
+  ~pair_slop (s, 0.06)           scans further apart in time are not paired
+  ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
+  ~icp/metric (str, point_to_line), ~icp/max_iterations (int, 100),
+  ~icp/transformation_epsilon (1e-9), ~icp/euclidean_fitness_epsilon (m^2, 1e-12),
+  ~icp/max_correspondence_distance (m, 0.1), ~icp/voxel_size (m, 0.0), ~icp/normal_radius (m, 0.05)
+"""
+import dataclasses
+import math
+import sys
+import threading
+
+import message_filters
+import rospy
+from sensor_msgs.msg import LaserScan, PointCloud2
+from std_msgs.msg import Header
+
+from laser_node import cloud, files, geometry, icp
+from laser_node.calibration import Calibrator, CalibrationParams, CycleResult
+from laser_node.scan import check_scan_shape
+from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE, ParameterError,
+                                   icp_params, param, path_param, run_node)
+
+
+# The two ICP stages (see laser_node.calibration); ~icp_coarse/* and ~icp_fine/* override.
+CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
+                      'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
+                      'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
+CALIBRATION_FINE = {'metric': 'point_to_point', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
+                    'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
+                    'coarse_distances': [0.03, 0.02], 'voxel_size': 0.0, 'normal_radius': 0.02}
+
+
+class CalibrationNode:
+    def __init__(self):
+        self.params = CalibrationParams(**{
+            f.name: param(f.name, f.default) for f in dataclasses.fields(CalibrationParams)})
+        self.cycles = param('cycles', 0)
+        self.scans_per_cycle = max(1, param('scans_per_cycle', 10))
+        self.save_transform = param('save_transform', True)
+        self.transform_file = path_param('transform_file', DEFAULT_TRANSFORM_FILE)
+        self.reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)
+        self.scan_timeout = param('scan_timeout', 5.0)
+        pair_slop = param('pair_slop', 0.06)
+        coarse = icp.IcpAligner(**icp_params('icp_coarse/', CALIBRATION_COARSE))
+        fine = icp.IcpAligner(**icp_params('icp_fine/', CALIBRATION_FINE))
+
+        # Faults the operator can fix are reported before any aligning starts.
+        outputs = [self.reference_file] + ([self.transform_file] if self.save_transform else [])
+        for path in outputs:
+            problem = files.check_writable(path)
+            if problem:
+                raise ParameterError('cannot write %s: %s; choose another path (~transform_file, '
+                                     '~reference_file) or fix the permissions' % (path, problem))
+        self.fixed_transform = None
+        if not self.save_transform:
+            self.fixed_transform = files.read_transform(self.transform_file)
+
+        self.calibrator = Calibrator(self.params, coarse, fine)
+        latched = dict(queue_size=1, latch=True)
+        self.pub_left = rospy.Publisher('calibration/left_cloud', PointCloud2, **latched)
+        self.pub_right = rospy.Publisher('calibration/right_cloud', PointCloud2, **latched)
+        self.pub_combined = rospy.Publisher('calibration/combined_cloud', PointCloud2, **latched)
+
+        self.lock = threading.Lock()
+        self.pairs = []
+        self.seen = {'left': 0, 'right': 0}
+        self.saved = False
+        self.done = threading.Event()
+        self.exit_reason = None
+        self.warned_shape = set()
+        left = message_filters.Subscriber('laser_left/scan', LaserScan)
+        right = message_filters.Subscriber('laser_right/scan', LaserScan)
+        self.left_topic, self.right_topic = left.name, right.name
+        left.registerCallback(lambda m: self._count('left'))
+        right.registerCallback(lambda m: self._count('right'))
+        sync = message_filters.ApproximateTimeSynchronizer([left, right], queue_size=10, slop=pair_slop)
+        sync.registerCallback(self.on_pair)
+        self.started = rospy.get_time()
+        rospy.Timer(rospy.Duration(1.0), self.check_silence)
+        mode = 'reference only (transform kept from %s)' % self.transform_file if not self.save_transform \
+            else 'transform and reference'
+        rospy.loginfo('laser_calibration: %s; %s cycles of %d scan pairs; writing %s',
+                      mode, self.cycles or 'unlimited', self.scans_per_cycle,
+                      ', '.join(outputs))
+
+    def _count(self, which):
+        self.seen[which] += 1
+
+    def check_silence(self, _event):
+        waited = rospy.get_time() - self.started
+        if waited < self.scan_timeout:
+            return
+        silent = [topic for which, topic in (('left', self.left_topic), ('right', self.right_topic))
+                  if self.seen[which] == 0]
+        if silent and not self.done.is_set():
+            self.finish('no scan received on %s for %.0f s: is the scanner connected and its driver '
+                        'running (or the topic remapped)?' % (' and '.join(silent), waited))
+
+    def on_pair(self, left, right):
+        for scan, topic in ((left, self.left_topic), (right, self.right_topic)):
+            problem = check_scan_shape(scan)
+            if problem:
+                if topic not in self.warned_shape:
+                    rospy.logerr('laser_calibration: dropping scans from %s: %s', topic, problem)
+                    self.warned_shape.add(topic)
+                return
+        with self.lock:
+            if self.done.is_set():
+                return
+            self.pairs.append((left, right))
+            if len(self.pairs) < self.scans_per_cycle:
+                return
+            pairs, self.pairs = self.pairs, []
+        try:
+            self.run_cycle(pairs)
+        except Exception as exc:  # a fault in one cycle must not leave a half-done calibration
+            self.finish('calibration cycle failed: %s' % exc)
+
+    def run_cycle(self, pairs):
+        if self.calibrator.add_scans([p[0] for p in pairs], [p[1] for p in pairs]):
+            rospy.logwarn('laser_calibration: the scene changed (robot moved?): averaging starts again')
+        left_points, right_points = self.calibrator.left.points(), self.calibrator.right.points()
+        if self.fixed_transform is not None:
+            result = self.reference_only_cycle(left_points, right_points)
+        else:
+            result = self.calibrator.cycle()
+        log = rospy.loginfo if result.accepted else rospy.logwarn
+        log('laser_calibration: %s', result.describe())
+        self.publish(left_points, right_points, result)
+        if result.accepted:
+            self.save(result)
+        if self.cycles and len(self.calibrator.history) >= self.cycles:
+            self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
+
+    def reference_only_cycle(self, left_points, right_points):
+        moved = geometry.transform_points(self.fixed_transform, right_points)
+        reference = self.calibrator.reference(left_points, moved)
+        number = len(self.calibrator.history) + 1
+        enough = len(reference) >= self.params.min_dock_points
+        result = CycleResult(number, self.fixed_transform, math.nan, math.nan, 0, math.nan,
+                             self.calibrator.left.scans, None, None, enough,
+                             'ok' if enough else 'only %d reference points within %.2f m (need %d): is the '
+                             'robot in front of the dock?' % (len(reference), self.params.reference_radius,
+                                                              self.params.min_dock_points),
+                             reference if enough else None)
+        self.calibrator.history.append(result)
+        return result
+
+    def publish(self, left_points, right_points, result):
+        stamp = rospy.Time.now()
+        self.pub_left.publish(cloud.points_to_cloud(left_points, Header(stamp=stamp, frame_id='laser_left')))
+        moved = geometry.transform_points(result.right_to_left, right_points)
+        self.pub_right.publish(cloud.points_to_cloud(moved, Header(stamp=stamp, frame_id='laser_left')))
+        if result.reference is not None:
+            self.pub_combined.publish(cloud.points_to_cloud(
+                result.reference, Header(stamp=stamp, frame_id='base_footprint')))
+
+    def save(self, result):
+        # Reference first: a transform without its matching reference is worse than the old pair.
+        icp.write_pcd(self.reference_file, result.reference)
+        if self.fixed_transform is None:
+            files.write_transform(self.transform_file, result.right_to_left)
+        self.saved = True
+        rospy.loginfo('laser_calibration: saved %s%s (%d reference points)', self.reference_file,
+                      '' if self.fixed_transform is not None else ' and ' + self.transform_file,
+                      len(result.reference))
+
+    def finish(self, error):
+        if self.done.is_set():
+            return
+        self.exit_reason = error
+        self.done.set()
+        if error:
+            rospy.logerr('laser_calibration: %s%s', error,
+                         '' if not self.saved else ' (an earlier accepted cycle was saved)')
+        rospy.signal_shutdown('calibration finished')
+
+
+def main():
+    node = run_node('laser_calibration', CalibrationNode)
+    rospy.spin()
+    # The contract: 0 when a calibration was saved, non-zero (with the reason logged) otherwise.
+    sys.exit(0 if node.saved else 1)

@@ -1,0 +1,88 @@
+"""controller: drives the robot onto the goal from the aligner's Targets.
+
+Subscribed topics
+  target (laser_node/Target)       where the goal is, seen from the robot
+  odom (nav_msgs/Odometry)         the base's odometry, to bridge the Targets' latency
+
+Published topics
+  cmd_vel (geometry_msgs/Twist)    remap to /mobile_base/commands/velocity for a TurtleBot 2;
+                                   zero whenever in doubt (no fresh good Target), silent once docked
+  ~state (std_msgs/String, latched) searching, turning, driving, fine, final_turn, docked, failed
+
+Parameters (config/controller.yaml: the 'precise' profile; config/controller_thesis.yaml: the thesis')
+  ~profile (str, precise)          precise or thesis
+  ~fitness_threshold (m^2, 0.0001) no motion while the Target's fitness score is above it (1 cm RMS)
+  ~stale_timeout (s, 0.35)         a Target older than this stops the robot
+  ~rate (Hz, 50)                   control loop rate
+  ~turn_tolerance (rad, 0.02), ~turn_kp (1/s, 1.2), ~turn_ki (1/s^2, 0.3), ~turn_integral_limit (rad s, 0.3)
+  ~max_angular_speed (rad/s, 0.6), ~min_angular_speed (rad/s, 0.12)
+  ~drive_speed (m/s, 0.07), ~drive_heading_kp (1/s, 1.0), ~retarget_bearing (rad, 0.2)
+  ~approach_tolerance (m, 0.02), ~fine_speed (m/s, 0.02), ~fine_tolerance (m, 0.0015)
+  ~final_tolerance (rad, 0.003), ~settle_time (s, 0.3), ~measure_frames (int, 10)
+  ~max_fine_iterations (int, 8), ~stop_lead_time (s, 0.05), ~max_docking_time (s, 180)
+"""
+import dataclasses
+import math
+
+import rospy
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from std_msgs.msg import String
+
+from laser_node.controller import DOCKED, FAILED, ControllerParams, DockingController, Target
+from laser_node.msg import Target as TargetMsg
+from laser_node_ros.common import ParameterError, param, run_node
+
+
+def yaw_of(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class ControllerNode:
+    def __init__(self):
+        values = {f.name: param(f.name, f.default) for f in dataclasses.fields(ControllerParams)}
+        if values['profile'] not in ('precise', 'thesis'):
+            raise ParameterError("~profile must be 'precise' or 'thesis', got %r" % values['profile'])
+        self.controller = DockingController(ControllerParams(**values))
+        self.pub_cmd = rospy.Publisher('cmd_vel', Twist, queue_size=1)
+        self.pub_state = rospy.Publisher('~state', String, queue_size=1, latch=True)
+        self.last_state = None
+        self.still_since = None
+        rospy.Subscriber('odom', Odometry, self.on_odom, queue_size=5)
+        rospy.Subscriber('target', TargetMsg, self.on_target, queue_size=2)
+        rate = param('rate', 50.0)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / rate), self.on_timer)
+        rospy.loginfo('controller: profile %s, fitness threshold %.3g m^2', values['profile'],
+                      values['fitness_threshold'])
+
+    def on_odom(self, msg):
+        pose = msg.pose.pose
+        self.controller.add_odom(msg.header.stamp.to_sec(),
+                                 (pose.position.x, pose.position.y, yaw_of(pose.orientation)))
+
+    def on_target(self, msg):
+        self.controller.add_target(Target(msg.x, msg.y, msg.angle, msg.fitness_score,
+                                          msg.header.stamp.to_sec()))
+
+    def on_timer(self, _event):
+        now = rospy.get_time()
+        v, w = self.controller.step(now)
+        state = self.controller.state
+        if state != self.last_state:
+            self.pub_state.publish(String(data=state))
+            rospy.loginfo('controller: %s (%s)', state, self.controller.detail)
+            self.last_state = state
+        if state in (DOCKED, FAILED):
+            # Zero for a second so the base surely stops, then silence so that
+            # a person can take over with teleop.
+            self.still_since = self.still_since or now
+            if now - self.still_since > 1.0:
+                return
+        cmd = Twist()
+        cmd.linear.x, cmd.angular.z = v, w
+        self.pub_cmd.publish(cmd)
+
+
+def main():
+    run_node('controller', ControllerNode)
+    rospy.spin()

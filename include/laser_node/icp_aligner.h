@@ -1,0 +1,107 @@
+// Planar ICP for docking with 2D laser scans, over pcl::IterativeClosestPoint.
+//
+// Every cloud is flattened onto z = 0 and every transform is a rotation about z
+// plus an x/y translation: the scans are planar, and PCL's 3D defaults
+// misbehave on flat clouds (degenerate normals/covariances, free z/roll/pitch).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace laser_node {
+
+enum class IcpMetric { PointToPoint, PointToLine };
+
+struct IcpConfig {
+  int max_iterations = 30;                  // of the final stage (and a cap on the coarse ones)
+  double transformation_epsilon = 1e-8;     // PCL's: squared translation step [m^2]
+  double euclidean_fitness_epsilon = 1e-6;  // PCL's: relative change of the MSE
+  double max_correspondence_distance = 0.1; // [m] of the final stage
+  // [m] point-to-point stages run before the final one: long pairs pull in a
+  // far start, the final short ones ignore clutter. Point-to-point because
+  // its basin on the right-angle dock is wider: point-to-line pairs slide
+  // along boards and walls into 45/90 deg aliases from 1 m / 30 deg.
+  std::vector<double> coarse_distances{2.0, 1.0, 0.6};
+  int coarse_max_iterations = 10;  // per coarse stage; they need not converge
+  IcpMetric metric = IcpMetric::PointToLine;
+  double normal_radius = 0.04;  // [m] neighbourhood of the 2D line fit
+  double voxel_size = 0.0;      // [m] VoxelGrid leaf, 0 = no filter
+  // [m] PCL's getFitnessScore(max_range): only points with a partner this
+  // close count. Infinite (the default) is PCL's getFitnessScore().
+  double fitness_max_range = std::numeric_limits<double>::infinity();
+};
+
+struct IcpResult {
+  Eigen::Matrix4d transform;  // maps source points onto the target
+  double fitness_score;       // PCL's getFitnessScore(): mean squared NN distance [m^2]
+  double rms;                 // sqrt(fitness_score) [m]
+  bool converged;             // a convergence criterion was met before max_iterations
+  int iterations;             // summed over the stages
+  double inlier_fraction;     // share of the fitness points with a partner within fitness_max_range
+};
+
+// Read as numpy hands them over: (N, 2) or (N, 3), row-major.
+using RowPoints = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using PointsRef = Eigen::Ref<const RowPoints>;
+using Points3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+class PcdError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Configure once, align many times. Bad input throws std::invalid_argument.
+// const methods may run concurrently; setTarget swaps the target atomically.
+class IcpAligner {
+ public:
+  explicit IcpAligner(IcpConfig config);
+  ~IcpAligner();
+
+  const IcpConfig& config() const { return config_; }
+
+  // Filters the target and builds its search tree and normals once.
+  void setTarget(const PointsRef& target);
+  bool hasTarget() const;
+  Points3 targetPoints() const;   // after the voxel filter
+  Points3 targetNormals() const;  // zeros in point-to-point mode
+
+  // warm_start: the guess is already close (the previous frame's result):
+  // skip the coarse stages.
+  IcpResult align(const PointsRef& source, const PointsRef& target,
+                  const Eigen::Matrix4d& guess, bool warm_start = false) const;
+  IcpResult alignToTarget(const PointsRef& source, const Eigen::Matrix4d& guess,
+                          bool warm_start = false) const;
+
+  // The docking pattern: aligns `live` onto the fixed target (cheap, the tree
+  // is built) and returns the inverse, i.e. the pose of the target in the
+  // live frame. guess and result both map target points into the live frame;
+  // the fitness is measured from the target's side (target points against
+  // the live cloud), so clutter in the live cloud outside the target does not
+  // count against it.
+  IcpResult alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,
+                               bool warm_start = false) const;
+
+ private:
+  struct Target;
+  std::shared_ptr<const Target> makeTarget(const PointsRef& points) const;
+  std::shared_ptr<const Target> currentTarget() const;
+
+  IcpConfig config_;
+  mutable std::mutex mutex_;
+  std::shared_ptr<const Target> target_;
+};
+
+// Nearest rotation about z plus x/y translation.
+Eigen::Matrix4d projectToPlanar(const Eigen::Matrix4d& transform);
+
+// PCD v0.7 through pcl::io, fields x y z (float32). Errors throw PcdError.
+Points3 readPcd(const std::string& path);
+void writePcd(const std::string& path, const PointsRef& points, bool binary);
+
+}  // namespace laser_node

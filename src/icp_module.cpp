@@ -1,0 +1,152 @@
+// laser_node._icp: the private binding behind src/laser_node/icp.py.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <pcl/console/print.h>
+
+#include "laser_node/icp_aligner.h"
+
+namespace py = pybind11;
+using namespace laser_node;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Matrix4 = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+
+// Converts without a Python loop (forcecast copies float32 once) and checks
+// the shape here, so that bad input is a ValueError and not a TypeError.
+Array asPoints(const py::handle& obj, const char* what) {
+  Array a = Array::ensure(obj);
+  if (!a) {
+    PyErr_Clear();
+    throw py::value_error(std::string(what) + " must be a numeric array of shape (N, 2) or (N, 3)");
+  }
+  if (a.ndim() != 2 || (a.shape(1) != 2 && a.shape(1) != 3)) {
+    std::string shape = "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    throw py::value_error(std::string(what) + " must have shape (N, 2) or (N, 3), got " + shape +
+                          (a.ndim() == 1 ? ",)" : ")"));
+  }
+  return a;
+}
+
+Eigen::Map<const RowPoints> view(const Array& a) {
+  return Eigen::Map<const RowPoints>(a.data(), a.shape(0), a.shape(1));
+}
+
+Eigen::Matrix4d asGuess(const py::handle& obj) {
+  if (obj.is_none()) return Eigen::Matrix4d::Identity();
+  Array a = Array::ensure(obj);
+  if (!a || a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) {
+    PyErr_Clear();
+    throw py::value_error("initial_guess must be a 4x4 homogeneous matrix");
+  }
+  return Eigen::Map<const Matrix4>(a.data());
+}
+
+py::tuple toTuple(const IcpResult& r) {
+  return py::make_tuple(Matrix4(r.transform), r.fitness_score, r.rms, r.converged, r.iterations,
+                        r.inlier_fraction);
+}
+
+template <typename F>
+py::tuple withoutGil(F f) {
+  IcpResult r;
+  {
+    py::gil_scoped_release release;
+    r = f();
+  }
+  return toTuple(r);
+}
+
+IcpMetric parseMetric(const std::string& m) {
+  if (m == "point_to_point") return IcpMetric::PointToPoint;
+  if (m == "point_to_line") return IcpMetric::PointToLine;
+  throw py::value_error("metric must be 'point_to_point' or 'point_to_line', got '" + m + "'");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_icp, m) {
+  m.doc() = "PCL ICP for planar scans (private: use laser_node.icp)";
+  // Results carry the outcome (converged, iterations); PCL's own console
+  // errors, e.g. per frame without correspondences, would only flood the logs.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+
+  py::register_exception<PcdError>(m, "PcdIoError", PyExc_ValueError);
+
+  py::class_<IcpAligner>(m, "Aligner")
+      .def(py::init([](int max_iterations, double transformation_epsilon,
+                       double euclidean_fitness_epsilon, double max_correspondence_distance,
+                       const std::string& metric, double normal_radius, double voxel_size,
+                       std::vector<double> coarse_distances, int coarse_max_iterations,
+                       double fitness_max_range) {
+             IcpConfig c;
+             c.max_iterations = max_iterations;
+             c.transformation_epsilon = transformation_epsilon;
+             c.euclidean_fitness_epsilon = euclidean_fitness_epsilon;
+             c.max_correspondence_distance = max_correspondence_distance;
+             c.metric = parseMetric(metric);
+             c.normal_radius = normal_radius;
+             c.voxel_size = voxel_size;
+             c.coarse_distances = std::move(coarse_distances);
+             c.coarse_max_iterations = coarse_max_iterations;
+             c.fitness_max_range = fitness_max_range;
+             return std::make_unique<IcpAligner>(std::move(c));
+           }),
+           py::kw_only(), py::arg("max_iterations"), py::arg("transformation_epsilon"),
+           py::arg("euclidean_fitness_epsilon"), py::arg("max_correspondence_distance"),
+           py::arg("metric"), py::arg("normal_radius"), py::arg("voxel_size"),
+           py::arg("coarse_distances"), py::arg("coarse_max_iterations"),
+           py::arg("fitness_max_range"))
+      .def("set_target",
+           [](IcpAligner& self, const py::object& points) {
+             Array a = asPoints(points, "target");
+             py::gil_scoped_release release;
+             self.setTarget(view(a));
+           })
+      .def_property_readonly("has_target", &IcpAligner::hasTarget)
+      .def("target_points", &IcpAligner::targetPoints)
+      .def("target_normals", &IcpAligner::targetNormals)
+      .def("align",
+           [](const IcpAligner& self, const py::object& source, const py::object& target,
+              const py::object& guess, bool warm) {
+             Array s = asPoints(source, "source"), t = asPoints(target, "target");
+             const Eigen::Matrix4d g = asGuess(guess);
+             return withoutGil([&] { return self.align(view(s), view(t), g, warm); });
+           },
+           py::arg("source"), py::arg("target"), py::arg("guess"), py::arg("warm_start") = false)
+      .def("align_to_target",
+           [](const IcpAligner& self, const py::object& source, const py::object& guess,
+              bool warm) {
+             Array s = asPoints(source, "source");
+             const Eigen::Matrix4d g = asGuess(guess);
+             return withoutGil([&] { return self.alignToTarget(view(s), g, warm); });
+           },
+           py::arg("source"), py::arg("guess"), py::arg("warm_start") = false)
+      .def("align_reference_onto",
+           [](const IcpAligner& self, const py::object& live, const py::object& guess,
+              bool warm) {
+             Array s = asPoints(live, "live");
+             const Eigen::Matrix4d g = asGuess(guess);
+             return withoutGil([&] { return self.alignReferenceOnto(view(s), g, warm); });
+           },
+           py::arg("live"), py::arg("guess"), py::arg("warm_start") = false);
+
+  m.def("read_pcd", [](const std::string& path) {
+    py::gil_scoped_release release;
+    return readPcd(path);
+  });
+  m.def(
+      "write_pcd",
+      [](const std::string& path, const py::object& points, bool binary) {
+        Array a = asPoints(points, "points");
+        py::gil_scoped_release release;
+        writePcd(path, view(a), binary);
+      },
+      py::arg("path"), py::arg("points"), py::arg("binary") = true);
+  m.def("project_to_planar", [](const py::object& t) { return Matrix4(projectToPlanar(asGuess(t))); });
+}

@@ -1,0 +1,310 @@
+"""Planar ICP of 2D laser scans, over PCL's ``pcl::IterativeClosestPoint``.
+
+The work is done in C++ (``laser_node._icp``: PCL 1.13, a nanoflann k-d tree
+behind PCL's search interface); this module is its documented face.
+
+Conventions
+-----------
+* Points are numpy arrays of shape (N, 2) or (N, 3), float32 or float64, in
+  metres, converted without a Python loop. The alignment is planar: a z
+  column is ignored (treated as 0).
+* Every transform is a 4x4 homogeneous float64 matrix that is a rotation about
+  z plus an x/y translation (no z, roll or pitch), in every mode: the
+  estimators only produce such transforms, results are projected onto SE(2)
+  anyway, and so is a non-planar ``initial_guess``. An ``initial_guess`` may
+  also be given as ``(x, y, yaw)``.
+* ``align(source, target, guess)`` returns the transform mapping *source*
+  points onto *target*; ``guess`` is the same kind of transform.
+* Bad input (empty or too small clouds, NaN/inf, wrong shapes, a bad guess,
+  bad parameters) raises ``ValueError``; nothing crashes. Calls release the
+  GIL while they work.
+
+Metrics (``metric=``)
+---------------------
+``'point_to_point'``
+    Plain PCL ICP: nearest-neighbour pairs and a closed-form rigid fit (PCL's
+    ``TransformationEstimation2D``: the default SVD's least squares, in the
+    plane; on a flat cloud the 3D SVD can turn a reflection into a 180 deg
+    roll). The thesis' ICP. It converges slowly (linearly) near the optimum
+    and, from 0.5 m / 15 deg on the right-angle dock, can lock into a ~45 deg
+    alias.
+``'point_to_line'`` (default)
+    The same PCL ICP with a 2D line normal on every target point: total least
+    squares (2D PCA) of the target's neighbours within ``normal_radius``, in
+    the XY plane, z = 0, facing the origin. The error is the point-to-plane
+    one minimised in x, y and yaw only: a linearised least-squares step like
+    PCL's ``TransformationEstimationPointToPlaneLLS`` restricted to 3 unknowns
+    (the 6-DoF one is singular on flat clouds). Each target point is also
+    moved onto its fitted line: with a dense noisy target the nearest
+    neighbour of a noisy source point tends to lie on the same side of the
+    line, hiding part of the offset, and ICP creeps (20+ iterations for 3 cm
+    instead of 3-4). A target point with no neighbour within
+    ``normal_radius`` keeps a zero normal and constrains nothing.
+    ``normal_radius`` defaults to 4 cm: 5 cm and more blur the 3 cm battens
+    and the corner (a measurable translation bias); 3 cm is a little more
+    accurate on dense clouds such as the docking scans, where a 1 cm voxel
+    averages 2-3 returns (bench/README.md), but too noisy on sparser ones
+    (1 cm point spacing, or a room scan at 5 m).
+
+Stages (``coarse_distances=``, ``warm_start=``)
+-----------------------------------------------
+Before the final stage (``max_correspondence_distance``, the chosen metric,
+up to ``max_iterations``), point-to-point stages run with each distance in
+``coarse_distances`` (default 2.0, 1.0, 0.6 m), up to
+``coarse_max_iterations`` each, each starting where the previous ended. Long
+pairs pull in a far start; point-to-point because its basin on the
+right-angle dock is wider: point-to-line pairs slide along boards and walls
+into 45 / 90 deg aliases from 1 m / 30 deg (30-70 % success there with
+point-to-line stages, 100 % with these; bench/README.md). The final short
+pairs keep clutter out of the estimate. The stages cost ~5 ms, so a frame
+whose guess is already close (the previous frame's converged result) passes
+``warm_start=True`` and runs only the final stage (~0.5 ms with 1 cm voxels
+on the docking clouds).
+``coarse_distances=()`` gives plain single-stage PCL ICP.
+
+Result (``IcpResult``)
+----------------------
+``transform`` as above; ``fitness_score`` is PCL's ``getFitnessScore()``: the
+mean squared distance [m^2] from every (filtered) source point, moved by the
+result, to its nearest target point, no distance cut-off; ``rms`` is its
+square root [m]. ``converged`` is True when a convergence criterion
+(transformation_epsilon or euclidean_fitness_epsilon, PCL's meaning) was met
+in the final stage before its iteration cap: PCL's own ``hasConverged()``
+also says True after running out of iterations; this does not. It is False
+too when a stage found fewer than 3 pairs within its distance.
+``iterations`` counts all stages.
+
+The docking pattern
+-------------------
+The dock reference never changes, so it is the ICP *target*: ``set_target``
+filters it and builds its k-d tree, normals and smoothed points once. Each
+live frame is aligned onto it and the result inverted, which is what
+``align_reference_onto(live, guess)`` does::
+
+    icp = IcpAligner(voxel_size=0.01)
+    icp.set_target(reference_points)                 # once
+    pose, tracking = np.eye(4), False                # reference -> live
+    for live in frames:
+        r = icp.align_reference_onto(live, pose, warm_start=tracking)
+        tracking = r.converged and r.fitness_score < threshold
+        if tracking:
+            pose = r.transform                       # next frame's guess
+
+There, ``guess`` and ``transform`` both map reference points into the live
+frame (as if the reference had been aligned onto the live cloud), and the
+fitness is measured from the reference's side (reference points against the
+live cloud, same definition as PCL's; in point_to_line the reference points
+are the filtered ones moved onto their lines), so walls and clutter in the
+live cloud away from the dock do not count against it. That fitness is what the
+controller's ``fitness_threshold`` compares with.
+
+PCD files
+---------
+``read_pcd`` / ``write_pcd`` go through ``pcl::io`` (PCD v0.7, fields x y z,
+float32). ``write_pcd`` is atomic; errors raise ``PcdError`` (a ValueError)
+naming the path.
+"""
+import os
+from typing import NamedTuple
+
+import numpy as np
+
+from laser_node import _icp
+from laser_node.files import atomic_write
+
+__all__ = ['IcpAligner', 'IcpResult', 'PcdError', 'METRICS', 'read_pcd', 'write_pcd',
+           'planar_transform', 'planar_pose']
+
+METRICS = ('point_to_point', 'point_to_line')
+
+
+class IcpResult(NamedTuple):
+    """Outcome of one alignment."""
+    transform: np.ndarray   #: 4x4 float64, planar; maps source onto target
+    fitness_score: float    #: PCL's getFitnessScore(): mean squared NN distance [m^2]
+    rms: float              #: sqrt(fitness_score) [m]
+    converged: bool         #: a convergence criterion was met before max_iterations
+    iterations: int         #: ICP iterations, all stages together
+    inlier_fraction: float  #: align_reference_onto: share of the reference within fitness_max_range; else NaN
+
+
+class PcdError(ValueError):
+    """A PCD file is missing, unreadable, or not a PCL x y z cloud."""
+
+
+def _points(points, name):
+    a = np.asarray(points)
+    if a.dtype == object or not (np.issubdtype(a.dtype, np.floating)
+                                 or np.issubdtype(a.dtype, np.integer)):
+        raise ValueError('%s must be a real numeric array, got dtype %s' % (name, a.dtype))
+    if a.ndim != 2 or a.shape[1] not in (2, 3):
+        raise ValueError('%s must have shape (N, 2) or (N, 3), got %s' % (name, a.shape))
+    if a.shape[0] < 3:
+        raise ValueError('%s has %d point(s); ICP needs at least 3' % (name, a.shape[0]))
+    if not np.isfinite(a).all():
+        raise ValueError('%s contains NaN or infinite coordinates' % name)
+    return a
+
+
+def _guess(initial_guess):
+    if initial_guess is None:
+        return None
+    g = np.asarray(initial_guess, dtype=float)
+    if g.shape == (3,):   # (x, y, yaw)
+        return planar_transform(*g)
+    if g.shape != (4, 4):
+        raise ValueError('initial_guess must be a 4x4 matrix or (x, y, yaw), got shape %s'
+                         % (g.shape,))
+    if not np.isfinite(g).all():
+        raise ValueError('initial_guess contains NaN or inf')
+    return g
+
+
+def _result(t):
+    return IcpResult(np.asarray(t[0]), float(t[1]), float(t[2]), bool(t[3]), int(t[4]), float(t[5]))
+
+
+class IcpAligner:
+    """Planar PCL ICP, configured once and run many times.
+
+    Parameters (keyword only; see the module docstring):
+      max_iterations: iteration cap of the final stage.
+      transformation_epsilon: PCL's: stop when an iteration moves less than
+          sqrt(this) metres and rotates less than acos(1 - this).
+      euclidean_fitness_epsilon: PCL's: stop when the pairs' mean squared
+          distance changes by less than this fraction between iterations.
+      max_correspondence_distance: [m] pairs farther apart are ignored in the
+          final stage.
+      metric: 'point_to_line' (default) or 'point_to_point'.
+      normal_radius: [m] neighbourhood of the target's line fit.
+      voxel_size: [m] PCL VoxelGrid leaf for source and target; 0 = no filter.
+      coarse_distances: [m] point-to-point stages before the final one.
+      coarse_max_iterations: iteration cap of each coarse stage.
+      fitness_max_range: [m] PCL's getFitnessScore(max_range): only points
+          with a partner this close count in fitness_score (inf: all, PCL's
+          default); align_reference_onto also gives the share that has one.
+
+    Invalid parameters raise ValueError. Methods may be called from several
+    threads at once; set_target swaps the target atomically.
+    """
+
+    def __init__(self, *, max_iterations=30, transformation_epsilon=1e-8,
+                 euclidean_fitness_epsilon=1e-6, max_correspondence_distance=0.1,
+                 metric='point_to_line', normal_radius=0.04, voxel_size=0.0,
+                 coarse_distances=(2.0, 1.0, 0.6), coarse_max_iterations=10,
+                 fitness_max_range=float('inf')):
+        if metric not in METRICS:
+            raise ValueError('metric must be one of %s, got %r' % (METRICS, metric))
+        self.metric = metric
+        self.voxel_size = float(voxel_size)
+        self._impl = _icp.Aligner(
+            max_iterations=int(max_iterations),
+            transformation_epsilon=float(transformation_epsilon),
+            euclidean_fitness_epsilon=float(euclidean_fitness_epsilon),
+            max_correspondence_distance=float(max_correspondence_distance),
+            metric=metric, normal_radius=float(normal_radius), voxel_size=self.voxel_size,
+            coarse_distances=[float(d) for d in coarse_distances],
+            coarse_max_iterations=int(coarse_max_iterations),
+            fitness_max_range=float(fitness_max_range))
+
+    def align(self, source, target, initial_guess=None, warm_start=False):
+        """Align `source` onto `target` (both prepared for this call) -> IcpResult.
+
+        warm_start=True skips the coarse stages: for a guess already within a
+        few cm / deg, such as the previous frame's result.
+        """
+        return _result(self._impl.align(_points(source, 'source'), _points(target, 'target'),
+                                         _guess(initial_guess), bool(warm_start)))
+
+    def set_target(self, points):
+        """Keep `points` as the target: filtered, tree and normals built once."""
+        self._impl.set_target(_points(points, 'target'))
+
+    @property
+    def has_target(self):
+        return self._impl.has_target
+
+    def target_points(self):
+        """The stored target after the voxel filter, (M, 3) float64, z = 0."""
+        return self._impl.target_points()
+
+    def target_normals(self):
+        """Its 2D line normals, (M, 3) float64 (zeros in point_to_point mode)."""
+        return self._impl.target_normals()
+
+    def align_to_target(self, source, initial_guess=None, warm_start=False):
+        """Align `source` onto the stored target -> IcpResult (source -> target)."""
+        return _result(self._impl.align_to_target(_points(source, 'source'),
+                                                  _guess(initial_guess), bool(warm_start)))
+
+    def align_reference_onto(self, live, initial_guess=None, warm_start=False):
+        """Pose of the stored target (the reference) in the live cloud's frame.
+
+        Aligns `live` onto the stored target (its tree is already built) and
+        inverts the result. `initial_guess` and the returned transform both map
+        reference points into the live frame; the fitness is the reference's
+        (reference points against the live cloud). See the module docstring.
+        """
+        return _result(self._impl.align_reference_onto(_points(live, 'live'),
+                                                       _guess(initial_guess), bool(warm_start)))
+
+
+def planar_transform(x, y, yaw):
+    """4x4 homogeneous matrix of a rotation `yaw` [rad] about z then (x, y) [m]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+def planar_pose(transform):
+    """(x, y, yaw) of a 4x4 transform, projected onto the plane."""
+    t = np.asarray(transform, dtype=float)
+    return (float(t[0, 3]), float(t[1, 3]),
+            float(np.arctan2(t[1, 0] - t[0, 1], t[0, 0] + t[1, 1])))
+
+
+def read_pcd(path):
+    """Points of a PCD file (any PCL PCD with fields x y z) as (N, 3) float64.
+
+    Raises PcdError naming the path when it is missing, unreadable or corrupt.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise PcdError('%s: no such file' % path)
+    if os.path.isdir(path):
+        raise PcdError('%s: is a directory, not a PCD file' % path)
+    if not os.access(path, os.R_OK):
+        raise PcdError('%s: not readable (permission denied)' % path)
+    try:
+        return _icp.read_pcd(path)
+    except _icp.PcdIoError as e:
+        raise PcdError('%s: %s' % (path, e)) from None
+
+
+def write_pcd(path, points, binary=True):
+    """Write (N, 2) or (N, 3) points as a PCL PCD v0.7 file, fields x y z (float32).
+
+    Atomic: the file is written to a temporary file in the same directory and
+    renamed over `path`, so a reader never sees half a file and a failed write
+    leaves the old file as it was. (N, 2) points get z = 0. `binary=False`
+    writes PCD's ASCII form (9 significant digits: float32 exact).
+    Bad points raise ValueError; a failed write raises PcdError.
+    """
+    path = os.path.abspath(os.fspath(path))
+    a = np.asarray(points)
+    if a.ndim != 2 or a.shape[1] not in (2, 3) or a.shape[0] == 0:
+        raise ValueError('points must have shape (N, 2) or (N, 3) with N >= 1, got %s'
+                         % (a.shape,))
+    if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+        raise ValueError('points must be a real numeric array, got dtype %s' % a.dtype)
+    if not np.isfinite(a).all():
+        raise ValueError('points contains NaN or infinite coordinates')
+
+    def write(tmp):
+        try:
+            _icp.write_pcd(tmp, a, bool(binary))
+        except _icp.PcdIoError as e:
+            raise PcdError('%s: %s' % (path, e)) from None
+    try:
+        return atomic_write(path, write)
+    except IsADirectoryError:
+        raise PcdError('%s is a directory' % path) from None

@@ -1,11 +1,14 @@
 # aligner (rosrun laser_node aligner). Units: metres, radians, seconds; fitness in m^2.
 fitness_threshold: 0.0001 # [m^2] PCL fitness (mean squared distance) above which the fit is lost: 1 cm RMS
-min_inlier_fraction: 0.5  # share of the reference that must lie within inlier_distance of the live cloud
-inlier_distance: 0.03     # [m]
+min_inlier_fraction: 0.75 # share of the reference that must lie within icp/fitness_max_range of the live cloud:
+                          # the side starts see 90 %; a straight wall matching one board, or one scanner
+                          # alone, about 50-70 % (then the robot stops, as it should)
 max_linear_speed: 0.3     # [m/s] apparent goal motion faster than this (plus the margin) is a jump, not trusted
 max_angular_speed: 1.5    # [rad/s]
 jump_margin_linear: 0.03  # [m]
 jump_margin_angular: 0.05 # [rad]
+require_both_scanners: true  # a cloud from one scanner only (its 'scanner' field) is tracked but not
+                             # trusted: the reference is both scanners', and a dead scanner is a fault
 reacquire_after: 5        # untrusted frames in a row before the hypotheses are searched again
 # Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
 # It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.
@@ -19,9 +22,13 @@ icp:
   transformation_epsilon: 1.0e-8
   euclidean_fitness_epsilon: 1.0e-10
   max_correspondence_distance: 0.1  # [m] final stage
-  coarse_distances: [0.6, 0.25]     # [m] stages before it: a far start is pulled in, then refined
+  coarse_distances: [2.0, 1.0, 0.6] # [m] point-to-point stages before it (acquisition only: tracking is
+                                    # warm-started and runs the final stage alone)
+  coarse_max_iterations: 10
   voxel_size: 0.01        # [m] VoxelGrid leaf on the live cloud: 3x fewer points, same accuracy
-  normal_radius: 0.05     # [m]
+  normal_radius: 0.04     # [m] neighbourhood of the 2D line fits
+  fitness_max_range: 0.03 # [m] PCL's getFitnessScore(max_range): reference points without a live
+                          # point this close are not seen (hidden), and do not count in the fitness
 # Run after icp from its result: point-to-point, short correspondences. Line normals are biased
 # where the dock bends (corner, battens) and the corner's bisector is the docking axis, so
 # point-to-line alone ends 1-2 mm short along it; point-to-point from so close is unbiased.
@@ -34,4 +41,5 @@ icp_refine:
   max_correspondence_distance: 0.03  # [m]
   coarse_distances: []
   voxel_size: 0.01
-  normal_radius: 0.05
+  normal_radius: 0.04
+  fitness_max_range: 0.03  # [m] as above: this stage's fitness is the one published

@@ -25,11 +25,13 @@ def ros_env(extra=None):
     return env
 
 
-def run_rostest(launch_file, results_dir, args=(), timeout=300):
+def run_rostest(launch_file, results_dir, args=(), timeout=300, min_cases=1):
     """Run `rostest <launch_file> args...`; return (testcases, log) after checking the XML.
 
-    Raises AssertionError with rostest's output when the suite has no results,
-    failures or errors.
+    Reads every result file rostest left (its own summary and each test
+    node's), and raises AssertionError with rostest's output when there are
+    fewer than `min_cases` test cases in the test nodes' files, or any failure
+    or error.
     """
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
@@ -40,15 +42,19 @@ def run_rostest(launch_file, results_dir, args=(), timeout=300):
     proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           timeout=timeout, universal_newlines=True)
     log = proc.stdout
-    xmls = sorted(results_dir.rglob('rostest-*.xml'))
-    assert xmls, 'rostest wrote no result XML (exit %d):\n%s' % (proc.returncode, log[-6000:])
+    xmls = sorted(results_dir.rglob('*.xml'))
+    assert any(x.name.startswith('rostest-') for x in xmls), \
+        'rostest wrote no result XML (exit %d):\n%s' % (proc.returncode, log[-6000:])
     cases = []
+    node_cases = 0
     for xml in xmls:
         root = ET.parse(str(xml)).getroot()
         for case in root.iter('testcase'):
             problems = [c for c in case if c.tag in ('failure', 'error')]
             cases.append((case.get('name'), problems))
-    assert cases, 'rostest result XML holds no test case:\n%s' % log[-6000:]
+            node_cases += not xml.name.startswith('rostest-')
+    assert node_cases >= min_cases, 'the test nodes reported %d test cases, expected at least %d:\n%s' % (
+        node_cases, min_cases, log[-6000:])
     bad = ['%s: %s' % (name, '; '.join((p.get('message') or '') + ' ' + (p.text or '') for p in problems))
            for name, problems in cases if problems]
     assert not bad, 'rostest failures:\n%s\n--- rostest output ---\n%s' % ('\n'.join(bad), log[-8000:])

@@ -25,8 +25,8 @@ TRACKING, ACQUIRED, JUMPED, LOST = 'tracking', 'acquired', 'jumped', 'lost'
 @dataclass
 class AlignerParams:
     fitness_threshold: float = 0.0001     # [m^2] a fit above this is lost (1 cm RMS)
-    min_inlier_fraction: float = 0.5      # share of reference points with a live point within inlier_distance
-    inlier_distance: float = 0.03         # [m]
+    min_inlier_fraction: float = 0.75     # share of reference points with a live point within the
+                                          # ICP's fitness_max_range
     max_linear_speed: float = 0.3         # [m/s] the most the robot moves; faster apparent motion is a jump
     max_angular_speed: float = 1.5        # [rad/s]
     jump_margin_linear: float = 0.03      # [m] allowed on top of speed x time
@@ -73,38 +73,18 @@ class DockAligner:
         self.refine = refine
         if refine is not None:
             refine.set_target(self.reference)
-        # a sparse copy of the reference for counting inliers cheaply
-        step = max(1, len(self.reference) // 150)
-        self.reference_sparse = self.reference[::step]
         self.last = None            # last good Alignment
         self.last_time = None       # [s] stamp of its cloud
         self.untrusted = 0
 
-    def fit(self, goal_in_robot, live):
-        """(fitness [m^2], share of the reference seen) of the reference placed at `goal_in_robot`.
-
-        The fitness is PCL's getFitnessScore(max_range): the mean squared
-        distance from each reference point to the nearest live point, over the
-        points that have one within inlier_distance. Parts of the dock hidden
-        from the robot's start (occluded, out of view) then do not count as a
-        bad fit; the share of the reference seen says how much of it is there.
-        """
-        moved = geometry.transform_points(goal_in_robot, self.reference_sparse)
-        best = np.full(len(moved), np.inf)
-        for start in range(0, len(live), 1024):
-            block = live[start:start + 1024, :2]
-            d2 = ((moved[:, None, :] - block[None, :, :]) ** 2).sum(axis=2)
-            best = np.minimum(best, d2.min(axis=1))
-        seen = best < self.params.inlier_distance ** 2
-        if not seen.any():
-            return math.inf, 0.0
-        return float(np.mean(best[seen])), float(np.mean(seen))
-
     def _alignment(self, result, live, status):
-        fitness, seen = self.fit(result.transform, live)
-        good = fitness <= self.params.fitness_threshold and seen >= self.params.min_inlier_fraction
-        return Alignment(result.transform, fitness, math.sqrt(fitness), seen,
-                         good, status if good else LOST, int(result.iterations))
+        # The binding's fitness is PCL's getFitnessScore(max_range) from the
+        # reference's side: hidden parts of the dock do not count as a bad
+        # fit, and inlier_fraction says how much of it is seen.
+        good = (result.fitness_score <= self.params.fitness_threshold
+                and result.inlier_fraction >= self.params.min_inlier_fraction)
+        return Alignment(result.transform, float(result.fitness_score), float(result.rms),
+                         float(result.inlier_fraction), good, status if good else LOST, int(result.iterations))
 
     def acquire(self, live):
         """Best alignment over the hypothesis grid (no prior needed)."""
@@ -123,7 +103,8 @@ class DockAligner:
             return None
         results.sort(key=lambda r: r.fitness_score)
         if self.refine is not None:
-            results = [self.refine.align_reference_onto(live, r.transform) for r in results[:p.refine_best]]
+            results = [self.refine.align_reference_onto(live, r.transform, warm_start=True)
+                       for r in results[:p.refine_best]]
         candidates = [self._alignment(r, live, ACQUIRED) for r in results[:p.refine_best]]
         return max(candidates, key=lambda a: (a.good, a.inlier_fraction, -a.fitness_score))
 
@@ -138,9 +119,9 @@ class DockAligner:
                 return found or self._lose('no hypothesis aligned')
             return self._accept(found, stamp)
         try:
-            result = self.icp.align_reference_onto(live, self.last.goal_in_robot)
+            result = self.icp.align_reference_onto(live, self.last.goal_in_robot, warm_start=True)
             if self.refine is not None:
-                result = self.refine.align_reference_onto(live, result.transform)
+                result = self.refine.align_reference_onto(live, result.transform, warm_start=True)
         except ValueError:
             return self._untrusted(None, live, stamp)
         tracked = self._alignment(result, live, TRACKING)

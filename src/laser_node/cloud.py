@@ -14,16 +14,43 @@ _NUMPY_OF_DATATYPE = {
 }
 
 
-def points_to_cloud(points, header):
-    """PointCloud2 (x, y, z float32, unorganised) of (N,2) or (N,3) points [m]."""
+_SCANNER_FIELD = PointField(name='scanner', offset=12, datatype=PointField.UINT8, count=1)
+
+
+def points_to_cloud(points, header, scanner=None):
+    """PointCloud2 (x, y, z float32, unorganised) of (N,2) or (N,3) points [m].
+
+    `scanner`, optional, (N,) small integers: which scanner saw each point
+    (laser_node: 0 laser_left, 1 laser_right), as a uint8 field 'scanner'.
+    """
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] not in (2, 3):
         raise ValueError('expected (N,2) or (N,3) points, got shape %s' % (pts.shape,))
-    xyz = np.zeros((pts.shape[0], 3), dtype='<f4')
-    xyz[:, :pts.shape[1]] = pts
-    return PointCloud2(header=header, height=1, width=xyz.shape[0], fields=_XYZ_FIELDS,
-                       is_bigendian=False, point_step=12, row_step=12 * xyz.shape[0],
-                       data=xyz.tobytes(), is_dense=True)
+    if scanner is None:
+        xyz = np.zeros((pts.shape[0], 3), dtype='<f4')
+        xyz[:, :pts.shape[1]] = pts
+        return PointCloud2(header=header, height=1, width=xyz.shape[0], fields=_XYZ_FIELDS,
+                           is_bigendian=False, point_step=12, row_step=12 * xyz.shape[0],
+                           data=xyz.tobytes(), is_dense=True)
+    rec = np.zeros(pts.shape[0], dtype=np.dtype({'names': ['x', 'y', 'z', 'scanner'],
+                                                 'formats': ['<f4', '<f4', '<f4', 'u1'],
+                                                 'offsets': [0, 4, 8, 12], 'itemsize': 16}))
+    for i, axis in enumerate('xyz'[:pts.shape[1]]):
+        rec[axis] = pts[:, i]
+    rec['scanner'] = np.asarray(scanner)
+    return PointCloud2(header=header, height=1, width=pts.shape[0], fields=_XYZ_FIELDS + [_SCANNER_FIELD],
+                       is_bigendian=False, point_step=16, row_step=16 * pts.shape[0],
+                       data=rec.tobytes(), is_dense=True)
+
+
+def cloud_scanners(cloud):
+    """Set of the 'scanner' values in a PointCloud2, or None when it has no such field."""
+    field = next((f for f in cloud.fields if f.name == 'scanner'), None)
+    if field is None or cloud.width * cloud.height == 0:
+        return None if field is None else set()
+    dtype = np.dtype({'names': ['s'], 'formats': [_NUMPY_OF_DATATYPE[field.datatype]],
+                      'offsets': [field.offset], 'itemsize': cloud.point_step})
+    return set(np.unique(np.frombuffer(cloud.data, dtype=dtype, count=cloud.width * cloud.height)['s']).tolist())
 
 
 def cloud_to_points(cloud):

@@ -19,17 +19,21 @@ class ScanCombiner:
         self.crop_radius = crop_radius
         self.self_filter_radius = self_filter_radius
 
-    def _crop(self, points):
+    def combine_labelled(self, left_points=None, right_points=None):
+        """((N,2) points in base_footprint, (N,) scanner of each: 0 left, 1 right)."""
+        parts, labels = [], []
+        for label, (transform, pts) in enumerate(((self.left_to_base, left_points),
+                                                  (self.right_to_base, right_points))):
+            if pts is not None and len(pts):
+                parts.append(geometry.transform_points(transform, pts))
+                labels.append(np.full(len(pts), label, dtype=np.uint8))
+        if not parts:
+            return np.zeros((0, 2)), np.zeros(0, dtype=np.uint8)
+        points, labels = np.vstack(parts), np.concatenate(labels)
         r2 = points[:, 0] ** 2 + points[:, 1] ** 2
-        return points[(r2 <= self.crop_radius ** 2) & (r2 >= self.self_filter_radius ** 2)]
+        keep = (r2 <= self.crop_radius ** 2) & (r2 >= self.self_filter_radius ** 2)
+        return points[keep], labels[keep]
 
     def combine(self, left_points=None, right_points=None):
         """(N,2) points in base_footprint from either or both scanners' (M,2) points."""
-        parts = []
-        if left_points is not None and len(left_points):
-            parts.append(geometry.transform_points(self.left_to_base, left_points))
-        if right_points is not None and len(right_points):
-            parts.append(geometry.transform_points(self.right_to_base, right_points))
-        if not parts:
-            return np.zeros((0, 2))
-        return self._crop(np.vstack(parts))
+        return self.combine_labelled(left_points, right_points)[0]

@@ -12,12 +12,16 @@ Published topics
 Parameters
   ~reference_file (str, ~/.ros/laser_node/reference.pcd)
   ~fitness_threshold (m^2, 0.0001)   a fit above this is lost (1 cm RMS)
-  ~min_inlier_fraction (0.5), ~inlier_distance (m, 0.03)  share of the reference that must be seen
+  ~min_inlier_fraction (0.75)        share of the reference that must be seen (within ~icp/fitness_max_range)
   ~max_linear_speed (m/s, 0.3), ~max_angular_speed (rad/s, 1.5),
   ~jump_margin_linear (m, 0.03), ~jump_margin_angular (rad, 0.05)  beyond this a result is a jump
+  ~require_both_scanners (bool, true)  a cloud whose 'scanner' field shows one scanner only gives an
+                                     untrusted Target (the robot stops while a scanner is dead)
   ~reacquire_after (int, 5)          untrusted frames in a row before searching the hypotheses again
   ~hypothesis_x, ~hypothesis_y ([m]), ~hypothesis_yaw ([rad])  the acquisition grid (goal in robot frame)
-  ~icp/... (see config/aligner.yaml)  metric, iterations, epsilons, correspondence distance, voxel size
+  ~icp/... (see config/aligner.yaml)  metric, iterations, epsilons, correspondence distances [m],
+                                     voxel_size [m], normal_radius [m], fitness_max_range (m, 0.03)
+  ~icp_refine/enabled (bool, true), ~icp_refine/...  the point-to-point refinement run after ~icp
 """
 import dataclasses
 import os
@@ -30,6 +34,12 @@ from laser_node import cloud, geometry, icp
 from laser_node.aligner import ACQUIRED, AlignerParams, DockAligner
 from laser_node.msg import Target
 from laser_node_ros.common import DEFAULT_REFERENCE_FILE, ParameterError, icp_params, param, path_param, run_node
+
+
+# The point-to-point refinement after the point-to-line alignment (config/aligner.yaml icp_refine).
+REFINE_DEFAULTS = {'metric': 'point_to_point', 'max_iterations': 30, 'transformation_epsilon': 1e-10,
+                   'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.03,
+                   'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
 
 
 class AlignerNode:
@@ -48,7 +58,12 @@ class AlignerNode:
             raise ParameterError('reference file %s holds only %d points: take a new one with the robot at '
                                  'the goal in front of the dock' % (reference_file, len(reference)))
         values = {f.name: param(f.name, f.default) for f in dataclasses.fields(AlignerParams)}
-        self.aligner = DockAligner(reference, icp.IcpAligner(**icp_params()), AlignerParams(**values))
+        refine = None
+        if param('icp_refine/enabled', True):
+            refine = icp.IcpAligner(**icp_params('icp_refine/', REFINE_DEFAULTS))
+        self.aligner = DockAligner(reference, icp.IcpAligner(**icp_params(defaults={'fitness_max_range': 0.03})),
+                                   AlignerParams(**values), refine)
+        self.require_both_scanners = param('require_both_scanners', True)
         self.pub_target = rospy.Publisher('target', Target, queue_size=2)
         self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
         self.last_status = None
@@ -62,6 +77,12 @@ class AlignerNode:
             rospy.logerr_throttle(5.0, 'aligner: unusable combined cloud: %s' % exc)
             return
         result = self.aligner.update(live, msg.header.stamp.to_sec())
+        scanners = cloud.cloud_scanners(msg)
+        if self.require_both_scanners and scanners is not None and len(scanners) < 2 and result.good:
+            # The reference was taken with both scanners; one alone may still
+            # fit, but a dead scanner is a fault: track, and do not drive on it.
+            result.good, result.status = False, 'one scanner only'
+        
         x, y, angle = result.pose
         header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
         self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,

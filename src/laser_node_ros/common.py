@@ -24,8 +24,10 @@ def param(name, default):
         if not isinstance(value, bool):
             raise ParameterError('~%s must be true or false, got %r' % (name, value))
     elif isinstance(default, (int, float)) and not isinstance(default, bool):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ParameterError('~%s must be a finite number, got %r' % (name, value))
+        finite = math.isfinite(default)  # an infinite default (no limit) may stay infinite
+        if (isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value)
+                or (finite and not math.isfinite(value))):
+            raise ParameterError('~%s must be a %snumber, got %r' % (name, 'finite ' if finite else '', value))
         value = type(default)(value) if isinstance(default, float) else value
     elif isinstance(default, (list, tuple)):
         # A non-empty tuple default fixes the length (a pose); a list or () takes any length.
@@ -53,8 +55,10 @@ ICP_DEFAULTS = {
     'euclidean_fitness_epsilon': 1e-10,
     'max_correspondence_distance': 0.1,
     'voxel_size': 0.01,
-    'normal_radius': 0.05,
-    'coarse_distances': [0.6, 0.25],
+    'normal_radius': 0.04,
+    'coarse_distances': [2.0, 1.0, 0.6],
+    'coarse_max_iterations': 10,
+    'fitness_max_range': float('inf'),
 }
 
 

@@ -85,17 +85,18 @@ class Processes:
 class Harness:
     """The ROS side of a run: places the robot, watches the controller, reads ground truth."""
 
-    def __init__(self, args, out_dir, processes):
+    def __init__(self, out_dir, processes, init_node=True):
         import rospy
         from geometry_msgs.msg import Pose2D, PoseStamped
         from std_msgs.msg import String
         self.rospy, self.Pose2D, self.String = rospy, Pose2D, String
-        self.args, self.out_dir, self.processes = args, out_dir, processes
+        self.out_dir, self.processes = out_dir, processes
         self.lock = threading.Lock()
         self.ground_truth = None          # (t, (x, y, yaw))
         self.trajectory = None            # list being recorded, or None
         self.states = []                  # (t, state) of the current trial
-        rospy.init_node('experiments', disable_signals=True)
+        if init_node:
+            rospy.init_node('experiments', disable_signals=True)
         self.pub_pose = rospy.Publisher('simulator/set_pose', Pose2D, queue_size=1, latch=True)
         self.pub_trial = rospy.Publisher('experiments/trial', String, queue_size=10, latch=True)
         rospy.Subscriber('ground_truth/pose', PoseStamped, self.on_ground_truth, queue_size=50)
@@ -207,11 +208,13 @@ class Harness:
             time.sleep(0.02)
         self.sleep(0.5)  # fresh scans from the new pose
 
-    def calibrate(self, transform_file, reference_file, cycles):
+    def calibrate(self, transform_file, reference_file, cycles, extra=()):
         """Unattended calibration at the current pose; returns the ground-truth pose it was taken at."""
         goal = self.mean_pose(1.0)
+        # rosrun, not roslaunch: the node's exit status says whether it saved a calibration.
+        subprocess.check_call(['rosparam', 'load', package_path('config', 'calibration.yaml'), '/laser_calibration'])
         cmd = ['rosrun', 'laser_node', 'calibration', '_cycles:=%d' % cycles,
-               '_transform_file:=' + transform_file, '_reference_file:=' + reference_file]
+               '_transform_file:=' + transform_file, '_reference_file:=' + reference_file] + list(extra)
         proc = self.processes.start('calibration', cmd)
         while proc.poll() is None:
             time.sleep(0.1)
@@ -221,6 +224,11 @@ class Harness:
                 proc.returncode, os.path.join(self.out_dir, 'logs', 'calibration.log')))
         return goal
 
+    def start_pipeline(self, transform_file, reference_file, profile='precise', extra=()):
+        cmd = ['roslaunch', 'laser_node', 'pipeline.launch', 'transform_file:=' + transform_file,
+               'reference_file:=' + reference_file, 'profile:=' + profile] + list(extra)
+        return self.processes.start('pipeline', cmd)
+
     def dock(self, trial, goal, transform_file, reference_file, timeout):
         """One trial: the robot is placed, the pipeline started and watched until docked."""
         self.place((trial.start_x, trial.start_y, trial.start_yaw))
@@ -229,9 +237,7 @@ class Harness:
             self.trajectory = []
         marker = '%s %s %d' % (trial.profile, trial.family, trial.index)
         self.pub_trial.publish(self.String(data=marker + ' start'))
-        cmd = ['roslaunch', 'laser_node', 'pipeline.launch', 'transform_file:=' + transform_file,
-               'reference_file:=' + reference_file, 'profile:=' + trial.profile]
-        proc = self.processes.start('pipeline', cmd)
+        proc = self.start_pipeline(transform_file, reference_file, trial.profile)
         started = self.now()
         result = 'timeout'
         while self.now() - started < timeout:
@@ -338,7 +344,7 @@ def run(args):
             'roslaunch', 'laser_node', 'simulator.launch', 'world:=' + world_file, 'publish_clock:=true',
             'speed_factor:=%g' % args.speed_factor,
             'initial_pose:=[%r, %r, %r]' % tuple(world.goal)])
-        harness = Harness(args, out_dir, processes)
+        harness = Harness(out_dir, processes)
         harness.wait_ground_truth()
         if resume_calibration:
             with open(goal_file) as f:

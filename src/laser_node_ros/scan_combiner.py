@@ -10,7 +10,9 @@ Subscribed topics
   laser_left/scan, laser_right/scan (sensor_msgs/LaserScan)
 
 Published topics
-  combined_cloud (sensor_msgs/PointCloud2, base_footprint)  stamped with the newer scan's time
+  combined_cloud (sensor_msgs/PointCloud2, base_footprint)  stamped with the newer scan's time;
+      fields x y z (float32) and scanner (uint8: 0 laser_left, 1 laser_right), so that a
+      consumer knows when a cloud comes from one scanner only
 
 Parameters
   ~transform_file (str, ~/.ros/laser_node/transform.txt)  right -> left 4x4 from calibration
@@ -112,9 +114,10 @@ class ScanCombinerNode:
             if self.last_stamp is not None and stamp <= self.last_stamp:
                 return
             self.last_stamp = stamp
-        points = self.combiner.combine(laser_scan_to_points(left) if left else None,
-                                       laser_scan_to_points(right) if right else None)
-        self.pub.publish(cloud.points_to_cloud(points, Header(stamp=stamp, frame_id='base_footprint')))
+        points, scanner = self.combiner.combine_labelled(laser_scan_to_points(left) if left else None,
+                                                         laser_scan_to_points(right) if right else None)
+        self.pub.publish(cloud.points_to_cloud(points, Header(stamp=stamp, frame_id='base_footprint'),
+                                               scanner=scanner))
 
 
 def main():

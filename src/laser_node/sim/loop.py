@@ -62,6 +62,7 @@ class Run:
     states: List[tuple] = field(default_factory=list)      # (t, state)
     trajectory: List[tuple] = field(default_factory=list)  # (t, x, y, yaw) ground truth
     frame_costs: List[float] = field(default_factory=list)  # [s] CPU per aligned frame
+    seen: List[float] = field(default_factory=list)  # share of the reference seen, per good frame
     moved_before_fit: bool = False
 
 
@@ -102,6 +103,8 @@ def dock(sim, reference, right_to_left, controller_params, aligner_icp, aligner_
                 stamp = max(left.stamp, right.stamp)
                 a = aligner.update(points, stamp)
                 run.frame_costs.append(wall.process_time() - c0)
+                if a.good:
+                    run.seen.append(a.inlier_fraction)
                 x, y, angle = a.pose
                 controller.add_target(Target(x, y, angle, a.fitness_score if a.good else math.inf, stamp))
         v, w = controller.step(t)

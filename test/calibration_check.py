@@ -1,0 +1,86 @@
+#!/usr/bin/python3
+"""rostest node: the unattended calibration contract (interface.md) against the simulator."""
+import math
+import os
+import subprocess
+import tempfile
+import unittest
+
+import numpy as np
+import rospkg
+import rospy
+import rostest
+from std_msgs.msg import Bool
+
+from laser_node import geometry, icp
+
+TRUE_RIGHT_TO_LEFT = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ \
+    geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+
+
+def calibration(*params, timeout=120):
+    """rosrun laser_node calibration with the package's YAML; (exit status, output)."""
+    config = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config', 'calibration.yaml')
+    subprocess.check_call(['rosparam', 'load', config, '/laser_calibration'])
+    proc = subprocess.run(['rosrun', 'laser_node', 'calibration'] + list(params), stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, universal_newlines=True, timeout=timeout)
+    return proc.returncode, proc.stdout
+
+
+class CalibrationCheck(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('calibration_check')
+        cls.out = tempfile.mkdtemp(prefix='laser_node_calibration_')
+        cls.silence = rospy.Publisher('/simulator/laser_left_enabled', Bool, queue_size=1, latch=True)
+        rospy.wait_for_message('/laser_left/scan', rospy.AnyMsg, timeout=60)
+
+    def files(self, name):
+        return (os.path.join(self.out, name, 'transform.txt'), os.path.join(self.out, name, 'reference.pcd'))
+
+    def test_1_unattended_calibration_saves_both_files(self):
+        transform, reference = self.files('good')
+        status, output = calibration('_cycles:=8', '_transform_file:=' + transform, '_reference_file:=' + reference)
+        self.assertEqual(status, 0, output[-3000:])
+        m = np.loadtxt(transform)
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(TRUE_RIGHT_TO_LEFT) @ m)
+        self.assertLess(math.hypot(dx, dy), 0.003, output[-3000:])
+        self.assertLess(abs(math.degrees(dyaw)), 0.5, output[-3000:])
+        points = icp.read_pcd(reference)
+        r = np.hypot(points[:, 0], points[:, 1])
+        self.assertGreater(len(points), 300)
+        self.assertLess(r.max(), 0.8)
+        self.assertIn('accepted', output)
+
+    def test_2_silent_scanner_fails_with_its_name_and_keeps_old_files(self):
+        transform, reference = self.files('silent')
+        os.makedirs(os.path.dirname(transform))
+        for path in (transform, reference):
+            with open(path, 'w') as f:
+                f.write('made by the user\n')
+        self.silence.publish(Bool(data=False))
+        rospy.sleep(1.0)
+        try:
+            status, output = calibration('_cycles:=3', '_scan_timeout:=3.0', '_transform_file:=' + transform,
+                                         '_reference_file:=' + reference)
+        finally:
+            self.silence.publish(Bool(data=True))
+        self.assertNotEqual(status, 0, output)
+        self.assertIn('/laser_left/scan', output)
+        for path in (transform, reference):
+            with open(path) as f:
+                self.assertEqual(f.read(), 'made by the user\n')
+
+    def test_3_unwritable_output_is_refused_before_aligning(self):
+        blocker = os.path.join(self.out, 'a_file')
+        with open(blocker, 'w') as f:
+            f.write('')
+        status, output = calibration('_cycles:=3', '_transform_file:=' + os.path.join(blocker, 't.txt'),
+                                     '_reference_file:=' + os.path.join(self.out, 'ok', 'reference.pcd'))
+        self.assertNotEqual(status, 0)
+        self.assertIn('cannot write', output)
+        self.assertNotIn('cycle 1', output)
+
+
+if __name__ == '__main__':
+    rostest.rosrun('laser_node', 'calibration_check', CalibrationCheck)

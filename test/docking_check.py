@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""rostest node: the docking pipeline against the simulator, closed loop.
+
+Calibrates at the goal with the real calibration node, then runs
+pipeline.launch from several starts and checks the robot on the ground truth.
+"""
+import math
+import os
+import tempfile
+import time
+import unittest
+
+import rospy
+import rostest
+from std_msgs.msg import Bool
+
+from laser_node.geometry import compose_se2, relative_se2
+from laser_node_ros.experiments import Harness, Processes
+
+GOAL = (4.73, 2.1, 0.0)
+
+
+class DockingCheck(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('docking_check')
+        cls.out = tempfile.mkdtemp(prefix='laser_node_docking_')
+        os.makedirs(os.path.join(cls.out, 'logs'))
+        cls.processes = Processes(os.path.join(cls.out, 'logs'))
+        cls.h = Harness(cls.out, cls.processes, init_node=False)
+        cls.h.wait_ground_truth(60.0)
+        cls.transform = os.path.join(cls.out, 'transform.txt')
+        cls.reference = os.path.join(cls.out, 'reference.pcd')
+        cls.h.place(GOAL)
+        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6)
+        cls.silence = rospy.Publisher('/simulator/laser_right_enabled', Bool, queue_size=1, latch=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.processes.stop_all()
+
+    def start_at(self, start_in_goal):
+        start = compose_se2(self.goal, start_in_goal)
+        self.h.place(start)
+        self.h.states = []
+        return start, self.h.start_pipeline(self.transform, self.reference)
+
+    def wait_state(self, wanted, timeout):
+        end = self.h.now() + timeout
+        while self.h.now() < end:
+            if any(s in wanted for _, s in self.h.states):
+                return [s for _, s in self.h.states if s in wanted][-1]
+            time.sleep(0.05)
+        return None
+
+    def test_1_docks_from_half_a_metre_within_a_centimetre(self):
+        _, proc = self.start_at((-0.5, 0.04, 0.12))
+        try:
+            state = self.wait_state(('docked', 'failed'), 90.0)
+            self.h.sleep(1.0)
+            final = self.h.mean_pose(0.5)
+        finally:
+            self.processes.stop(proc)
+        dx, dy, dyaw = relative_se2(self.goal, final)
+        self.assertEqual(state, 'docked', self.h.states)
+        self.assertLess(math.hypot(dx, dy), 0.01)
+        self.assertLess(abs(math.degrees(dyaw)), 1.0)
+
+    def test_2_silenced_scanner_stops_the_robot_within_half_a_second(self):
+        _, proc = self.start_at((-1.0, 0.0, 0.05))
+        try:
+            self.assertEqual(self.wait_state(('driving',), 30.0), 'driving', self.h.states)
+            self.h.sleep(1.0)
+            self.silence.publish(Bool(data=False))
+            silenced = self.h.now()
+            self.h.sleep(0.5)
+            at_half_second = self.h.ground_truth[1]
+            self.h.sleep(1.5)
+            later = self.h.ground_truth[1]
+        finally:
+            self.silence.publish(Bool(data=True))
+            self.processes.stop(proc)
+        dx, dy, dyaw = relative_se2(at_half_second, later)
+        # 1.5 s more at the drive speed would be 10 cm; stopped means under a millimetre (ground-truth noise).
+        self.assertLess(math.hypot(dx, dy), 0.002, 'still moving %.1f mm after 0.5 s' % (math.hypot(dx, dy) * 1e3))
+        self.assertLess(abs(dyaw), 0.005)
+
+
+if __name__ == '__main__':
+    rostest.rosrun('laser_node', 'docking_check', DockingCheck)

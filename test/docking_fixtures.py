@@ -1,0 +1,75 @@
+"""Shared set-up of the in-process docking tests: the simulator core at the goal, calibrated."""
+import functools
+from pathlib import Path
+
+import yaml
+
+from laser_node import geometry, icp
+from laser_node.aligner import AlignerParams
+from laser_node.calibration import CalibrationParams
+from laser_node.controller import ControllerParams
+from laser_node.sim import loop
+from laser_node.sim.simulation import Simulation
+from laser_node.sim.world import load_world
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+
+
+def config(name):
+    with open(str(CONFIG / name)) as f:
+        return yaml.safe_load(f)
+
+
+def icp_settings(section):
+    """IcpAligner keyword arguments of a config section (lists as tuples, no 'enabled')."""
+    return {k: (tuple(v) if isinstance(v, list) else v) for k, v in section.items() if k != 'enabled'}
+
+
+def calibrated_sim(world='thesis_dock.yaml', seed=3, cycles=6, sim_overrides=None, calibration=None):
+    """(sim, calibrator, goal) with the robot at the world's goal after an in-process calibration."""
+    w = load_world(str(CONFIG / 'worlds' / world))
+    cfg = {'initial_pose': list(w.goal), 'seed': seed}
+    cfg.update(sim_overrides or {})
+    sim = Simulation(w, cfg)
+    cal_cfg = config('calibration.yaml')
+    cal_cfg.update(calibration or {})
+    calibrator = loop.calibrate(sim, icp.IcpAligner(**icp_settings(cal_cfg['icp_coarse'])),
+                                icp.IcpAligner(**icp_settings(cal_cfg['icp_fine'])),
+                                loop.dataclass_from(CalibrationParams, cal_cfg), cycles=cycles)
+    return sim, calibrator, sim.true_pose()
+
+
+def reference_of(calibrator):
+    """(reference points, right_to_left) of the last accepted cycle."""
+    accepted = [c for c in calibrator.history if c.accepted]
+    assert accepted, 'calibration accepted no cycle: %s' % calibrator.history[-1].describe()
+    return accepted[-1].reference, accepted[-1].right_to_left
+
+
+def dock_from(sim, goal, start_in_goal, reference, right_to_left, profile='precise', timeout=120.0, **controller):
+    ctrl = config('controller.yaml' if profile == 'precise' else 'controller_thesis.yaml')
+    ctrl.update(controller)
+    al = config('aligner.yaml')
+    sim.set_pose(sim.time, *geometry.compose_se2(goal, start_in_goal))
+    sim.advance_to(sim.time + 0.5)
+    refine = icp_settings(al['icp_refine']) if al['icp_refine'].get('enabled') else None
+    return loop.dock(sim, reference, right_to_left, loop.dataclass_from(ControllerParams, ctrl),
+                     icp_settings(al['icp']), loop.dataclass_from(AlignerParams, al), refine, timeout=timeout)
+
+
+@functools.lru_cache(maxsize=None)
+def true_right_to_left():
+    return geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+
+
+def write_calibration(folder, seed=3):
+    """Calibrate in-process at the dock world's goal; write transform.txt and reference.pcd to `folder`."""
+    import os
+    from laser_node import files
+    _, calibrator, goal = calibrated_sim(seed=seed)
+    reference, right_to_left = reference_of(calibrator)
+    transform_file = os.path.join(folder, 'transform.txt')
+    reference_file = os.path.join(folder, 'reference.pcd')
+    files.write_transform(transform_file, right_to_left)
+    icp.write_pcd(reference_file, reference)
+    return transform_file, reference_file, goal

@@ -1,0 +1,48 @@
+#!/usr/bin/python3
+"""rostest node: with the dock gone, the pipeline keeps the robot still and says it is searching."""
+import math
+import os
+import sys
+import tempfile
+import time
+import unittest
+
+import rospy
+import rostest
+from geometry_msgs.msg import Twist
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from docking_fixtures import write_calibration  # noqa: E402
+from laser_node.geometry import relative_se2  # noqa: E402
+from laser_node_ros.experiments import Harness, Processes  # noqa: E402
+
+
+class NoDockCheck(unittest.TestCase):
+    def test_robot_does_not_move(self):
+        rospy.init_node('no_dock_check')
+        out = tempfile.mkdtemp(prefix='laser_node_nodock_')
+        os.makedirs(os.path.join(out, 'logs'))
+        transform, reference, _ = write_calibration(out)
+        processes = Processes(os.path.join(out, 'logs'))
+        h = Harness(out, processes, init_node=False)
+        commands = []
+        rospy.Subscriber('/mobile_base/commands/velocity', Twist,
+                         lambda m: commands.append((m.linear.x, m.angular.z)))
+        h.wait_ground_truth(60.0)
+        start = h.mean_pose(0.5)
+        proc = h.start_pipeline(transform, reference)
+        try:
+            h.sleep(15.0)
+            end = h.mean_pose(0.5)
+        finally:
+            processes.stop(proc)
+        dx, dy, dyaw = relative_se2(start, end)
+        self.assertLess(math.hypot(dx, dy), 0.002)
+        self.assertLess(abs(dyaw), 0.005)
+        self.assertTrue(commands, 'the controller published no Twist at all: zero commands are expected')
+        self.assertEqual([c for c in commands if c != (0.0, 0.0)], [])
+        self.assertEqual({s for _, s in h.states}, {'searching'})
+
+
+if __name__ == '__main__':
+    rostest.rosrun('laser_node', 'no_dock_check', NoDockCheck)

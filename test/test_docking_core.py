@@ -1,0 +1,168 @@
+"""The docking pipeline's core in closed loop with the simulator core (no ROS master).
+
+Each test docks the simulated robot for real and asserts on the ground truth.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from laser_node import geometry
+from laser_node.aligner import AlignerParams, DockAligner
+from laser_node.combiner import ScanCombiner
+from laser_node.controller import ControllerParams, DockingController, Target
+from laser_node.icp import IcpAligner
+from laser_node.scan import laser_scan_to_points
+from laser_node.sim import loop
+
+from docking_fixtures import calibrated_sim, config, dock_from, icp_settings, reference_of
+
+
+@pytest.fixture(scope='module')
+def calibrated():
+    sim, calibrator, goal = calibrated_sim()
+    reference, right_to_left = reference_of(calibrator)
+    return sim, goal, reference, right_to_left
+
+
+def final_error(goal, run):
+    dx, dy, dyaw = geometry.relative_se2(goal, run.final)
+    return math.hypot(dx, dy), abs(math.degrees(dyaw))
+
+
+@pytest.mark.parametrize('start', [(-0.5, 0.03, 0.1), (-1.0, -0.05, -0.15), (-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45)],
+                         ids=['half_metre', 'far_axis', 'left_board', 'right_board'])
+def test_precise_profile_docks_within_millimetres(calibrated, start):
+    sim, goal, reference, right_to_left = calibrated
+    run = dock_from(sim, goal, start, reference, right_to_left)
+    position, heading = final_error(goal, run)
+    assert run.result == 'docked', run.states[-5:]
+    assert position < 0.003, 'ended %.2f mm from the goal' % (position * 1e3)
+    assert heading < 0.5
+    assert not run.moved_before_fit
+    assert run.time < 40.0
+
+
+def test_thesis_profile_docks_to_its_centimetre(calibrated):
+    sim, goal, reference, right_to_left = calibrated
+    run = dock_from(sim, goal, (-1.0, 0.02, 0.1), reference, right_to_left, profile='thesis')
+    position, heading = final_error(goal, run)
+    assert run.result == 'docked', run.states[-5:]
+    assert position < 0.02
+
+
+def test_robot_does_not_move_without_the_dock():
+    sim, calibrator, goal = calibrated_sim()
+    reference, right_to_left = reference_of(calibrator)
+    from laser_node.sim.world import load_world
+    from docking_fixtures import CONFIG
+    sim.world = load_world(str(CONFIG / 'worlds' / 'no_dock.yaml'))
+    start = geometry.compose_se2(goal, (-0.6, 0.0, 0.0))
+    run = dock_from(sim, goal, (-0.6, 0.0, 0.0), reference, right_to_left, timeout=8.0)
+    moved = geometry.relative_se2(start, run.final)
+    assert run.result == 'timeout'
+    assert math.hypot(moved[0], moved[1]) < 1e-3 and abs(moved[2]) < 1e-3
+    assert {s for _, s, _ in run.states} == {'searching'}
+
+
+def test_calibration_recovers_the_mounting():
+    sim, calibrator, goal = calibrated_sim(cycles=8)
+    accepted = [c for c in calibrator.history if c.accepted]
+    assert accepted, calibrator.history[-1].describe()
+    truth = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ accepted[-1].right_to_left)
+    assert math.hypot(dx, dy) < 0.003
+    assert abs(math.degrees(dyaw)) < 0.5
+    reference = accepted[-1].reference
+    r = np.hypot(reference[:, 0], reference[:, 1])
+    assert r.max() < 0.8 and r.min() > 0.2 and len(reference) > 300
+
+
+def test_calibration_refuses_or_converges_from_40_degrees_off():
+    truth = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+    for off in (math.radians(40), -math.radians(40)):
+        sim, calibrator, _ = calibrated_sim(cycles=4, calibration={'initial_yaw': 3.92699 + off,
+                                                                   'initial_yaw_hypotheses': [0.0]})
+        for cycle in calibrator.history:
+            if cycle.accepted:
+                dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ cycle.right_to_left)
+                assert math.hypot(dx, dy) < 0.005 and abs(math.degrees(dyaw)) < 0.5, cycle.describe()
+            else:
+                assert cycle.reason
+
+
+def test_calibration_refuses_without_the_dock():
+    sim, calibrator, _ = calibrated_sim(world='no_dock.yaml', cycles=3)
+    assert not any(c.accepted for c in calibrator.history)
+    assert 'dock' in calibrator.history[-1].reason
+
+
+class TestControllerSafety:
+    def make(self, **kw):
+        c = DockingController(ControllerParams(**kw))
+        for i in range(20):
+            c.add_odom(i * 0.02, (0.0, 0.0, 0.0))
+        return c
+
+    def test_no_motion_without_target_or_with_poor_fit(self):
+        c = self.make()
+        assert c.step(0.4) == (0.0, 0.0) and c.state == 'searching'
+        c.add_target(Target(1.0, 0.0, 0.0, 0.01, 0.38))  # 10 cm RMS: poor for the precise gate
+        assert c.step(0.4) == (0.0, 0.0) and c.state == 'searching'
+
+    def test_stale_target_stops(self):
+        c = self.make()
+        c.add_target(Target(1.0, 0.2, 0.0, 1e-5, 0.38))
+        v, w = c.step(0.40)
+        assert w != 0.0
+        assert c.step(0.38 + 0.36) == (0.0, 0.0)
+
+    def test_infinite_fitness_is_no_fit(self):
+        c = self.make()
+        c.add_target(Target(1.0, 0.2, 0.0, math.inf, 0.38))
+        assert c.step(0.40) == (0.0, 0.0)
+
+    def test_docked_stays_still(self):
+        c = self.make()
+        c.state = 'docked'
+        c.add_target(Target(1.0, 0.2, 0.3, 1e-5, 0.38))
+        assert c.step(0.40) == (0.0, 0.0)
+
+
+def test_combiner_crops_and_removes_the_robot():
+    combiner = ScanCombiner(np.eye(4), (0.0, 0.0, 0.0), crop_radius=2.0, self_filter_radius=0.2)
+    pts = combiner.combine(np.array([[0.1, 0.0], [1.0, 0.0], [2.5, 0.0]]), None)
+    np.testing.assert_allclose(pts, [[1.0, 0.0]])
+    assert combiner.combine(None, None).shape == (0, 2)
+
+
+def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
+    sim, goal, reference, right_to_left = calibrated
+    al = config('aligner.yaml')
+    al['max_linear_speed'] = 0.1  # [m/s] this robot's top speed: 8 cm in a frame or two is a jump
+    aligner = DockAligner(reference, IcpAligner(**icp_settings(al['icp'])),
+                          loop.dataclass_from(AlignerParams, al), IcpAligner(**icp_settings(al['icp_refine'])))
+    combiner = ScanCombiner(right_to_left, (0.10, 0.10, 1.1781))
+
+    def frames(pose, seconds=0.5):
+        sim.set_pose(sim.time, *pose)
+        placed = sim.time
+        left, right = loop.scans_of(sim.advance_to(sim.time + seconds))
+        # only sweeps begun after the robot was put down
+        return [(combiner.combine(laser_scan_to_points(l), laser_scan_to_points(r)), l.header.stamp.to_sec())
+                for l, r in zip(left, right) if min(l.header.stamp.to_sec(), r.header.stamp.to_sec()) - 1.0 >= placed]
+
+    near = geometry.compose_se2(goal, (-0.3, 0.0, 0.0))
+    for points, stamp in frames(near):
+        first = aligner.update(points, stamp)
+    assert first.good
+    expected = geometry.relative_se2(near, goal)
+    assert first.pose[0] == pytest.approx(expected[0], abs=0.003)
+    # Put down 8 cm away in an instant: ICP follows, but no robot moves that fast.
+    for offset, first_status in (((-0.38, 0.0, 0.0), 'jumped'), ((-0.8, 0.1, 0.1), 'lost')):
+        moved = geometry.compose_se2(goal, offset)
+        statuses = [aligner.update(points, stamp) for points, stamp in frames(moved, 1.0)]
+        assert statuses[0].status == first_status and not statuses[0].good
+        assert statuses[-1].good, 'the aligner did not find the dock again'
+        expected = geometry.relative_se2(moved, goal)
+        assert statuses[-1].pose[0] == pytest.approx(expected[0], abs=0.003)

@@ -49,7 +49,10 @@ cmd="${1:-test}"; shift || true
 case "$cmd" in
   build) install_deps; build ;;
   test)  install_deps; build; in_env /usr/bin/python3 -m pytest -p no:cacheprovider -ra "$here/test" "$@" ;;
-  demo)  install_deps; build; in_env /usr/bin/python3 "$here/tools/demo.py" "$@" ;;
+  demo)  install_deps; build
+         # A master of its own (started by experiments), apart from any the user runs.
+         export ROS_MASTER_URI="${LASER_NODE_DEMO_MASTER:-http://localhost:11411}"
+         in_env rosrun laser_node experiments --demo --out "$PWD/laser_node_demo" "$@" ;;
   bench) install_deps; build; in_env bash "$here/bench/run_all.sh" "$@" ;;
   shell) in_env "$@" ;;
   *) echo "usage: ./run.sh {demo|test|bench|build|shell CMD...}" >&2; exit 2 ;;

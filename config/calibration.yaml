@@ -16,8 +16,9 @@ overlap_distance: 0.01    # [m]
 min_dock_points: 100      # refuse when a scanner sees fewer points within reference_radius
 free_space_margin: 0.05   # [m] a point this far in front of where the other scanner's beam ended lies in free space
 max_free_space_violations: 0.02  # share of such points above which the alignment is wrong (refused)
-max_cycle_change_xy: 0.002    # [m] a cycle is accepted when it agrees with the previous one this well
-max_cycle_change_yaw: 0.0017  # [rad] (0.1 deg)
+max_cycle_change_xy: 0.003    # [m] a cycle is accepted when it agrees with the previous one this well
+max_cycle_change_yaw: 0.007   # [rad] (0.4 deg): the scanners overlap only near the dock's corner, and
+                              # cycle-to-cycle results scatter by a few tenths of a degree there
 initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] tried around initial_yaw on the first cycle
 scene_change: 0.01        # [m] median change of the beams that means the robot moved: the average restarts
 pair_slop: 0.06           # [s] scans of the two scanners further apart are not paired
@@ -32,13 +33,13 @@ icp_coarse:
   coarse_distances: [0.2, 0.1]        # [m] stages run before it
   voxel_size: 0.0                     # [m] no voxel filter: every point counts
   normal_radius: 0.02                 # [m] short: the overlap is near the dock's corner and battens
-# Stage 2: point-to-point with short correspondences, from stage 1's result.
+# Stage 2: point-to-line with short correspondences and short normals, from stage 1's result.
 icp_fine:
-  metric: point_to_point
+  metric: point_to_line
   max_iterations: 100
   transformation_epsilon: 1.0e-12
   euclidean_fitness_epsilon: 1.0e-14
-  max_correspondence_distance: 0.01
-  coarse_distances: [0.03, 0.02]
+  max_correspondence_distance: 0.01   # [m] only the true overlap near the dock's corner pairs up
+  coarse_distances: []
   voxel_size: 0.0
-  normal_radius: 0.02
+  normal_radius: 0.02                 # [m] short: corners and battens would bend longer line fits

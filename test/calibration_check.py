@@ -52,6 +52,19 @@ class CalibrationCheck(unittest.TestCase):
         self.assertLess(r.max(), 0.8)
         self.assertIn('accepted', output)
 
+    def test_4_reference_only_keeps_the_transform(self):
+        transform, reference = self.files('good')
+        self.assertTrue(os.path.exists(transform), 'test_1 makes the calibration this one reuses')
+        with open(transform, 'rb') as f:
+            before = f.read()
+        new_reference = os.path.join(self.out, 'good', 'reference_only.pcd')
+        status, output = calibration('_cycles:=2', '_save_transform:=false', '_transform_file:=' + transform,
+                                     '_reference_file:=' + new_reference)
+        self.assertEqual(status, 0, output[-3000:])
+        with open(transform, 'rb') as f:
+            self.assertEqual(f.read(), before)
+        self.assertGreater(len(icp.read_pcd(new_reference)), 300)
+
     def test_2_silent_scanner_fails_with_its_name_and_keeps_old_files(self):
         transform, reference = self.files('silent')
         os.makedirs(os.path.dirname(transform))

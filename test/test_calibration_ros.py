@@ -3,4 +3,4 @@ from rostest_util import PACKAGE_ROOT, run_rostest
 
 
 def test_calibration_contract(tmp_path):
-    run_rostest(PACKAGE_ROOT / 'test' / 'calibration.test', tmp_path, timeout=400, min_cases=3)
+    run_rostest(PACKAGE_ROOT / 'test' / 'calibration.test', tmp_path, timeout=400, min_cases=4)

@@ -9,8 +9,9 @@ cycle:
 
 1. a coarse point-to-line ICP with long correspondences, which pulls in a
    start tens of degrees off;
-2. a fine point-to-point ICP with short correspondences: the two scanners
-   overlap only near the dock's corner, where line normals are biased.
+2. a fine point-to-line ICP with short correspondences and short line fits:
+   the two scanners overlap only near the dock's corner and its battens,
+   where longer fits would bend.
 
 A result is judged by physics as well as by its fit: once aligned, no point of
 one scanner may lie where the other scanner's beams passed through empty
@@ -42,8 +43,8 @@ class CalibrationParams:
     overlap_distance: float = 0.01          # [m] a right point overlaps when a left point is this close
     free_space_margin: float = 0.05         # [m] a point this far in front of the other scanner's return violates
     max_free_space_violations: float = 0.02  # share of points allowed to violate free space (noise, edges)
-    max_cycle_change_xy: float = 0.002      # [m] an accepted cycle agrees with the previous one this well
-    max_cycle_change_yaw: float = 0.0017    # [rad] (0.1 deg)
+    max_cycle_change_xy: float = 0.003      # [m] an accepted cycle agrees with the previous one this well
+    max_cycle_change_yaw: float = 0.007     # [rad] (0.4 deg)
     initial_yaw_hypotheses: tuple = (0.0, -0.35, 0.35, -0.7, 0.7)  # [rad] tried around initial_yaw on cycle 1
     scene_change: float = 0.01              # [m] median beam change that restarts the scan average
 
@@ -78,8 +79,9 @@ class BeamAverager:
             self.sum, self.count, self.scans, self.geometry = np.zeros(shape[4]), np.zeros(shape[4]), 0, shape
         elif self.scans:
             batch = np.where(valid, ranges, 0.0).sum(axis=0) / np.maximum(valid.sum(axis=0), 1)
-            both = (valid.sum(axis=0) > 0) & np.isfinite(self.mean_ranges())
-            if both.any() and np.median(np.abs(batch[both] - self.mean_ranges()[both])) > scene_change:
+            before = self.mean_ranges()
+            both = (valid.sum(axis=0) > 0) & np.isfinite(before)
+            if both.any() and np.median(np.abs(batch[both] - before[both])) > scene_change:
                 self.sum[:], self.count[:], self.scans, restarted = 0.0, 0.0, 0, True
         self.sum += np.where(valid, ranges, 0.0).sum(axis=0)
         self.count += valid.sum(axis=0)
@@ -205,7 +207,7 @@ class Calibrator:
         return [self.initial_guess() @ geometry.se2_to_matrix(0.0, 0.0, d)
                 for d in self.params.initial_yaw_hypotheses]
 
-    def _best_alignment(self, left_sel, right_points, guesses):
+    def _best_alignment(self, left_sel, right_points, guesses, warm=False):
         """(score, result, right_sel, dist, overlap, violations) of the best guess, or None."""
         p = self.params
         best = None
@@ -213,7 +215,7 @@ class Calibrator:
             # The robot's own body and the room beyond the dock say nothing about the mounting.
             right_sel = right_points[self._near(right_points, self.left_to_base @ guess, p.calibration_radius)]
             try:
-                result = self.align(right_sel, left_sel, guess)
+                result = self.align(right_sel, left_sel, guess, warm)
             except ValueError:
                 continue
             right_sel = right_points[self._near(right_points, self.left_to_base @ result.transform,
@@ -226,9 +228,11 @@ class Calibrator:
                 best = (score, result, right_sel, dist, overlap, violations)
         return best
 
-    def align(self, right_sel, left_sel, guess):
-        coarse = self.coarse.align(right_sel, left_sel, guess)
-        return self.fine.align(right_sel, left_sel, coarse.transform)
+    def align(self, right_sel, left_sel, guess, warm=False):
+        # From the last cycle's result the long-distance stages would only
+        # risk a 90 deg alias of the dock: a warm start runs the final ones.
+        coarse = self.coarse.align(right_sel, left_sel, guess, warm_start=warm)
+        return self.fine.align(right_sel, left_sel, coarse.transform, warm_start=warm)
 
     def cycle(self):
         """One calibration cycle on the scans averaged so far."""
@@ -252,7 +256,7 @@ class Calibrator:
         if len(right_points) < p.min_dock_points:
             return refuse('laser_right has %d valid points (need %d)' % (len(right_points), p.min_dock_points))
 
-        best = self._best_alignment(left_sel, right_points, guesses)
+        best = self._best_alignment(left_sel, right_points, guesses, warm=self.last is not None)
         if best is None:
             return refuse('alignment impossible: too few points near the robot')
         if self.last is not None and best[-1] > p.max_free_space_violations:

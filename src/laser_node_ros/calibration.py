@@ -25,17 +25,21 @@ Parameters
   ~reference_radius (m, 0.8)     the reference keeps points closer than this to the robot centre
   ~self_filter_radius (m, 0.2)   closer points are the robot itself
   ~calibration_radius (m, 1.5)   only points this close take part in the alignment
-  ~max_rms (m, 0.015)            refuse a cycle whose overlap RMS is above this
-  ~min_overlap_points (int, 80)  refuse when fewer right points have a left partner
-  ~overlap_distance (m, 0.02)    distance that makes a right point overlap a left one
+  ~max_rms (m, 0.01)             refuse a cycle whose overlap RMS is above this
+  ~min_overlap_points (int, 60)  refuse when fewer right points have a left partner
+  ~overlap_distance (m, 0.01)    distance that makes a right point overlap a left one
   ~min_dock_points (int, 100)    refuse when a scanner sees fewer points within reference_radius
-  ~max_cycle_change_xy (m, 0.003), ~max_cycle_change_yaw (rad, 0.0035)
+  ~free_space_margin (m, 0.05), ~max_free_space_violations (share, 0.02)
+                                 refuse when more points lie where the other scanner saw through
+  ~max_cycle_change_xy (m, 0.003), ~max_cycle_change_yaw (rad, 0.007)
                                  a cycle is accepted only when it agrees this well with the previous one
+  ~initial_translation ([m, m], [])  the guess' translation; [] = right scanner mirrors the left one
+  ~initial_yaw_hypotheses ([rad], [0, -0.35, 0.35, -0.7, 0.7])  tried around initial_yaw on cycle 1
+  ~scene_change (m, 0.01)        median beam change that means the robot moved: the average restarts
   ~pair_slop (s, 0.06)           scans further apart in time are not paired
   ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
-  ~icp/metric (str, point_to_line), ~icp/max_iterations (int, 100),
-  ~icp/transformation_epsilon (1e-9), ~icp/euclidean_fitness_epsilon (m^2, 1e-12),
-  ~icp/max_correspondence_distance (m, 0.1), ~icp/voxel_size (m, 0.0), ~icp/normal_radius (m, 0.05)
+  ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m)
+  ~icp_fine/...   (point_to_line, 0.01 m correspondences, normal_radius 0.02 m): see config/calibration.yaml
 """
 import dataclasses
 import math
@@ -58,9 +62,9 @@ from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FIL
 CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
                       'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
                       'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
-CALIBRATION_FINE = {'metric': 'point_to_point', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
+CALIBRATION_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
                     'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
-                    'coarse_distances': [0.03, 0.02], 'voxel_size': 0.0, 'normal_radius': 0.02}
+                    'coarse_distances': [], 'voxel_size': 0.0, 'normal_radius': 0.02}
 
 
 class CalibrationNode:

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Every benchmark, one after the other (./run.sh bench). Results: bench/results_*.md
+set -euo pipefail
+export PATH="/usr/bin:/bin:$PATH"
+cd "$(dirname "$0")"
+/usr/bin/python3 bench_icp.py
+/usr/bin/python3 bench_simulator.py
+/usr/bin/python3 bench_docking.py "$@"

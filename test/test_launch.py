@@ -1,0 +1,93 @@
+"""Launch files: roslaunch's own check, and what each branch starts (no master needed)."""
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from rostest_util import PACKAGE_ROOT, ros_env
+
+LAUNCH = PACKAGE_ROOT / 'launch'
+STAND_INS = {'hokuyo_node': 'hokuyo_node', 'turtlebot_bringup': None}
+
+
+@pytest.fixture(scope='module')
+def driver_stand_ins(tmp_path_factory):
+    """Packages the robot branch names but Debian does not ship: empty stand-ins for the check."""
+    root = tmp_path_factory.mktemp('stand_ins')
+    for name, executable in STAND_INS.items():
+        (root / name / 'launch').mkdir(parents=True)
+        (root / name / 'package.xml').write_text(textwrap.dedent('''\
+            <?xml version="1.0"?>
+            <package format="2"><name>%s</name><version>0.0.0</version><description>stand-in</description>
+            <maintainer email="stand-in@example.com">stand-in</maintainer><license>BSD</license>
+            <buildtool_depend>catkin</buildtool_depend></package>''' % name))
+        if executable:
+            exe = root / name / executable
+            exe.write_text('#!/bin/sh\nexit 1\n')
+            exe.chmod(0o755)
+    (root / 'turtlebot_bringup' / 'launch' / 'minimal.launch').write_text('<launch/>\n')
+    return root
+
+
+def in_ros(code, stand_ins=None):
+    env = ros_env()
+    if stand_ins:
+        env['ROS_PACKAGE_PATH'] = '%s:%s' % (stand_ins, env.get('ROS_PACKAGE_PATH', ''))
+    out = subprocess.run([sys.executable if sys.executable.startswith('/usr/bin') else '/usr/bin/python3', '-c', code],
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize('name', ['docking.launch', 'pipeline.launch', 'calibration.launch', 'drivers.launch',
+                                  'simulator.launch'])
+def test_roslaunch_check_passes(name, driver_stand_ins):
+    error = in_ros('import json, roslaunch.rlutil as r; print(json.dumps(r.check_roslaunch(%r)))'
+                   % str(LAUNCH / name), driver_stand_ins)
+    assert error is None, error
+
+
+def nodes(name, args, stand_ins=None):
+    code = textwrap.dedent('''
+        import json, roslaunch.config
+        cfg = roslaunch.config.load_config_default([(%r, %r)], 11311, verbose=False)
+        print(json.dumps({'nodes': sorted('%%s/%%s %%s' %% (n.namespace.rstrip('/'), n.name, n.type) for n in cfg.nodes),
+                          'params': {k: str(v.value) for k, v in cfg.params.items()}}))
+        ''') % (str(LAUNCH / name), list(args))
+    return in_ros(code, stand_ins)
+
+
+def test_docking_robot_branch_starts_two_hokuyo_node_and_the_pipeline(driver_stand_ins):
+    out = nodes('docking.launch', ['left_port:=/dev/ttyACM3'], driver_stand_ins)
+    assert '/laser_left/hokuyo_node hokuyo_node' in out['nodes']
+    assert '/laser_right/hokuyo_node hokuyo_node' in out['nodes']
+    assert out['params']['/laser_left/hokuyo_node/port'] == '/dev/ttyACM3'
+    assert out['params']['/laser_right/hokuyo_node/frame_id'] == 'laser_right'
+    for node in ('/scan_combiner scan_combiner', '/aligner aligner', '/controller controller'):
+        assert node in out['nodes']
+    assert not any('simulator' in n for n in out['nodes'])
+
+
+def test_docking_sim_branch_starts_the_simulator_instead():
+    out = nodes('docking.launch', ['sim:=true'])
+    assert '/simulator simulator' in out['nodes']
+    assert not any('hokuyo' in n for n in out['nodes'])
+    assert out['params']['/controller/profile'] == 'precise'
+    assert out['params']['/controller/fitness_threshold'] == '0.0001'
+
+
+def test_drivers_false_starts_only_the_pipeline_and_thesis_profile_switches_gate():
+    out = nodes('docking.launch', ['drivers:=false', 'profile:=thesis'])
+    assert sorted(n.split()[1] for n in out['nodes']) == ['aligner', 'controller', 'scan_combiner']
+    assert out['params']['/controller/profile'] == 'thesis'
+    assert out['params']['/controller/fitness_threshold'] == '0.01'
+    assert out['params']['/aligner/fitness_threshold'] == '0.01'
+
+
+def test_calibration_launch_passes_the_contract_args():
+    out = nodes('calibration.launch', ['sim:=true', 'cycles:=5', 'left_to_base:=[0.2, 0.1, 1.0]'])
+    assert out['params']['/laser_calibration/cycles'] == '5'
+    assert out['params']['/laser_calibration/left_to_base'] == '[0.2, 0.1, 1.0]'
+    assert '/simulator simulator' in out['nodes']

@@ -4,6 +4,7 @@
 Calibrates at the goal with the real calibration node, then runs
 pipeline.launch from several starts and checks the robot on the ground truth.
 """
+import json
 import math
 import os
 import tempfile
@@ -62,6 +63,10 @@ class DockingCheck(unittest.TestCase):
         finally:
             self.processes.stop(proc)
         dx, dy, dyaw = relative_se2(self.goal, final)
+        results = os.environ.get('ROS_TEST_RESULTS_DIR')
+        if results:  # for the speed-factor comparison in test_docking_ros.py
+            with open(os.path.join(results, 'docking_result.json'), 'w') as f:
+                json.dump({'state': state, 'dx': dx, 'dy': dy, 'dyaw': dyaw}, f)
         self.assertEqual(state, 'docked', self.h.states)
         self.assertLess(math.hypot(dx, dy), 0.01)
         self.assertLess(abs(math.degrees(dyaw)), 1.0)

@@ -1,9 +1,22 @@
 """Closed-loop rostest suites, judged by their result XML (see rostest_util)."""
+import json
+import math
+
 from rostest_util import PACKAGE_ROOT, run_rostest
 
 
-def test_docking_closed_loop(tmp_path):
-    run_rostest(PACKAGE_ROOT / 'test' / 'docking.test', tmp_path, timeout=600, min_cases=2)
+def test_docking_closed_loop_same_at_real_time_and_three_times_faster(tmp_path):
+    """Docks from 0.5 m, stops on a dead scanner; at speed factor 1 and 3 (the simulator's
+    recommended one) the final poses agree within the noise of docking itself."""
+    finals = {}
+    for factor in (1.0, 3.0):
+        folder = tmp_path / ('factor_%g' % factor)
+        run_rostest(PACKAGE_ROOT / 'test' / 'docking.test', folder, args=['speed_factor:=%g' % factor],
+                    timeout=600, min_cases=2)
+        finals[factor] = json.loads((folder / 'docking_result.json').read_text())
+    a, b = finals[1.0], finals[3.0]
+    assert math.hypot(a['dx'] - b['dx'], a['dy'] - b['dy']) < 0.003, finals
+    assert abs(math.degrees(a['dyaw'] - b['dyaw'])) < 0.5, finals
 
 
 def test_no_dock_no_motion(tmp_path):

@@ -2,7 +2,6 @@
 """rostest node: broken scans and files give clear messages, no crash and no motion."""
 import math
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -12,11 +11,11 @@ import rospy
 import rostest
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import LaserScan
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from docking_fixtures import write_calibration  # noqa: E402
+from rostest_util import run_captured as run  # noqa: E402
 from laser_node_ros.experiments import Harness, Processes  # noqa: E402
 
 BEAMS = 682
@@ -31,12 +30,6 @@ def scan(frame, ranges, stamp):
     return msg
 
 
-def run(cmd, timeout=30):
-    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
-                          timeout=timeout)
-    return proc.returncode, proc.stdout
-
-
 class BadInputCheck(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -48,10 +41,9 @@ class BadInputCheck(unittest.TestCase):
     def test_broken_scans_no_crash_no_motion(self):
         processes = Processes(os.path.join(self.out, 'logs'))
         h = Harness(self.out, processes, init_node=False)
-        commands, logs = [], []
+        commands = []
         rospy.Subscriber('/mobile_base/commands/velocity', Twist,
                          lambda m: commands.append((m.linear.x, m.angular.z)))
-        rospy.Subscriber('/rosout_agg', Log, lambda m: logs.append((m.name, m.msg)))
         pubs = {side: rospy.Publisher('/laser_%s/scan' % side, LaserScan, queue_size=2) for side in ('left', 'right')}
         odom = rospy.Publisher('/odom', Odometry, queue_size=2)
         proc = h.start_pipeline(self.transform, self.reference)

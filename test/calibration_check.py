@@ -3,6 +3,7 @@
 import math
 import os
 import subprocess
+import sys
 import tempfile
 import unittest
 
@@ -14,6 +15,9 @@ from std_msgs.msg import Bool
 
 from laser_node import geometry, icp
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rostest_util import run_captured  # noqa: E402
+
 TRUE_RIGHT_TO_LEFT = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ \
     geometry.se2_to_matrix(0.10, -0.10, -1.1781)
 
@@ -22,9 +26,7 @@ def calibration(*params, timeout=120):
     """rosrun laser_node calibration with the package's YAML; (exit status, output)."""
     config = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config', 'calibration.yaml')
     subprocess.check_call(['rosparam', 'load', config, '/laser_calibration'])
-    proc = subprocess.run(['rosrun', 'laser_node', 'calibration'] + list(params), stdout=subprocess.PIPE,
-                          stderr=subprocess.STDOUT, universal_newlines=True, timeout=timeout)
-    return proc.returncode, proc.stdout
+    return run_captured(['rosrun', 'laser_node', 'calibration'] + list(params), timeout)
 
 
 class CalibrationCheck(unittest.TestCase):

@@ -60,3 +60,10 @@ def run_rostest(launch_file, results_dir, args=(), timeout=300, min_cases=1):
     assert not bad, 'rostest failures:\n%s\n--- rostest output ---\n%s' % ('\n'.join(bad), log[-8000:])
     assert proc.returncode == 0, 'rostest exit %d:\n%s' % (proc.returncode, log[-6000:])
     return cases, log
+
+
+def run_captured(cmd, timeout=60):
+    """(exit status, stdout and stderr together) of a command, as a person at a terminal sees it."""
+    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
+                          timeout=timeout)
+    return proc.returncode, proc.stdout

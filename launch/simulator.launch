@@ -1,0 +1,40 @@
+<?xml version="1.0"?>
+<!-- The laser_node simulator in place of two hokuyo_node and kobuki_node:
+     /laser_left/scan, /laser_right/scan, /odom, /ground_truth/pose, TF, obeying
+     /mobile_base/commands/velocity. Defaults: config/simulator.yaml.
+     roslaunch laser_node simulator.launch world:=no_dock.yaml rviz:=true -->
+<launch>
+  <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- path, or a name in config/worlds/ -->
+  <arg name="config" default="$(find laser_node)/config/simulator.yaml"/>
+  <arg name="initial_pose" default=""/>          <!-- "[x, y, yaw]" in world [m, m, rad]; empty: the world's -->
+  <arg name="base_type" default="diff"/>         <!-- diff or omni -->
+  <arg name="error_codes" default="false"/>      <!-- no return as raw codes < range_min instead of +inf -->
+  <arg name="range_noise" default="true"/>
+  <arg name="publish_clock" default="false"/>    <!-- sets /use_sim_time for every node -->
+  <arg name="speed_factor" default="1.0"/>       <!-- with publish_clock: x real time (3 recommended) -->
+  <arg name="seed" default="-1"/>
+  <arg name="params" default="{}"/>              <!-- any other ~params, e.g. "{wheel_slip_sigma: 0.0}" -->
+  <arg name="node_name" default="simulator"/>    <!-- the ~set_pose topic is /NAME/set_pose -->
+  <arg name="rviz" default="false"/>
+  <arg name="output" default="screen"/>
+
+  <param if="$(arg publish_clock)" name="/use_sim_time" value="true"/>
+
+  <node pkg="laser_node" type="simulator" name="$(arg node_name)" output="$(arg output)" required="true">
+    <rosparam command="load" file="$(arg config)"/>
+    <!-- rosparam, not param: a node's <param> tags would win over the params arg below. -->
+    <rosparam subst_value="true">
+      world_file: $(arg world)
+      base_type: $(arg base_type)
+      error_codes: $(arg error_codes)
+      range_noise: $(arg range_noise)
+      publish_clock: $(arg publish_clock)
+      speed_factor: $(arg speed_factor)
+      seed: $(arg seed)
+    </rosparam>
+    <rosparam if="$(eval initial_pose != '')" param="initial_pose" subst_value="true">$(arg initial_pose)</rosparam>
+    <rosparam subst_value="true">$(arg params)</rosparam>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find laser_node)/launch/docking.rviz"/>
+</launch>

@@ -1,0 +1,18 @@
+"""The simulator's core: world, scanners and base, without ROS.
+
+Modules:
+  config      every tunable with its default and unit (the one source of defaults)
+  world       world YAML -> line segments (boxes become 4 segments)
+  raycast     all beams x all segments in one numpy pass; the robot body disc
+  scanner     URG-04LX under hokuyo_node: sweep timing, range noise, error codes
+  base        Kobuki (or omni) base: limits, dead band, latency, slip, odometry
+  simulation  all of it on one simulated clock; what the drivers publish, when
+  clock       simulated time paced against the wall clock (speed factor)
+  messages    genpy messages of the outputs, shaped as the real drivers shape them
+  loop        the docking pipeline's core objects wired to a Simulation in one process
+
+The ROS node is laser_node_ros.simulator.
+"""
+from laser_node.sim.config import DEFAULTS, PARAMETERS, make_config  # noqa: F401
+from laser_node.sim.simulation import Simulation  # noqa: F401
+from laser_node.sim.world import World, load_world, resolve_world_file  # noqa: F401

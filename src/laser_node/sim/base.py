@@ -1,0 +1,153 @@
+"""A Kobuki base (or an omnidirectional one) driven by velocity commands.
+
+The pipeline of a command, in the order a real base applies it:
+  speed limits -> wheel dead band (the motors cannot turn a wheel slower
+  than wheel_dead_band) -> acceleration limits -> wheels -> ground.
+Ground speed differs from wheel speed by a slowly varying slip error; the
+true pose integrates the ground speed, odometry integrates the wheel speed,
+so odometry drifts the way a real one does.
+"""
+import math
+
+import numpy as np
+
+_SLIP_BLOCK = 256
+
+
+def _arc(pose, vx, vy, wz, dt):
+    """Pose after moving with a constant body twist (vx, vy, wz) for dt (exact)."""
+    x, y, th = pose
+    a = wz * dt
+    if abs(a) < 1e-9:
+        bx, by = vx * dt, vy * dt
+    else:
+        sa, ca = math.sin(a), math.cos(a)
+        bx = (vx * sa + vy * (ca - 1.0)) / wz
+        by = (vx * (1.0 - ca) + vy * sa) / wz
+    c, s = math.cos(th), math.sin(th)
+    # yaw is kept unwrapped so that poses can be interpolated across +-pi.
+    return (x + c * bx - s * by, y + s * bx + c * by, th + a)
+
+
+def _clamp(value, limit):
+    return max(-limit, min(limit, value))
+
+
+def _ramp(current, target, max_step):
+    return current + _clamp(target - current, max_step)
+
+
+class Base(object):
+    """Base state: true pose in world, odometry pose in odom, velocities.
+
+    Time is the caller's: `command` and `step` take the time at which they
+    act, the caller keeps them in order.
+    """
+
+    def __init__(self, cfg, pose, rng):
+        self.cfg = cfg
+        self.rng = rng
+        self.omni = cfg['base_type'] == 'omni'
+        self.half_track = 0.5 * float(cfg['wheel_separation'])
+        self.pose = tuple(float(v) for v in pose)
+        self.odom = (0.0, 0.0, 0.0)
+        self.velocity = (0.0, 0.0, 0.0)        # wheel (encoder) body twist
+        self.ground_velocity = (0.0, 0.0, 0.0)  # what the floor sees, with slip
+        self.target = (0.0, 0.0, 0.0)
+        self.last_command = -math.inf
+        # Diff: one slip state per wheel (left, right); omni: per twist component.
+        self.slip = [0.0] * (3 if self.omni else 2)
+        self._slip_noise = []
+        self._slip_next = 0
+        self._slip_dt = None
+
+    # ------------------------------------------------------------ inputs
+    def command(self, t, vx, vy, wz):
+        """A velocity command taking effect at t (the caller adds the latency)."""
+        cfg = self.cfg
+        if not all(math.isfinite(v) for v in (vx, vy, wz)):
+            return
+        vmax, wmax = float(cfg['max_linear_velocity']), float(cfg['max_angular_velocity'])
+        vx, wz = _clamp(vx, vmax), _clamp(wz, wmax)
+        vy = _clamp(vy, vmax) if self.omni else 0.0
+        band = float(cfg['wheel_dead_band'])
+        if self.omni:
+            vx = 0.0 if abs(vx) < band else vx
+            vy = 0.0 if abs(vy) < band else vy
+            wz = 0.0 if abs(wz) * self.half_track < band else wz
+        else:
+            left, right = vx - wz * self.half_track, vx + wz * self.half_track
+            left = 0.0 if abs(left) < band else left
+            right = 0.0 if abs(right) < band else right
+            vx, wz = 0.5 * (left + right), (right - left) / (2.0 * self.half_track)
+        self.target = (vx, vy, wz)
+        self.last_command = t
+
+    def timeout_time(self):
+        """When the command timeout will zero the target, or None if nothing is pending."""
+        if self.target == (0.0, 0.0, 0.0):
+            return None
+        return self.last_command + float(self.cfg['command_timeout'])
+
+    def place(self, x, y, yaw):
+        """Put the robot down at (x, y, yaw) in world, at rest. Odometry is not reset."""
+        self.pose = (float(x), float(y), float(yaw))
+        self.velocity = self.ground_velocity = self.target = (0.0, 0.0, 0.0)
+        self.last_command = -math.inf
+
+    # ------------------------------------------------------------ physics
+    def update_slip(self, dt):
+        """Draw the slip error for the next dt.
+
+        Exact discretisation of a first-order Gauss-Markov process, so the
+        drift does not depend on the step size (nor, so, on physics_rate).
+        The caller calls it on a fixed time grid: the random sequence then
+        does not depend on where else steps are split either.
+        """
+        sigma = float(self.cfg['wheel_slip_sigma'])
+        if sigma <= 0.0:
+            self.slip = [0.0] * len(self.slip)
+            return
+        if dt != self._slip_dt:
+            decay = math.exp(-dt / float(self.cfg['wheel_slip_time_constant']))
+            self._slip_dt, self._slip_decay = dt, decay
+            self._slip_gain = sigma * math.sqrt(1.0 - decay * decay)
+        if self._slip_next >= len(self._slip_noise):
+            # One numpy call per _SLIP_BLOCK steps, plain floats in between: at
+            # 200 Hz, numpy's per-call overhead on 2-element arrays costs more
+            # than the physics.
+            self._slip_noise = self.rng.normal(0.0, 1.0, (_SLIP_BLOCK, len(self.slip))).tolist()
+            self._slip_next = 0
+        noise = self._slip_noise[self._slip_next]
+        decay, gain = self._slip_decay, self._slip_gain
+        self.slip = [s * decay + gain * n for s, n in zip(self.slip, noise)]
+        self._slip_next += 1
+
+    def step(self, t, dt):
+        """Advance by dt from time t; the target does not change within the step."""
+        if dt <= 0.0:
+            return
+        cfg = self.cfg
+        timeout = self.timeout_time()
+        if timeout is not None and t >= timeout - 1e-12:
+            self.target = (0.0, 0.0, 0.0)
+        old = self.velocity
+        dv = float(cfg['max_linear_acceleration']) * dt
+        dw = float(cfg['max_angular_acceleration']) * dt
+        new = (_ramp(old[0], self.target[0], dv), _ramp(old[1], self.target[1], dv),
+               _ramp(old[2], self.target[2], dw))
+        self.velocity = new
+        # Trapezoid: the velocity ramps linearly within the step.
+        vx, vy, wz = (0.5 * (a + b) for a, b in zip(old, new))
+        if vx == 0.0 and vy == 0.0 and wz == 0.0:
+            self.ground_velocity = (0.0, 0.0, 0.0)
+            return
+        if self.omni:
+            gx, gy, gw = (v * (1.0 + s) for v, s in zip((vx, vy, wz), self.slip))
+        else:
+            left = (vx - wz * self.half_track) * (1.0 + self.slip[0])
+            right = (vx + wz * self.half_track) * (1.0 + self.slip[1])
+            gx, gy, gw = 0.5 * (left + right), 0.0, (right - left) / (2.0 * self.half_track)
+        self.ground_velocity = (gx, gy, gw)
+        self.pose = _arc(self.pose, gx, gy, gw, dt)
+        self.odom = _arc(self.odom, vx, vy, wz, dt)

@@ -1,0 +1,366 @@
+"""simulator: a TurtleBot 2 with two Hokuyo URG-04LX in front of the dock.
+
+One node in place of two hokuyo_node instances and kobuki_node: it publishes
+and subscribes what they do, plus a ground truth (the Vicon stand-in) and
+ways to put the robot down and to kill a scanner. The physics is the
+rospy-free laser_node.sim; this module only wires it to ROS.
+
+Frames: world -> odom -> base_footprint -> laser_left / laser_right.
+world -> odom is published so that world -> base_footprint equals the ground
+truth: rviz (fixed frame `world`) then shows the walls, both scans, the robot
+and the pipeline's clouds together. Odometry drifts, so world -> odom moves
+slowly, and jumps when the robot is put down with ~set_pose (odometry runs on
+from where it was, as a real base's does when it is carried).
+
+Published topics
+  laser_left/scan (sensor_msgs/LaserScan)   10 Hz, frame laser_left, as hokuyo_node
+      publishes an URG-04LX-UG01: 682 beams, angle_min -2.08621, angle_max 2.09235,
+      angle_increment 0.00613592 rad, time_increment 9.765625e-05 s, scan_time 0.1 s,
+      range_min 0.02 m, range_max 5.6 m, ranges in 1 mm steps; no return is +inf
+      (or a raw error code below range_min with ~error_codes). The stamp is the
+      first beam's time; beam i is taken at stamp + i * time_increment, from where
+      the robot is then.
+  laser_right/scan (sensor_msgs/LaserScan)  the same for laser_right, on its own clock
+  odom (nav_msgs/Odometry)                  50 Hz, odom -> base_footprint, integrated from
+      the wheel speeds (drifts), twist in base_footprint
+  ground_truth/pose (geometry_msgs/PoseStamped)  50 Hz, true pose in world with
+      sub-millimetre noise
+  tf (tf2_msgs/TFMessage)                   50 Hz: odom -> base_footprint, world -> odom
+  tf_static (tf2_msgs/TFMessage)            base_footprint -> laser_left, laser_right
+  ~world_markers (visualization_msgs/MarkerArray)  latched: walls, goal, robot body
+  ~applied_command (geometry_msgs/TwistStamped)  each velocity command as the base took
+      it (after limits and dead band), stamped when it took effect: the latency seen
+      end to end (a debugging aid; kobuki_node has no such topic)
+  /clock (rosgraph_msgs/Clock)              only with ~publish_clock
+
+Subscribed topics
+  mobile_base/commands/velocity (geometry_msgs/Twist)  linear.x [m/s], angular.z
+      [rad/s] (and linear.y with ~base_type omni), as kobuki_node takes it
+  ~set_pose (geometry_msgs/Pose2D)          put the robot down at [x, y, theta] in world,
+      at rest
+  ~laser_left_enabled, ~laser_right_enabled (std_msgs/Bool)  false: that scanner
+      stops publishing (a dead scanner); true: it resumes
+
+Parameters (defaults in config/simulator.yaml)
+  World and body
+  ~world_file (string, default: thesis_dock.yaml)  world YAML; relative paths are
+      looked up in laser_node's config/worlds/
+  ~initial_pose (list [m, m, rad], default: [] = the world file's initial_pose)
+  ~robot_radius (double, m, default: 0.178)   TurtleBot 2 body disc
+  ~self_occlusion (bool, default: true)       beams crossing the body return where
+      they leave it (consumers drop them by radius)
+  Base
+  ~base_type (string, default: diff)          diff (Kobuki) or omni
+  ~wheel_separation (double, m, default: 0.23)
+  ~max_linear_velocity (double, m/s, default: 0.7)
+  ~max_angular_velocity (double, rad/s, default: 3.14)
+  ~max_linear_acceleration (double, m/s^2, default: 1.0)
+  ~max_angular_acceleration (double, rad/s^2, default: 3.5)
+  ~command_timeout (double, s, default: 0.6)  stop when no command came for this long
+  ~actuation_latency (double, s, default: 0.04)
+  ~wheel_dead_band (double, m/s, default: 0.005)  smaller commanded wheel speeds give 0
+  ~wheel_slip_sigma (double, fraction, default: 0.01)  ground vs wheel speed error
+  ~wheel_slip_time_constant (double, s, default: 1.0)
+  ~physics_rate (double, Hz, default: 200.0)
+  Odometry, ground truth, TF
+  ~odom_rate (double, Hz, default: 50.0)
+  ~odom_frame (string, default: odom)
+  ~base_frame (string, default: base_footprint)
+  ~world_frame (string, default: world)
+  ~publish_odom_tf (bool, default: true)
+  ~publish_world_tf (bool, default: true)
+  ~ground_truth_rate (double, Hz, default: 50.0)
+  ~ground_truth_sigma_xy (double, m, default: 0.0003)
+  ~ground_truth_sigma_yaw (double, rad, default: 0.0005)
+  Scanners
+  ~laser_left_pose (list [m, m, rad], default: [0.10, 0.10, 1.1781])  in base_footprint
+  ~laser_right_pose (list [m, m, rad], default: [0.10, -0.10, -1.1781])
+  ~laser_left_frame (string, default: laser_left)
+  ~laser_right_frame (string, default: laser_right)
+  ~laser_left_phase (double, s, default: 0.0)    first sweep's start
+  ~laser_right_phase (double, s, default: 0.043)
+  ~scan_time (double, s, default: 0.1)
+  ~scan_jitter (double, s, default: 0.001)       std. dev. of each sweep period
+  ~angle_min (double, rad, default: -2.08621)
+  ~angle_max (double, rad, default: 2.09235)
+  ~angle_increment (double, rad, default: 0.00613592)
+  ~time_increment (double, s, default: 9.765625e-05)
+  ~range_min (double, m, default: 0.02)
+  ~range_max (double, m, default: 5.6)
+  ~range_resolution (double, m, default: 0.001)
+  ~range_noise (bool, default: true)             false: exact (quantised) ranges
+  ~noise_sigma_near (double, m, default: 0.01)   std. dev. up to ~noise_near_limit:
+      the datasheet's +-30 mm read as 3 sigma
+  ~noise_fraction_far (double, fraction, default: 0.01)  std. dev. / range beyond:
+      the datasheet's +-3 % read as 3 sigma
+  ~noise_near_limit (double, m, default: 1.0)
+  ~error_codes (bool, default: false)            no return as raw SCIP codes < range_min
+      (older hokuyo_node, urg_node) instead of +inf (hokuyo_node 1.7.8)
+  ~error_code_values (list, m, default: [0.0, 0.007, 0.006, 0.015])
+  ~error_code_weights (list, default: [12699, 436, 143, 62])  their frequencies in a
+      real URG-04LX bag
+  Time
+  ~publish_clock (bool, default: false)  publish /clock and run on the simulator's
+      clock (set /use_sim_time true for every node: simulator.launch does)
+  ~speed_factor (double, default: 1.0)   with ~publish_clock: simulated seconds per
+      wall second, as long as the machine keeps up (it slows down, never skips);
+      3 is recommended for docking runs on the 2-core machine (bench/results_simulator.md)
+  ~clock_rate (double, Hz, default: 100.0)  /clock messages per simulated second
+  ~seed (int, default: -1)               random seed; -1 draws one
+  ~synchronous_publish (bool, default: true)  publish from the loop itself instead of a
+      rospy send thread per subscriber: a third less CPU; a subscriber that stops
+      reading for seconds then stalls the simulator
+"""
+import math
+import signal
+import threading
+import time
+import warnings
+
+import genpy
+import rospkg
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Pose2D, PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from tf2_msgs.msg import TFMessage
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import Bool
+
+from laser_node.sim import messages
+from laser_node.sim.clock import PacedClock
+from laser_node.sim.config import DEFAULTS, ConfigError, make_config
+from laser_node.sim.simulation import Simulation
+from laser_node.sim.world import WorldFileError, load_world, resolve_world_file
+
+# Longest the loop sleeps [wall s] before looking at the clock and shutdown again.
+_MAX_SLEEP = 0.05
+
+
+class SimulatorNode(object):
+
+    def __init__(self, stop):
+        self.stop = stop
+        overrides = {name: rospy.get_param('~' + name) for name in DEFAULTS if rospy.has_param('~' + name)}
+        self.cfg = cfg = make_config(overrides)
+        worlds_dir = rospkg.RosPack().get_path('laser_node') + '/config/worlds'
+        self.world = load_world(resolve_world_file(cfg['world_file'], worlds_dir))
+        self.sim = Simulation(self.world, cfg)
+        self.sim.report_commands = True
+        self._pending = []
+        self._lock = threading.Lock()
+        self.publish_clock = cfg['publish_clock']
+        if not self.publish_clock and cfg['speed_factor'] != 1.0:
+            rospy.logwarn('~speed_factor %.3g is ignored without ~publish_clock: the simulator '
+                          'follows ROS time', cfg['speed_factor'])
+
+        pub = self._publisher
+        self.scan_pubs = {s.name: pub(s.name + '/scan', LaserScan, 5) for s in self.sim.scanners}
+        self.odom_pub = pub('odom', Odometry, 10)
+        self.truth_pub = pub('ground_truth/pose', PoseStamped, 10)
+        self.applied_pub = pub('~applied_command', TwistStamped, 20)
+        # What tf2_ros.TransformBroadcaster sends, through a publisher of our kind.
+        self.tf_pub = pub('/tf', TFMessage, 100)
+        self.marker_pub = None
+        try:
+            from visualization_msgs.msg import MarkerArray
+            self.marker_pub = rospy.Publisher('~world_markers', MarkerArray, queue_size=1, latch=True)
+        except ImportError:
+            rospy.logwarn('visualization_msgs is not installed (Debian: python3-visualization-msgs): '
+                          'no ~world_markers for rviz')
+        self.clock_pub = pub('/clock', Clock, 10) if self.publish_clock else None
+        self.static_tf = tf2_ros.StaticTransformBroadcaster()
+
+        self._start_clock()
+        rospy.Subscriber('mobile_base/commands/velocity', Twist, self._on_velocity, queue_size=10)
+        rospy.Subscriber('~set_pose', Pose2D, self._on_set_pose, queue_size=10)
+        for s in self.sim.scanners:
+            rospy.Subscriber('~%s_enabled' % s.name, Bool, self._on_enabled, callback_args=s.name,
+                             queue_size=10)
+        self._publish_fixed()
+        x, y, yaw = self.sim.true_pose()
+        rospy.loginfo('simulator: world %s (%d segments), robot at [%.3f, %.3f, %.3f], %s base%s',
+                      self.world.path, self.world.segments.shape[0], x, y, yaw, cfg['base_type'],
+                      ', publishing /clock at %gx real time' % cfg['speed_factor']
+                      if self.publish_clock else '')
+
+    def _publisher(self, topic, msg_type, queue_size):
+        """A rospy publisher, synchronous with ~synchronous_publish.
+
+        rospy's queued publishers hand every message to a thread per
+        subscriber; at ~200 messages/s that hand-off costs more CPU than the
+        simulation itself. rospy warns about queue_size=None; here it is meant.
+        """
+        if not self.cfg['synchronous_publish']:
+            return rospy.Publisher(topic, msg_type, queue_size=queue_size)
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')
+            return rospy.Publisher(topic, msg_type, queue_size=None)
+
+    # ------------------------------------------------------------ time
+    def _start_clock(self):
+        self._set_own_time = None
+        if self.publish_clock:
+            wall = time.time()
+            self.origin = genpy.Time.from_sec(wall)
+            self.clock = PacedClock(wall, float(self.cfg['speed_factor']))
+            self._drop_own_clock_subscription()
+            return
+        # ROS time: wall time, or an outside /clock when /use_sim_time is set.
+        self.origin = rospy.get_rostime()
+        while self.origin.is_zero() and not (self.stop.is_set() or rospy.is_shutdown()):
+            rospy.sleep(0.01)
+            self.origin = rospy.get_rostime()
+
+    def _drop_own_clock_subscription(self):
+        """With /use_sim_time, rospy subscribes this node to the /clock it publishes.
+
+        Receiving its own 100 Hz clock over TCP costs about 3 % of a core per
+        1x of speed; instead the loop sets rospy's time directly, as that
+        subscription would (so log stamps are simulated time all the same).
+        These are rospy internals: if they are not there, keep the subscription.
+        """
+        try:
+            import rospy.impl.simtime as simtime
+            from rospy.rostime import _set_rostime
+        except ImportError:
+            return
+        sub = getattr(simtime, '_clock_sub', None)
+        if sub is None:
+            return
+        sub.unregister()
+        simtime._clock_sub = None
+        self._set_own_time = _set_rostime
+
+    def _now(self):
+        """Simulated time [s since start] of an event happening now."""
+        if self.publish_clock:
+            return self.clock.now(time.time())
+        return (rospy.get_rostime() - self.origin).to_sec()
+
+    def _stamp(self, t):
+        return messages.stamp_of(self.origin, t)
+
+    # ------------------------------------------------------------ inputs
+    def _queue(self, item):
+        with self._lock:
+            self._pending.append(item)
+
+    def _on_velocity(self, msg):
+        self._queue(('command', self._now(), (msg.linear.x, msg.linear.y, msg.angular.z)))
+
+    def _on_set_pose(self, msg):
+        if not all(math.isfinite(v) for v in (msg.x, msg.y, msg.theta)):
+            rospy.logwarn('~set_pose ignored: not finite (%r, %r, %r)', msg.x, msg.y, msg.theta)
+            return
+        rospy.loginfo('robot put down at [%.3f, %.3f, %.3f]', msg.x, msg.y, msg.theta)
+        self._queue(('place', self._now(), (msg.x, msg.y, msg.theta)))
+
+    def _on_enabled(self, msg, name):
+        rospy.loginfo('%s %s', name, 'enabled' if msg.data else 'silenced')
+        self._queue(('enable', self._now(), (name, msg.data)))
+
+    def _feed_inputs(self):
+        with self._lock:
+            pending, self._pending = self._pending, []
+        for kind, t, args in pending:
+            if kind == 'command':
+                self.sim.command(t, *args)
+            elif kind == 'place':
+                self.sim.set_pose(t, *args)
+            else:
+                self.sim.set_scanner_enabled(t, *args)
+
+    # ------------------------------------------------------------ outputs
+    def _publish_fixed(self):
+        cfg = self.cfg
+        stamp = self._stamp(0.0)
+        self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id, s.mount)
+                                      for s in self.sim.scanners])
+        if self.marker_pub is not None:
+            self.marker_pub.publish(messages.world_markers(self.world, cfg['world_frame'], cfg['base_frame'],
+                                                           float(cfg['robot_radius']), genpy.Time()))
+
+    def _publish(self, outputs):
+        cfg = self.cfg
+        for out in outputs:
+            stamp = self._stamp(out.stamp)
+            if out.kind == 'scan':
+                self.scan_pubs[out.name].publish(messages.laser_scan(out.scanner, stamp, out.ranges))
+            elif out.kind == 'odom':
+                self.odom_pub.publish(messages.odometry(stamp, cfg['odom_frame'], cfg['base_frame'],
+                                                        out.pose, out.twist))
+                transforms = []
+                if cfg['publish_odom_tf']:
+                    transforms.append(messages.transform(stamp, cfg['odom_frame'], cfg['base_frame'], out.pose))
+                if cfg['publish_world_tf']:
+                    transforms.append(messages.transform(stamp, cfg['world_frame'], cfg['odom_frame'],
+                                                         out.world_to_odom))
+                if transforms:
+                    self.tf_pub.publish(TFMessage(transforms=transforms))
+            elif out.kind == 'ground_truth':
+                self.truth_pub.publish(messages.pose_stamped(stamp, cfg['world_frame'], out.pose))
+            elif self.applied_pub.get_num_connections():
+                self.applied_pub.publish(messages.twist_stamped(stamp, cfg['base_frame'], out.twist))
+
+    # ------------------------------------------------------------ loop
+    def spin(self):
+        """Run until self.stop (a threading.Event) is set or ROS shuts down."""
+        stop = self.stop
+        clock_period = 1.0 / float(self.cfg['clock_rate'])
+        next_tick = 0.0
+        # An outside /clock: sleep on it. Otherwise sleep on the wall clock, where
+        # a stop request also wakes the loop.
+        outside_clock = not self.publish_clock and rospy.get_param('/use_sim_time', False)
+        while not (stop.is_set() or rospy.is_shutdown()):
+            if self.publish_clock:
+                target = self.clock.target(time.time())
+            else:
+                target = self._now()
+            self._feed_inputs()
+            self._publish(self.sim.advance_to(target))
+            wake = self.sim.next_output_time()
+            if self.publish_clock:
+                self.clock.reached(target)
+                # After the outputs: a node that sees the clock pass a stamp has that message.
+                now = self._stamp(target)
+                self.clock_pub.publish(Clock(clock=now))
+                if self._set_own_time is not None:
+                    self._set_own_time(now)
+                while next_tick <= target:
+                    next_tick += clock_period
+                wake = min(wake, next_tick)
+                delay = self.clock.wall_at(wake) - time.time()
+            else:
+                delay = wake - self._now()
+            delay = min(delay, _MAX_SLEEP)
+            if delay <= 0.0:
+                continue
+            if outside_clock:
+                try:
+                    rospy.sleep(delay)
+                except rospy.ROSInterruptException:
+                    break
+            else:
+                stop.wait(delay)
+
+
+def main():
+    # rospy's own handlers shut down inside the signal handler, which can
+    # deadlock when the signal lands while this loop is inside a publish; here
+    # a signal only asks the loop to stop, and the loop shuts rospy down.
+    rospy.init_node('simulator', disable_signals=True)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        node = SimulatorNode(stop)
+    except (ConfigError, WorldFileError, OSError, rospkg.ResourceNotFound) as exc:
+        rospy.logfatal('%s: %s', rospy.get_name(), exc)
+        rospy.signal_shutdown(str(exc))
+        raise SystemExit(1)
+    try:
+        node.spin()
+    finally:
+        rospy.signal_shutdown('simulator stopped')

@@ -42,4 +42,4 @@ icp_fine:
   max_correspondence_distance: 0.01   # [m] only the true overlap near the dock's corner pairs up
   coarse_distances: []
   voxel_size: 0.0
-  normal_radius: 0.02                 # [m] short: corners and battens would bend longer line fits
+  normal_radius: 0.015                # [m] short: corners and battens would bend longer line fits

@@ -10,6 +10,7 @@ import io
 import math
 import os
 import random
+import statistics
 from dataclasses import asdict, dataclass, fields
 
 from laser_node.files import atomic_write
@@ -98,13 +99,14 @@ def summary(trials):
         docked = [t for t in group if t.result == 'docked']
         errs = [t.position_error_mm for t in docked]
         heads = [abs(t.heading_error_deg) for t in docked]
-        times = sorted(t.time_s for t in docked)
+        times = [t.time_s for t in docked]
         out[key] = {
             'n': len(group), 'docked': len(docked),
             'mean_mm': sum(errs) / len(errs) if errs else math.nan,
             'max_mm': max(errs) if errs else math.nan,
             'max_heading_deg': max(heads) if heads else math.nan,
-            'median_time_s': times[len(times) // 2] if times else math.nan,
+            # an even count's median is the mean of the middle two, not the upper one
+            'median_time_s': statistics.median(times) if times else math.nan,
         }
     return out
 

@@ -39,7 +39,7 @@ Parameters
   ~pair_slop (s, 0.06)           scans further apart in time are not paired
   ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
   ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m)
-  ~icp_fine/...   (point_to_line, 0.01 m correspondences, normal_radius 0.02 m): see config/calibration.yaml
+  ~icp_fine/...   (point_to_line, 0.01 m correspondences, normal_radius 0.015 m): see config/calibration.yaml
 """
 import dataclasses
 import math
@@ -64,7 +64,7 @@ CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transfo
                       'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
 CALIBRATION_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
                     'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
-                    'coarse_distances': [], 'voxel_size': 0.0, 'normal_radius': 0.02}
+                    'coarse_distances': [], 'voxel_size': 0.0, 'normal_radius': 0.015}
 
 
 class CalibrationNode:

@@ -21,6 +21,7 @@ Topics used: simulator/set_pose (geometry_msgs/Pose2D, published), ground_truth/
 (std_msgs/String, published: 'profile family index start|end' markers for a recording).
 """
 import argparse
+import collections
 import math
 import os
 import signal
@@ -36,6 +37,14 @@ import yaml
 from laser_node import evaluation
 from laser_node.geometry import relative_se2
 
+FINAL_WINDOW = 0.5  # [s] of ROS time the final pose is averaged over: the ground truth is noisy, as Vicon is
+
+
+def average_pose(samples):
+    x = sum(s[0] for s in samples) / len(samples)
+    y = sum(s[1] for s in samples) / len(samples)
+    yaw = math.atan2(sum(math.sin(s[2]) for s in samples), sum(math.cos(s[2]) for s in samples))
+    return x, y, yaw
 
 
 def package_path(*parts):
@@ -179,7 +188,7 @@ class Harness:
                                    % (timeout, os.path.join(self.out_dir, 'logs', 'simulator.log')))
             time.sleep(0.05)
 
-    def mean_pose(self, seconds=0.5):
+    def mean_pose(self, seconds=FINAL_WINDOW):
         samples = []
         end = self.now() + seconds
         last = None
@@ -189,10 +198,7 @@ class Harness:
                 samples.append(gt[1])
                 last = gt
             time.sleep(0.005)
-        x = sum(s[0] for s in samples) / len(samples)
-        y = sum(s[1] for s in samples) / len(samples)
-        yaw = math.atan2(sum(math.sin(s[2]) for s in samples), sum(math.cos(s[2]) for s in samples))
-        return x, y, yaw
+        return average_pose(samples)
 
     def place(self, pose):
         self.pub_pose.publish(self.Pose2D(x=pose[0], y=pose[1], theta=pose[2]))
@@ -251,9 +257,10 @@ class Harness:
             time.sleep(0.05)
         ended = self.now()
         self.sleep(1.0)  # let the base come to rest before measuring
-        final = self.mean_pose(0.5)
-        self.processes.stop(proc)
+        final = self.mean_pose()
+        # before stopping the pipeline, which takes seconds: a replay averages the window before this marker
         self.pub_trial.publish(self.String(data=marker + ' end ' + result))
+        self.processes.stop(proc)
         with self.lock:
             states, trajectory, self.trajectory = list(self.states), self.trajectory, None
         trial.final_x, trial.final_y, trial.final_yaw = final
@@ -468,7 +475,11 @@ def replay(args, out_dir, world):
         return refuse('%s is missing: the replay needs the goal pose measured at calibration' % goal_file)
     with open(goal_file) as f:
         goal = tuple(yaml.safe_load(f)['goal'])
-    trials, current, gt, states = [], None, None, []
+    trials, current, states = [], None, []
+    recent = collections.deque()  # (stamp, pose) of the last FINAL_WINDOW of ground truth
+    # The simulator's time, from the ground truth's stamps: the bag's own times are wall
+    # time when rosbag record started before the run set /use_sim_time.
+    now = None
     try:
         bag = rosbag.Bag(args.replay)
     except (OSError, rosbag.ROSBagException) as exc:
@@ -480,22 +491,29 @@ def replay(args, out_dir, world):
                 q = msg.pose.orientation
                 gt = (msg.pose.position.x, msg.pose.position.y,
                       math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)))
+                now = msg.header.stamp.to_sec()
+                recent.append((now, gt))
+                while recent[0][0] < now - FINAL_WINDOW:
+                    recent.popleft()
                 if current is not None and current[1] is None:
                     current[1] = gt
+            elif now is None:
+                continue  # before the simulator ran: no trial yet
             elif topic == '/controller/state':
-                states.append((t.to_sec(), msg.data))
+                states.append((now, msg.data))
             else:
                 words = msg.data.split()
                 if words[3] == 'start':
-                    current, states = [words[:3], None, t.to_sec()], []
-                elif current is not None:
+                    current, states = [words[:3], None, now], []
+                elif current is not None and current[1] is not None:
                     profile, family, index = current[0]
                     start = current[1]
+                    final = average_pose([pose for _, pose in recent])
                     trial = evaluation.Trial(profile, family, int(index), *start)
-                    trial.final_x, trial.final_y, trial.final_yaw = gt
+                    trial.final_x, trial.final_y, trial.final_yaw = final
                     (trial.error_x_mm, trial.error_y_mm, trial.position_error_mm,
-                     trial.heading_error_deg) = evaluation.final_error(goal, gt)
-                    end = next((s_t for s_t, s in states if s in ('docked', 'failed')), t.to_sec())
+                     trial.heading_error_deg) = evaluation.final_error(goal, final)
+                    end = next((s_t for s_t, s in states if s in ('docked', 'failed')), now)
                     trial.time_s = end - current[2]
                     trial.phases = phase_durations(states, end)
                     trial.result = ' '.join(words[4:])

@@ -66,13 +66,13 @@ def test_robot_does_not_move_without_the_dock():
 
 
 def test_calibration_recovers_the_mounting():
-    sim, calibrator, goal = calibrated_sim(cycles=8)
+    sim, calibrator, goal = calibrated_sim(cycles=12)
     accepted = [c for c in calibrator.history if c.accepted]
     assert accepted, calibrator.history[-1].describe()
     truth = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
     dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ accepted[-1].right_to_left)
     assert math.hypot(dx, dy) < 0.003
-    assert abs(math.degrees(dyaw)) < 0.5
+    assert abs(math.degrees(dyaw)) < 0.1
     reference = accepted[-1].reference
     r = np.hypot(reference[:, 0], reference[:, 1])
     assert r.max() < 0.8 and r.min() > 0.2 and len(reference) > 300
@@ -80,17 +80,17 @@ def test_calibration_recovers_the_mounting():
 
 def test_ten_calibrations_agree():
     """The issue asks 2 mm and 0.05 deg; the overlap of the two scanners (the dock's corner only)
-    gives 2 mm but scatters the yaw by a few tenths of a degree: asserted at what is achieved."""
+    gives 2 mm but scatters the yaw by about +-0.15 deg: asserted at what is achieved."""
     results = []
     for seed in range(10):
-        _, calibrator, _ = calibrated_sim(seed=100 + seed, cycles=8)
+        _, calibrator, _ = calibrated_sim(seed=100 + seed, cycles=12)
         accepted = [c for c in calibrator.history if c.accepted]
         assert accepted, calibrator.history[-1].describe()
         results.append(geometry.matrix_to_se2(accepted[-1].right_to_left))
     xy = np.array([r[:2] for r in results])
     yaw = np.degrees([r[2] for r in results])
     assert np.ptp(xy, axis=0).max() < 0.002
-    assert np.ptp(yaw) < 0.6
+    assert np.ptp(yaw) < 0.4
 
 
 def test_calibration_refuses_or_converges_from_40_degrees_off():

@@ -50,10 +50,18 @@ class ControllerNode:
         self.still_since = None
         rospy.Subscriber('odom', Odometry, self.on_odom, queue_size=5)
         rospy.Subscriber('target', TargetMsg, self.on_target, queue_size=2)
+        rospy.on_shutdown(self.stop_on_shutdown)
         rate = param('rate', 50.0)
         self.timer = rospy.Timer(rospy.Duration(1.0 / rate), self.on_timer)
         rospy.loginfo('controller: profile %s, fitness threshold %.3g m^2', values['profile'],
                       values['fitness_threshold'])
+
+    def stop_on_shutdown(self):
+        """A last zero Twist, so that a stopped controller stops the robot at once."""
+        try:
+            self.pub_cmd.publish(Twist())
+        except rospy.ROSException:
+            pass
 
     def on_odom(self, msg):
         pose = msg.pose.pose
@@ -80,7 +88,13 @@ class ControllerNode:
                 return
         cmd = Twist()
         cmd.linear.x, cmd.angular.z = v, w
-        self.pub_cmd.publish(cmd)
+        try:
+            self.pub_cmd.publish(cmd)
+        except rospy.ROSException:
+            # Shutting down: the topic closed under the timer. Silence stops
+            # the base too (the Kobuki's 0.6 s command timeout).
+            if not rospy.is_shutdown():
+                raise
 
 
 def main():

@@ -116,8 +116,12 @@ class ScanCombinerNode:
             self.last_stamp = stamp
         points, scanner = self.combiner.combine_labelled(laser_scan_to_points(left) if left else None,
                                                          laser_scan_to_points(right) if right else None)
-        self.pub.publish(cloud.points_to_cloud(points, Header(stamp=stamp, frame_id='base_footprint'),
-                                               scanner=scanner))
+        try:
+            self.pub.publish(cloud.points_to_cloud(points, Header(stamp=stamp, frame_id='base_footprint'),
+                                                   scanner=scanner))
+        except rospy.ROSException:
+            if not rospy.is_shutdown():  # the flush timer may outlive the topic at shutdown
+                raise
 
 
 def main():

@@ -1,8 +1,9 @@
 # aligner (rosrun laser_node aligner). Units: metres, radians, seconds; fitness in m^2.
 fitness_threshold: 0.0001 # [m^2] PCL fitness (mean squared distance) above which the fit is lost: 1 cm RMS
-min_inlier_fraction: 0.75 # share of the reference that must lie within icp/fitness_max_range of the live cloud:
-                          # the side starts see 90 %; a straight wall matching one board, or one scanner
-                          # alone, about 50-70 % (then the robot stops, as it should)
+min_inlier_fraction: 0.6  # share of the reference that must lie within icp/fitness_max_range of the live cloud:
+                          # the starts see 90-100 %, the robot turned 60 deg at the goal 74 %; a straight
+                          # wall matching one board about 50 %. (One scanner alone is caught by
+                          # require_both_scanners, not here.)
 max_linear_speed: 0.3     # [m/s] apparent goal motion faster than this (plus the margin) is a jump, not trusted
 max_angular_speed: 1.5    # [rad/s]
 jump_margin_linear: 0.03  # [m]

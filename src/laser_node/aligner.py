@@ -19,19 +19,20 @@ import numpy as np
 
 from laser_node import geometry
 
-TRACKING, ACQUIRED, JUMPED, LOST = 'tracking', 'acquired', 'jumped', 'lost'
+TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER = 'tracking', 'acquired', 'jumped', 'lost', 'one scanner only'
 
 
 @dataclass
 class AlignerParams:
     fitness_threshold: float = 0.0001     # [m^2] a fit above this is lost (1 cm RMS)
-    min_inlier_fraction: float = 0.75     # share of reference points with a live point within the
+    min_inlier_fraction: float = 0.6      # share of reference points with a live point within the
                                           # ICP's fitness_max_range
     max_linear_speed: float = 0.3         # [m/s] the most the robot moves; faster apparent motion is a jump
     max_angular_speed: float = 1.5        # [rad/s]
     jump_margin_linear: float = 0.03      # [m] allowed on top of speed x time
     jump_margin_angular: float = 0.05     # [rad]
     reacquire_after: int = 5              # untrusted frames in a row before searching again
+    require_both_scanners: bool = True    # a cloud from one scanner only is tracked but not trusted
     hypothesis_x: tuple = (-0.4, 0.0, 0.4, 0.8, 1.2)          # [m] goal positions tried, robot frame
     hypothesis_y: tuple = (-0.8, -0.4, 0.0, 0.4, 0.8)          # [m]
     hypothesis_yaw: tuple = (-0.7, -0.35, 0.0, 0.35, 0.7)      # [rad]
@@ -108,8 +109,20 @@ class DockAligner:
         candidates = [self._alignment(r, live, ACQUIRED) for r in results[:p.refine_best]]
         return max(candidates, key=lambda a: (a.good, a.inlier_fraction, -a.fitness_score))
 
-    def update(self, live, stamp):
-        """Alignment for a live cloud ((N,2) or (N,3), base_footprint) taken at `stamp` [s]."""
+    def update(self, live, stamp, scanners=None):
+        """Alignment for a live cloud ((N,2) or (N,3), base_footprint) taken at `stamp` [s].
+
+        `scanners`, optional: the set of scanners whose points the cloud holds.
+        The reference was taken with both; one alone may still fit (from afar
+        it sees most of the dock), but a dead scanner is a fault: the cloud is
+        tracked, and the result is not trusted.
+        """
+        result = self._update(live, stamp)
+        if self.params.require_both_scanners and scanners is not None and len(scanners) < 2 and result.good:
+            result.good, result.status = False, ONE_SCANNER
+        return result
+
+    def _update(self, live, stamp):
         live = np.asarray(live, dtype=float)
         if len(live) < 10:
             return self._lose('live cloud has %d points' % len(live))

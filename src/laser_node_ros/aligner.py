@@ -12,7 +12,7 @@ Published topics
 Parameters
   ~reference_file (str, ~/.ros/laser_node/reference.pcd)
   ~fitness_threshold (m^2, 0.0001)   a fit above this is lost (1 cm RMS)
-  ~min_inlier_fraction (0.75)        share of the reference that must be seen (within ~icp/fitness_max_range)
+  ~min_inlier_fraction (0.6)         share of the reference that must be seen (within ~icp/fitness_max_range)
   ~max_linear_speed (m/s, 0.3), ~max_angular_speed (rad/s, 1.5),
   ~jump_margin_linear (m, 0.03), ~jump_margin_angular (rad, 0.05)  beyond this a result is a jump
   ~require_both_scanners (bool, true)  a cloud whose 'scanner' field shows one scanner only gives an
@@ -63,7 +63,6 @@ class AlignerNode:
             refine = icp.IcpAligner(**icp_params('icp_refine/', REFINE_DEFAULTS))
         self.aligner = DockAligner(reference, icp.IcpAligner(**icp_params(defaults={'fitness_max_range': 0.03})),
                                    AlignerParams(**values), refine)
-        self.require_both_scanners = param('require_both_scanners', True)
         self.pub_target = rospy.Publisher('target', Target, queue_size=2)
         self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
         self.last_status = None
@@ -76,13 +75,8 @@ class AlignerNode:
         except ValueError as exc:
             rospy.logerr_throttle(5.0, 'aligner: unusable combined cloud: %s' % exc)
             return
-        result = self.aligner.update(live, msg.header.stamp.to_sec())
-        scanners = cloud.cloud_scanners(msg)
-        if self.require_both_scanners and scanners is not None and len(scanners) < 2 and result.good:
-            # The reference was taken with both scanners; one alone may still
-            # fit, but a dead scanner is a fault: track, and do not drive on it.
-            result.good, result.status = False, 'one scanner only'
-        
+        result = self.aligner.update(live, msg.header.stamp.to_sec(), cloud.cloud_scanners(msg))
+
         x, y, angle = result.pose
         header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
         self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,

@@ -1,5 +1,8 @@
 # aligner (rosrun laser_node aligner). Units: metres, radians, seconds; fitness in m^2.
-fitness_threshold: 0.0001 # [m^2] PCL fitness (mean squared distance) above which the fit is lost: 1 cm RMS
+lost_fitness: 0.0004      # [m^2] PCL fitness (mean squared distance) above which the track is lost (2 cm RMS).
+                          # Looser than the controller's fitness_threshold (0.0001, 1 cm RMS): range noise
+                          # alone brings a true fit near 0.0001 at 1 m; such frames stop the robot (the
+                          # controller's gate) but should not throw the track away
 min_inlier_fraction: 0.6  # share of the reference that must lie within icp/fitness_max_range of the live cloud:
                           # the starts see 90-100 %, the robot turned 60 deg at the goal 74 %; a straight
                           # wall matching one board about 50 %. (One scanner alone is caught by
@@ -13,10 +16,12 @@ require_both_scanners: true  # a cloud from one scanner only (its 'scanner' fiel
 reacquire_after: 5        # untrusted frames in a row before the hypotheses are searched again
 # Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
 # It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.
-hypothesis_x: [-0.4, 0.0, 0.4, 0.8, 1.2]
-hypothesis_y: [-0.8, -0.4, 0.0, 0.4, 0.8]
-hypothesis_yaw: [-0.7, -0.35, 0.0, 0.35, 0.7]
-refine_best: 8            # best hypotheses whose inliers are counted to pick the winner
+# The ICP's point-to-point coarse stages (2.0, 1.0, 0.6 m) pull in 1 m / 30 deg from one start
+# (bench_icp), so a coarse grid suffices: 27 alignments, about 0.1 s once per docking.
+hypothesis_x: [0.0, 0.6, 1.2]
+hypothesis_y: [-0.6, 0.0, 0.6]
+hypothesis_yaw: [-0.5, 0.0, 0.5]
+refine_best: 5            # best-fitting hypotheses refined, the one seeing most of the reference wins
 icp:
   metric: point_to_line
   max_iterations: 50

@@ -8,7 +8,8 @@
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] laser_left in base_footprint -->
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
-  <arg name="fitness_threshold" default="$(eval 0.01 if profile == 'thesis' else 0.0001)"/>  <!-- [m^2] -->
+  <arg name="fitness_threshold" default="$(eval 0.01 if profile == 'thesis' else 0.0001)"/>  <!-- [m^2] controller's gate -->
+  <arg name="lost_fitness" default="$(eval 0.01 if profile == 'thesis' else 0.0004)"/>  <!-- [m^2] aligner loses the track -->
   <arg name="cmd_vel" default="/mobile_base/commands/velocity"/>
   <arg name="output" default="screen"/>
 
@@ -22,7 +23,7 @@
   <node pkg="laser_node" type="aligner" name="aligner" output="$(arg output)" required="true">
     <rosparam file="$(find laser_node)/config/aligner.yaml" command="load"/>
     <param name="reference_file" value="$(arg reference_file)"/>
-    <param name="fitness_threshold" value="$(arg fitness_threshold)"/>
+    <param name="lost_fitness" value="$(arg lost_fitness)"/>
   </node>
 
   <node pkg="laser_node" type="controller" name="controller" output="$(arg output)" required="true">

@@ -83,7 +83,7 @@ def test_drivers_false_starts_only_the_pipeline_and_thesis_profile_switches_gate
     assert sorted(n.split()[1] for n in out['nodes']) == ['aligner', 'controller', 'scan_combiner']
     assert out['params']['/controller/profile'] == 'thesis'
     assert out['params']['/controller/fitness_threshold'] == '0.01'
-    assert out['params']['/aligner/fitness_threshold'] == '0.01'
+    assert out['params']['/aligner/lost_fitness'] == '0.01'
 
 
 def test_calibration_launch_passes_the_contract_args():

@@ -13,18 +13,21 @@ tried and the best kept (acquisition). A result that moved more since the last
 good one than the robot can move in that time is not trusted.
 """
 import math
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from laser_node import geometry
 
-TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER = 'tracking', 'acquired', 'jumped', 'lost', 'one scanner only'
+TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER, SEARCHING = (
+    'tracking', 'acquired', 'jumped', 'lost', 'one scanner only', 'searching')
 
 
 @dataclass
 class AlignerParams:
-    fitness_threshold: float = 0.0001     # [m^2] a fit above this is lost (1 cm RMS)
+    lost_fitness: float = 0.0004          # [m^2] a fit above this is lost (2 cm RMS); the controller
+                                          # gates motion on its own, stricter fitness_threshold
     min_inlier_fraction: float = 0.6      # share of reference points with a live point within the
                                           # ICP's fitness_max_range
     max_linear_speed: float = 0.3         # [m/s] the most the robot moves; faster apparent motion is a jump
@@ -33,10 +36,10 @@ class AlignerParams:
     jump_margin_angular: float = 0.05     # [rad]
     reacquire_after: int = 5              # untrusted frames in a row before searching again
     require_both_scanners: bool = True    # a cloud from one scanner only is tracked but not trusted
-    hypothesis_x: tuple = (-0.4, 0.0, 0.4, 0.8, 1.2)          # [m] goal positions tried, robot frame
-    hypothesis_y: tuple = (-0.8, -0.4, 0.0, 0.4, 0.8)          # [m]
-    hypothesis_yaw: tuple = (-0.7, -0.35, 0.0, 0.35, 0.7)      # [rad]
-    refine_best: int = 8                  # hypotheses whose inliers are counted to pick the winner
+    hypothesis_x: tuple = (0.0, 0.6, 1.2)     # [m] goal positions tried, robot frame
+    hypothesis_y: tuple = (-0.6, 0.0, 0.6)    # [m]
+    hypothesis_yaw: tuple = (-0.5, 0.0, 0.5)  # [rad]
+    refine_best: int = 5                  # best-fitting hypotheses refined to pick the winner
 
 
 @dataclass
@@ -74,6 +77,7 @@ class DockAligner:
         self.refine = refine
         if refine is not None:
             refine.set_target(self.reference)
+        self._lock = threading.Lock()  # update() and a search in another thread
         self.last = None            # last good Alignment
         self.last_time = None       # [s] stamp of its cloud
         self.untrusted = 0
@@ -82,7 +86,7 @@ class DockAligner:
         # The binding's fitness is PCL's getFitnessScore(max_range) from the
         # reference's side: hidden parts of the dock do not count as a bad
         # fit, and inlier_fraction says how much of it is seen.
-        good = (result.fitness_score <= self.params.fitness_threshold
+        good = (result.fitness_score <= self.params.lost_fitness
                 and result.inlier_fraction >= self.params.min_inlier_fraction)
         return Alignment(result.transform, float(result.fitness_score), float(result.rms),
                          float(result.inlier_fraction), good, status if good else LOST, int(result.iterations))
@@ -103,21 +107,41 @@ class DockAligner:
         if not results:
             return None
         results.sort(key=lambda r: r.fitness_score)
-        if self.refine is not None:
-            results = [self.refine.align_reference_onto(live, r.transform, warm_start=True)
-                       for r in results[:p.refine_best]]
-        candidates = [self._alignment(r, live, ACQUIRED) for r in results[:p.refine_best]]
+        candidates = [self._refined(r, live) for r in results[:p.refine_best]]
         return max(candidates, key=lambda a: (a.good, a.inlier_fraction, -a.fitness_score))
 
-    def update(self, live, stamp, scanners=None):
+    @property
+    def searching(self):
+        """True while there is no track: the next good result must come from acquire()."""
+        return self.last is None
+
+    def acquire_at(self, live, stamp):
+        """Search the hypotheses on a cloud taken at `stamp`; start tracking from the best if good.
+
+        A caller that must not block (the node at 10 Hz) runs this in a thread
+        while update(..., acquire=False) answers 'searching'; the ICP releases
+        the GIL, so the search uses the other core.
+        """
+        found = self.acquire(np.asarray(live, dtype=float))
+        with self._lock:
+            if found is not None and found.good and self.last is None:
+                self._accept(found, stamp)
+        return found
+
+    def update(self, live, stamp, scanners=None, acquire=True):
         """Alignment for a live cloud ((N,2) or (N,3), base_footprint) taken at `stamp` [s].
 
         `scanners`, optional: the set of scanners whose points the cloud holds.
         The reference was taken with both; one alone may still fit (from afar
         it sees most of the dock), but a dead scanner is a fault: the cloud is
-        tracked, and the result is not trusted.
+        tracked, and the result is not trusted. With `acquire` False a cloud
+        that finds no track is answered at once as lost (status 'searching')
+        and the search is left to acquire_at().
         """
-        result = self._update(live, stamp)
+        with self._lock:
+            if self.last is None and not acquire:
+                return self._lose('searching', SEARCHING)
+            result = self._update(live, stamp)
         if self.params.require_both_scanners and scanners is not None and len(scanners) < 2 and result.good:
             result.good, result.status = False, ONE_SCANNER
         return result
@@ -159,12 +183,21 @@ class DockAligner:
     def _untrusted(self, alignment, live, stamp):
         self.untrusted += 1
         if self.untrusted >= self.params.reacquire_after:
-            # Lost for a while: forget the last pose and search from scratch.
-            self.last = None
-            found = self.acquire(live)
+            # Lost for a while. Most often the dock is still near the last
+            # pose (a few noisy frames): the wide-basin stages from there cost
+            # one alignment; only if that fails is the whole grid searched.
+            found = None
+            if self.last is not None:
+                found = self._refined(self.icp.align_reference_onto(live, self.last.goal_in_robot), live)
             if found is not None and found.good:
                 return self._accept(found, stamp)
+            self.last = None  # the next frames search the whole grid
         return alignment or self._lose('alignment failed')
 
-    def _lose(self, _reason):
-        return Alignment(np.eye(4), math.inf, math.inf, 0.0, False, LOST)
+    def _refined(self, result, live):
+        if self.refine is not None:
+            result = self.refine.align_reference_onto(live, result.transform, warm_start=True)
+        return self._alignment(result, live, ACQUIRED)
+
+    def _lose(self, _reason, status=None):
+        return Alignment(np.eye(4), math.inf, math.inf, 0.0, False, status or LOST)

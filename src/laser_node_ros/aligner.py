@@ -11,7 +11,9 @@ Published topics
 
 Parameters
   ~reference_file (str, ~/.ros/laser_node/reference.pcd)
-  ~fitness_threshold (m^2, 0.0001)   a fit above this is lost (1 cm RMS)
+  ~lost_fitness (m^2, 0.0004)        a fit above this is lost (2 cm RMS): searched for again. Noise
+                                     alone (1 cm at 1 m) brings a true fit near 0.0001, the controller's
+                                     gate, which stops the robot for such frames without losing the track
   ~min_inlier_fraction (0.6)         share of the reference that must be seen (within ~icp/fitness_max_range)
   ~max_linear_speed (m/s, 0.3), ~max_angular_speed (rad/s, 1.5),
   ~jump_margin_linear (m, 0.03), ~jump_margin_angular (rad, 0.05)  beyond this a result is a jump
@@ -23,6 +25,7 @@ Parameters
                                      voxel_size [m], normal_radius [m], fitness_max_range (m, 0.03)
   ~icp_refine/enabled (bool, true), ~icp_refine/...  the point-to-point refinement run after ~icp
 """
+import concurrent.futures
 import dataclasses
 import os
 
@@ -66,8 +69,16 @@ class AlignerNode:
         self.pub_target = rospy.Publisher('target', Target, queue_size=2)
         self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
         self.last_status = None
+        self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+        self.search = None
         rospy.Subscriber('combined_cloud', PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 22)
         rospy.loginfo('aligner: reference %s (%d points)', reference_file, len(reference))
+
+    def acquire(self, live, stamp):
+        found = self.aligner.acquire_at(live, stamp)
+        if found is not None and found.good:
+            rospy.loginfo('aligner: acquired (fitness %.3g m^2, %.0f %% of the reference seen)',
+                          found.fitness_score, 100.0 * found.inlier_fraction)
 
     def on_cloud(self, msg):
         try:
@@ -75,7 +86,12 @@ class AlignerNode:
         except ValueError as exc:
             rospy.logerr_throttle(5.0, 'aligner: unusable combined cloud: %s' % exc)
             return
-        result = self.aligner.update(live, msg.header.stamp.to_sec(), cloud.cloud_scanners(msg))
+        stamp = msg.header.stamp.to_sec()
+        result = self.aligner.update(live, stamp, cloud.cloud_scanners(msg), acquire=False)
+        if self.aligner.searching and (self.search is None or self.search.done()):
+            # The hypothesis search takes ~0.1 s: in a thread, so that every
+            # cloud still gets its (untrusted) Target within milliseconds.
+            self.search = self.pool.submit(self.acquire, live, stamp)
 
         x, y, angle = result.pose
         header = Header(stamp=msg.header.stamp, frame_id='base_footprint')

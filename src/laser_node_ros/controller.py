@@ -91,10 +91,10 @@ class ControllerNode:
         try:
             self.pub_cmd.publish(cmd)
         except rospy.ROSException:
-            # Shutting down: the topic closed under the timer. Silence stops
-            # the base too (the Kobuki's 0.6 s command timeout).
-            if not rospy.is_shutdown():
-                raise
+            # rospy raises this only for a closed topic: shutting down, the
+            # topic closed under the timer (is_shutdown() may not say so yet).
+            # Silence stops the base too: the Kobuki's 0.6 s command timeout.
+            pass
 
 
 def main():

@@ -63,6 +63,7 @@ class Run:
     trajectory: List[tuple] = field(default_factory=list)  # (t, x, y, yaw) ground truth
     frame_costs: List[float] = field(default_factory=list)  # [s] CPU per aligned frame
     seen: List[float] = field(default_factory=list)  # share of the reference seen, per good frame
+    statuses: List[str] = field(default_factory=list)  # the aligner's status, per frame
     moved_before_fit: bool = False
 
 
@@ -103,6 +104,7 @@ def dock(sim, reference, right_to_left, controller_params, aligner_icp, aligner_
                 stamp = max(left.stamp, right.stamp)
                 a = aligner.update(points, stamp)
                 run.frame_costs.append(wall.process_time() - c0)
+                run.statuses.append(a.status)
                 if a.good:
                     run.seen.append(a.inlier_fraction)
                 x, y, angle = a.pose

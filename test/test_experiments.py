@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import yaml
 
+from laser_node_ros import experiments
 from rostest_util import PACKAGE_ROOT, ros_env
 
 RECORDED_TOPICS = ['/ground_truth/pose', '/controller/state', '/experiments/trial']
@@ -88,14 +89,7 @@ def kill_leftovers(uri):
 
 
 def stop_group(proc, timeout=20.0):
-    """SIGINT to a child started in its own session (roscore and rosbag record clean up on it)."""
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    experiments.stop_group(proc, timeout)
 
 
 def env_for(base, uri):

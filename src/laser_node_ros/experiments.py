@@ -61,6 +61,17 @@ def master_running(uri):
         return False
 
 
+def stop_group(proc, timeout=15.0):
+    """SIGINT to a child started in its own session (roslaunch, roscore, rosbag clean up on it), then SIGKILL."""
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
 class Processes:
     """Child processes started by the run, all ended on exit (SIGINT first, as roslaunch wants)."""
 
@@ -76,13 +87,7 @@ class Processes:
         return proc
 
     def stop(self, proc, timeout=15.0):
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+        stop_group(proc, timeout)
         if proc in self.children:
             self.children.remove(proc)
 

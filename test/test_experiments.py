@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import yaml
 
-from laser_node_ros import experiments
+from laser_node_ros import experiments as runner
 from rostest_util import PACKAGE_ROOT, ros_env
 
 RECORDED_TOPICS = ['/ground_truth/pose', '/controller/state', '/experiments/trial']
@@ -89,7 +89,7 @@ def kill_leftovers(uri):
 
 
 def stop_group(proc, timeout=20.0):
-    experiments.stop_group(proc, timeout)
+    runner.stop_group(proc, timeout)
 
 
 def env_for(base, uri):

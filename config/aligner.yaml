@@ -16,8 +16,8 @@ require_both_scanners: true  # a cloud from one scanner only (its 'scanner' fiel
 reacquire_after: 5        # untrusted frames in a row before the hypotheses are searched again
 # Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
 # It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.
-# The ICP's point-to-point coarse stages (2.0, 1.0, 0.6 m) pull in 1 m / 30 deg from one start
-# (bench_icp), so a coarse grid suffices: 27 alignments, about 0.1 s once per docking.
+# The ICP's point-to-point coarse stages pull in ~0.5 m / 30 deg from one start, so a coarse grid
+# suffices: 27 alignments, about 60 ms, in a thread beside the 10 Hz loop.
 hypothesis_x: [0.0, 0.6, 1.2]
 hypothesis_y: [-0.6, 0.0, 0.6]
 hypothesis_yaw: [-0.5, 0.0, 0.5]
@@ -28,8 +28,10 @@ icp:
   transformation_epsilon: 1.0e-8
   euclidean_fitness_epsilon: 1.0e-10
   max_correspondence_distance: 0.1  # [m] final stage
-  coarse_distances: [2.0, 1.0, 0.6] # [m] point-to-point stages before it (acquisition only: tracking is
-                                    # warm-started and runs the final stage alone)
+  coarse_distances: [1.0, 0.5]     # [m] point-to-point stages before it (acquisition only: tracking is
+                                    # warm-started and runs the final stage alone). Not 2 m: a wall 1.5 m
+                                    # away then pulls the reference off the dock (0 of 20 acquisitions from
+                                    # the right-board starts; 20 of 20 with [1.0, 0.5])
   coarse_max_iterations: 10
   voxel_size: 0.01        # [m] VoxelGrid leaf on the live cloud: 3x fewer points, same accuracy
   normal_radius: 0.04     # [m] neighbourhood of the 2D line fits

@@ -17,6 +17,10 @@ retarget_bearing: 0.2     # [rad] a bearing error beyond this stops the drive fo
 approach_tolerance: 0.02  # [m] distance that ends the approach (thesis: 2 cm)
 fine_speed: 0.02          # [m/s] creep speed of the fine moves (above the wheel dead band)
 fine_tolerance: 0.0015    # [m] position error that ends the fine stage
+max_fine_turn: 0.5        # [rad] the largest turn of a fine correction: turned far at the goal,
+                          # the robot sees less of the dock
+accept_tolerance: 0.003   # [m] a mostly sideways error this small, which would need a larger
+                          # turn to correct, is accepted
 final_tolerance: 0.004    # [rad] heading error that ends the final turn (0.23 deg)
 settle_time: 0.3          # [s] wait after stopping before a still measurement
 measure_frames: 10        # alignments averaged per still measurement

@@ -16,6 +16,8 @@ retarget_bearing: 0.1     # [rad] a new turn when the bearing drifts this far
 approach_tolerance: 0.02  # [m] inside 2 cm ...
 fine_speed: 0.02          # [m/s]
 fine_tolerance: 0.01      # [m] ... correct x to 1 cm
+max_fine_turn: 0.5        # [rad] (unused by this profile)
+accept_tolerance: 0.003   # [m] (unused by this profile)
 final_tolerance: 0.02     # [rad] then turn to the final angle
 settle_time: 0.3          # [s] (unused by this profile)
 measure_frames: 10        # (unused by this profile)

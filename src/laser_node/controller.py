@@ -50,6 +50,8 @@ class ControllerParams:
     approach_tolerance: float = 0.02    # [m] distance that ends the approach
     fine_speed: float = 0.02            # [m/s] creep speed of the fine corrections
     fine_tolerance: float = 0.0015      # [m] position error that ends the fine stage
+    max_fine_turn: float = 0.5          # [rad] the largest turn of a fine correction
+    accept_tolerance: float = 0.003     # [m] error accepted when correcting it needs a larger turn
     final_tolerance: float = 0.004      # [rad] heading error that ends the final turn
     settle_time: float = 0.3            # [s] wait after stopping before measuring (precise)
     measure_frames: int = 10            # alignments averaged per still measurement (precise)
@@ -258,7 +260,17 @@ class DockingController:
             # Far from where the approach ended: the approach was wrong, start it again.
             self.state, self.fine_phase = TURNING, None
             return 0.0, 0.0
-        if distance <= p.fine_tolerance:
+        # Face the goal point, or its opposite when it lies behind: a turn of
+        # at most 90 deg, then a straight move forward or back.
+        heading = math.atan2(gy, gx)
+        if abs(heading) > math.pi / 2:
+            heading = wrap_angle(heading + math.pi)
+        if abs(gy) <= p.fine_tolerance * 0.5:
+            heading = 0.0
+        # A small error mostly sideways would take a large turn at the goal,
+        # where the turned robot sees less of the dock: accept it instead.
+        sideways_only = abs(heading) > p.max_fine_turn and distance <= p.accept_tolerance
+        if distance <= p.fine_tolerance or sideways_only:
             if abs(gangle) <= p.final_tolerance:
                 self.state, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal' % (
                     distance * 1e3, math.degrees(gangle))
@@ -272,13 +284,9 @@ class DockingController:
                                                % (distance * 1e3, p.max_fine_iterations))
             return 0.0, 0.0
         self.state = FINE
-        # Face the goal point, or its opposite when it lies behind: a turn of
-        # at most 90 deg, then a straight move forward or back.
-        heading = math.atan2(gy, gx)
-        if abs(heading) > math.pi / 2:
-            heading = wrap_angle(heading + math.pi)
-        if abs(gy) <= p.fine_tolerance * 0.5:
-            heading = 0.0
+        # Turns are bounded: the move along a bounded heading still shortens
+        # the error (by its projection), and the next round goes on from there.
+        heading = max(-p.max_fine_turn, min(p.max_fine_turn, heading))
         face = (robot[0], robot[1], wrap_angle(robot[2] + heading))
         self.pending_goal = goal
         self.start_move(now, 'turn', face)

@@ -56,7 +56,7 @@ ICP_DEFAULTS = {
     'max_correspondence_distance': 0.1,
     'voxel_size': 0.01,
     'normal_radius': 0.04,
-    'coarse_distances': [2.0, 1.0, 0.6],
+    'coarse_distances': [1.0, 0.5],
     'coarse_max_iterations': 10,
     'fitness_max_range': float('inf'),
 }

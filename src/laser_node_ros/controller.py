@@ -18,6 +18,7 @@ Parameters (config/controller.yaml: the 'precise' profile; config/controller_the
   ~max_angular_speed (rad/s, 0.6), ~min_angular_speed (rad/s, 0.12)
   ~drive_speed (m/s, 0.07), ~drive_heading_kp (1/s, 1.0), ~retarget_bearing (rad, 0.2)
   ~approach_tolerance (m, 0.02), ~fine_speed (m/s, 0.02), ~fine_tolerance (m, 0.0015)
+  ~max_fine_turn (rad, 0.5), ~accept_tolerance (m, 0.003)
   ~final_tolerance (rad, 0.003), ~settle_time (s, 0.3), ~measure_frames (int, 10)
   ~max_fine_iterations (int, 8), ~stop_lead_time (s, 0.05), ~max_docking_time (s, 180)
 """

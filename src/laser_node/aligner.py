@@ -14,7 +14,7 @@ good one than the robot can move in that time is not trusted.
 """
 import math
 import threading
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

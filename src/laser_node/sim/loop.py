@@ -11,16 +11,14 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import List
 
-import numpy as np
-
-from laser_node import geometry, icp
+from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import ScanCombiner
 from laser_node.controller import DOCKED, FAILED, ControllerParams, DockingController, Target
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim.messages import laser_scan
-from laser_node.sim.simulation import GroundTruthOutput, OdomOutput, ScanOutput, Simulation
+from laser_node.sim.simulation import GroundTruthOutput, OdomOutput, ScanOutput
 
 
 def _stamp(t):

@@ -59,7 +59,7 @@ def percentile(values, q):
     return v[min(len(v) - 1, int(round(q / 100.0 * (len(v) - 1))))] if v else math.nan
 
 
-def report(trials, latencies, out_dir, seconds):
+def report(trials, latencies, out_dir, seconds, results_file):
     s = evaluation.summary(trials)
     lines = ['# Docking benchmark (bench/bench_docking.py)', '',
              'Simulator with datasheet noise (`config/simulator.yaml`), world `thesis_dock.yaml`, start families of '
@@ -97,7 +97,7 @@ def report(trials, latencies, out_dir, seconds):
                   % (len(latencies), 1e3 * percentile(latencies, 50), 1e3 * percentile(latencies, 99),
                      1e3 * max(latencies))]
     text = '\n'.join(lines) + '\n'
-    evaluation.atomic_write(os.path.join(HERE, 'results_docking.md'), lambda tmp: open(tmp, 'w').write(text))
+    evaluation.atomic_write(results_file, lambda tmp: open(tmp, 'w').write(text))
     print(text)
 
 
@@ -108,9 +108,10 @@ def main():
     parser.add_argument('--from', dest='from_dir')
     parser.add_argument('--speed-factor', type=float, default=2.0)
     parser.add_argument('--port', type=int, default=11460)
+    parser.add_argument('--results', default=os.path.join(HERE, 'results_docking.md'), help='markdown file written')
     args = parser.parse_args()
     if args.from_dir:
-        report(evaluation.read_csv(os.path.join(args.from_dir, 'trials.csv')), [], args.from_dir, math.nan)
+        report(evaluation.read_csv(os.path.join(args.from_dir, 'trials.csv')), [], args.from_dir, math.nan, args.results)
         return 0
     env = dict(os.environ, ROS_MASTER_URI='http://localhost:%d' % args.port)
     os.environ.update(env)
@@ -127,7 +128,7 @@ def main():
                                  env=env)
         print()
         report(evaluation.read_csv(os.path.join(args.out, 'trials.csv')), monitor.latencies, args.out,
-               time.time() - started)
+               time.time() - started, args.results)
         return status
     finally:
         import signal

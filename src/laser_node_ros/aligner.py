@@ -28,6 +28,7 @@ Parameters
 import concurrent.futures
 import dataclasses
 import os
+import threading
 
 import rospy
 from sensor_msgs.msg import PointCloud2
@@ -75,6 +76,11 @@ class AlignerNode:
         rospy.loginfo('aligner: reference %s (%d points)', reference_file, len(reference))
 
     def acquire(self, live, stamp):
+        try:
+            # The search must yield the cores to the 10 Hz loop (Linux: per-thread nice).
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 15)
+        except (AttributeError, OSError):
+            pass
         found = self.aligner.acquire_at(live, stamp)
         if found is not None and found.good:
             rospy.loginfo('aligner: acquired (fitness %.3g m^2, %.0f %% of the reference seen)',

@@ -256,12 +256,15 @@ class Calibrator:
         if len(right_points) < p.min_dock_points:
             return refuse('laser_right has %d valid points (need %d)' % (len(right_points), p.min_dock_points))
 
-        best = self._best_alignment(left_sel, right_points, guesses, warm=self.last is not None)
+        best = self._best_alignment(left_sel, right_points, guesses, warm=True)
         if best is None:
             return refuse('alignment impossible: too few points near the robot')
-        if self.last is not None and best[-1] > p.max_free_space_violations:
-            # The warm start slid into a wrong minimum: search from the initial guesses again.
-            best = self._best_alignment(left_sel, right_points, self.hypotheses()) or best
+        if best[-1] > p.max_free_space_violations:
+            # Neither the last result nor the initial guesses, refined with the
+            # short stages only, respect free space: the guess is far off, so
+            # the long-distance stages must pull it in.
+            best = max(filter(None, (best, self._best_alignment(left_sel, right_points, self.hypotheses()))),
+                       key=lambda b: b[0])
         _, result, right_sel, dist, overlap, violations = best
         right_to_left = result.transform
         overlap_points = int(overlap.sum())

@@ -21,4 +21,5 @@ families:
 trials: 10                # per family
 seed: 2019
 trial_timeout: 150.0      # [s] of ROS time; a trial not docked by then counts as failed
-calibration_cycles: 4     # cycles of the unattended calibration at the goal
+calibration_cycles: 6     # cycles of the unattended calibration at the goal (the first that agrees with
+                          # its predecessor is saved: 2 at the earliest)

@@ -75,6 +75,12 @@ def test_se2_round_trip_and_inverse(pose):
                                atol=1e-12)
 
 
+def test_quaternion_yaw_of_the_simulators_quaternions():
+    from laser_node.sim.messages import yaw_quaternion
+    for yaw in (0.0, 0.3, -2.0, 3.1):
+        assert geometry.quaternion_yaw(yaw_quaternion(yaw)) == pytest.approx(yaw, abs=1e-12)
+
+
 def test_transform_points_2d_and_3d():
     m = geometry.se2_to_matrix(1.0, 2.0, math.pi / 2)
     np.testing.assert_allclose(geometry.transform_points(m, [[1.0, 0.0]]), [[1.0, 3.0]], atol=1e-12)

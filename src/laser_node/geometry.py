@@ -13,6 +13,11 @@ def wrap_angle(angle):
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def quaternion_yaw(q):
+    """Yaw [rad] of a quaternion (anything with x, y, z, w), e.g. a geometry_msgs/Quaternion."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
 def se2_to_matrix(x, y, yaw):
     """4x4 matrix of a planar pose: rotation yaw [rad] about z, then (x, y) [m]."""
     c, s = math.cos(yaw), math.sin(yaw)

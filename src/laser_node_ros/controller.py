@@ -23,7 +23,6 @@ Parameters (config/controller.yaml: the 'precise' profile; config/controller_the
   ~max_fine_iterations (int, 8), ~stop_lead_time (s, 0.05), ~max_docking_time (s, 180)
 """
 import dataclasses
-import math
 
 import rospy
 from geometry_msgs.msg import Twist
@@ -31,12 +30,9 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
 from laser_node.controller import DOCKED, FAILED, ControllerParams, DockingController, Target
+from laser_node.geometry import quaternion_yaw
 from laser_node.msg import Target as TargetMsg
 from laser_node_ros.common import ParameterError, param, run_node
-
-
-def yaw_of(q):
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class ControllerNode:
@@ -67,7 +63,7 @@ class ControllerNode:
     def on_odom(self, msg):
         pose = msg.pose.pose
         self.controller.add_odom(msg.header.stamp.to_sec(),
-                                 (pose.position.x, pose.position.y, yaw_of(pose.orientation)))
+                                 (pose.position.x, pose.position.y, quaternion_yaw(pose.orientation)))
 
     def on_target(self, msg):
         self.controller.add_target(Target(msg.x, msg.y, msg.angle, msg.fitness_score,

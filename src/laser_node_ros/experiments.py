@@ -35,7 +35,7 @@ from urllib.parse import urlparse
 import yaml
 
 from laser_node import evaluation
-from laser_node.geometry import relative_se2
+from laser_node.geometry import quaternion_yaw, relative_se2
 
 FINAL_WINDOW = 0.5  # [s] of ROS time the final pose is averaged over: the ground truth is noisy, as Vicon is
 
@@ -164,8 +164,7 @@ class Harness:
                                                                reference=reference))
 
     def on_ground_truth(self, msg):
-        q = msg.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        yaw = quaternion_yaw(msg.pose.orientation)
         sample = (msg.header.stamp.to_sec(), (msg.pose.position.x, msg.pose.position.y, yaw))
         with self.lock:
             self.ground_truth = sample
@@ -495,7 +494,7 @@ def replay(args, out_dir, world):
             if topic == '/ground_truth/pose':
                 q = msg.pose.orientation
                 gt = (msg.pose.position.x, msg.pose.position.y,
-                      math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)))
+                      quaternion_yaw(q))
                 now = msg.header.stamp.to_sec()
                 recent.append((now, gt))
                 while recent[0][0] < now - FINAL_WINDOW:

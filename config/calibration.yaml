@@ -1,7 +1,10 @@
 # laser_calibration (rosrun laser_node calibration). Units: metres, radians, seconds.
 cycles: 0                 # exit after this many cycles (0: run until shutdown)
-scans_per_cycle: 10       # scan pairs per cycle. All scans since the robot last moved are averaged
-                          # beam by beam: range noise falls with sqrt(n), nothing blurs
+scans_per_cycle: 100      # scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
+                          # are averaged beam by beam: range noise falls with sqrt(n), nothing blurs.
+                          # With URG-04LX noise (10 mm) and the thesis' mounting at the thesis' dock the
+                          # yaw scatters by ~0.9 deg / sqrt(scans) (1 sigma): 10 cycles (100 s) 0.03 deg,
+                          # 60 cycles (10 min) 0.013 deg (README, "Calibration precision")
 save_transform: true      # false: keep transform.txt, take only a new reference (a new goal)
 left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] measured mounting of laser_left in base_footprint
 initial_yaw: 3.92699      # [rad] ICP initial guess of the right -> left rotation (225 deg, thesis)
@@ -18,9 +21,18 @@ free_space_margin: 0.05   # [m] a point this far in front of where the other sca
 max_free_space_violations: 0.02  # share of such points above which the alignment is wrong (refused)
 max_cycle_change_xy: 0.003    # [m] a cycle is accepted when it agrees with the previous one this well
 max_cycle_change_yaw: 0.007   # [rad] (0.4 deg): the scanners overlap only near the dock's corner, and
-                              # cycle-to-cycle results scatter by a few tenths of a degree there
+                              # with 1 s cycles results scatter by a few tenths of a degree there
 initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] tried around initial_yaw on the first cycle
 scene_change: 0.01        # [m] median change of the beams that means the robot moved: the average restarts
+max_translation_offset: 0.1  # [m] refuse a result that puts laser_right farther than this from where the
+                          # guess puts it: positions are measured with a ruler, and the dock turned by 90 deg
+                          # about its corner fits itself, respects free space, but moves the scanner ~0.5 m
+# The line model of the fine stage: each averaged scan cut into straight pieces (split where neighbouring
+# points are farther apart than line_max_gap or the chain bends more than line_tolerance), each piece
+# fitted whole. Points on no piece of at least line_min_points points constrain nothing.
+line_max_gap: 0.03        # [m]
+line_tolerance: 0.006     # [m] several times the averaged scans' noise, well under a batten's 35 mm
+line_min_points: 8
 pair_slop: 0.06           # [s] scans of the two scanners further apart are not paired
 scan_timeout: 5.0         # [s] a scanner silent this long is reported by topic name (and the run fails)
 # Stage 1: point-to-line with long correspondences pulls in a start tens of degrees off.
@@ -33,7 +45,7 @@ icp_coarse:
   coarse_distances: [0.2, 0.1]        # [m] stages run before it
   voxel_size: 0.0                     # [m] no voxel filter: every point counts
   normal_radius: 0.02                 # [m] short: the overlap is near the dock's corner and battens
-# Stage 2: point-to-line with short correspondences and short normals, from stage 1's result.
+# Stage 2: point-to-line onto the other scanner's line model (both ways, averaged), from stage 1's result.
 icp_fine:
   metric: point_to_line
   max_iterations: 100
@@ -41,5 +53,5 @@ icp_fine:
   euclidean_fitness_epsilon: 1.0e-14
   max_correspondence_distance: 0.01   # [m] only the true overlap near the dock's corner pairs up
   coarse_distances: []
-  voxel_size: 0.0
-  normal_radius: 0.015                # [m] short: corners and battens would bend longer line fits
+  voxel_size: 0.0                     # must stay 0: the line model belongs to the unfiltered points
+  fitness_max_range: 0.01             # [m] the logged fitness score counts the overlapping pairs only

@@ -23,3 +23,6 @@ seed: 2019
 trial_timeout: 150.0      # [s] of ROS time; a trial not docked by then counts as failed
 calibration_cycles: 6     # cycles of the unattended calibration at the goal (the first that agrees with
                           # its predecessor is saved: 2 at the earliest)
+calibration_scans_per_cycle: 30  # scan pairs per cycle: 18 s of scans give the transform to ~0.05 deg,
+                          # plenty for docking (reference and live cloud share the transform); the
+                          # calibration's own precision is measured in test/test_docking_core.py

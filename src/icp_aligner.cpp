@@ -443,11 +443,33 @@ IcpAligner::IcpAligner(IcpConfig config) : config_(std::move(config)) {
 
 IcpAligner::~IcpAligner() = default;
 
-std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef& points) const {
+std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef& points,
+                                                                 const PointsRef* normals) const {
   auto target = std::make_shared<Target>();
   target->cloud = voxelize(toCloud(points, "target"), config_.voxel_size);
   requireEnough(*target->cloud, "target");
   target->index = std::make_shared<Index2D>(*target->cloud);
+  if (normals) {
+    if (config_.metric != IcpMetric::PointToLine)
+      throw std::invalid_argument("target_normals need metric point_to_line");
+    if (config_.voxel_size > 0)
+      throw std::invalid_argument("target_normals need voxel_size 0: the filter would move the points");
+    if (normals->rows() != points.rows() || (normals->cols() != 2 && normals->cols() != 3))
+      throw std::invalid_argument("target_normals must have shape (" + std::to_string(points.rows()) +
+                                  ", 2) like the target, got (" + std::to_string(normals->rows()) +
+                                  ", " + std::to_string(normals->cols()) + ")");
+    for (Eigen::Index i = 0; i < normals->rows(); ++i) {
+      const double nx = (*normals)(i, 0), ny = (*normals)(i, 1);
+      const double length = std::hypot(nx, ny);
+      if (!std::isfinite(length) || (length != 0.0 && std::abs(length - 1.0) > 1e-3))
+        throw std::invalid_argument("target_normals row " + std::to_string(i) +
+                                    " is neither a unit vector nor zero");
+      Point& p = (*target->cloud)[i];
+      p.normal_x = float(nx);
+      p.normal_y = float(ny);
+    }
+    return target;
+  }
   if (config_.metric == IcpMetric::PointToLine) {
     estimateLineNormals(*target->cloud, NanoflannSearch2D(target->cloud, target->index),
                         config_.normal_radius);
@@ -495,6 +517,17 @@ IcpResult IcpAligner::align(const PointsRef& source, const PointsRef& target,
   Cloud::Ptr src = voxelize(toCloud(source, "source"), config_.voxel_size);
   requireEnough(*src, "source");
   auto tgt = makeTarget(target);
+  const Run run = runIcp(config_, src, tgt->cloud, tgt->index, g, warm_start, true);
+  return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
+}
+
+IcpResult IcpAligner::alignWithNormals(const PointsRef& source, const PointsRef& target,
+                                       const PointsRef& target_normals, const Eigen::Matrix4d& guess,
+                                       bool warm_start) const {
+  const Eigen::Matrix4d g = checkedGuess(guess);
+  Cloud::Ptr src = voxelize(toCloud(source, "source"), config_.voxel_size);
+  requireEnough(*src, "source");
+  auto tgt = makeTarget(target, &target_normals);
   const Run run = runIcp(config_, src, tgt->cloud, tgt->index, g, warm_start, true);
   return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
 }

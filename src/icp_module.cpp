@@ -119,6 +119,20 @@ PYBIND11_MODULE(_icp, m) {
              return withoutGil([&] { return self.align(view(s), view(t), g, warm); });
            },
            py::arg("source"), py::arg("target"), py::arg("guess"), py::arg("warm_start") = false)
+      .def("align_with_normals",
+           [](const IcpAligner& self, const py::object& source, const py::object& target,
+              const py::object& normals, const py::object& guess, bool warm) {
+             Array s = asPoints(source, "source"), t = asPoints(target, "target");
+             Array n = asPoints(normals, "target_normals");
+             const Eigen::Matrix4d g = asGuess(guess);
+             return withoutGil([&] {
+               const Eigen::Map<const RowPoints> nv = view(n);
+               const PointsRef nr(nv);
+               return self.alignWithNormals(view(s), view(t), nr, g, warm);
+             });
+           },
+           py::arg("source"), py::arg("target"), py::arg("target_normals"), py::arg("guess"),
+           py::arg("warm_start") = false)
       .def("align_to_target",
            [](const IcpAligner& self, const py::object& source, const py::object& guess,
               bool warm) {

@@ -26,7 +26,9 @@ def calibration(*params, timeout=120):
     """rosrun laser_node calibration with the package's YAML; (exit status, output)."""
     config = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config', 'calibration.yaml')
     subprocess.check_call(['rosparam', 'load', config, '/laser_calibration'])
-    return run_captured(['rosrun', 'laser_node', 'calibration'] + list(params), timeout)
+    # Short cycles: these cases check the contract (files, exit status, messages); the precision of
+    # long averages is measured in-process (test_docking_core.py).
+    return run_captured(['rosrun', 'laser_node', 'calibration', '_scans_per_cycle:=10'] + list(params), timeout)
 
 
 class CalibrationCheck(unittest.TestCase):

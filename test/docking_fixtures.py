@@ -35,7 +35,8 @@ def calibrated_sim(world='thesis_dock.yaml', seed=3, cycles=6, sim_overrides=Non
     cal_cfg.update(calibration or {})
     calibrator = loop.calibrate(sim, icp.IcpAligner(**icp_settings(cal_cfg['icp_coarse'])),
                                 icp.IcpAligner(**icp_settings(cal_cfg['icp_fine'])),
-                                loop.dataclass_from(CalibrationParams, cal_cfg), cycles=cycles)
+                                loop.dataclass_from(CalibrationParams, cal_cfg), cycles=cycles,
+                                scans_per_cycle=cal_cfg['scans_per_cycle'])
     return sim, calibrator, sim.true_pose()
 
 

@@ -155,3 +155,44 @@ def test_check_writable(tmp_path):
         ro.chmod(stat.S_IRWXU)
     (tmp_path / 'file').write_text('')
     assert 'not a directory' in files.check_writable(str(tmp_path / 'file' / 'x.txt'))
+
+
+# ------------------------------------------------------------------ line model (laser_node.lines)
+def ordered_corner(noise=0.0, seed=0):
+    """A right-angle corner 0.5 m ahead swept by a scanner at the origin: 2 mm spacing."""
+    rng = np.random.default_rng(seed)
+    corner = np.array([0.5, 0.0])
+    arm = np.linspace(0.3, 0.0, 150, endpoint=False)[:, None]
+    left = corner + arm * np.array([-1.0, -1.0]) / math.sqrt(2.0)
+    right = corner + arm[::-1] * np.array([-1.0, 1.0]) / math.sqrt(2.0)
+    pts = np.vstack((left, corner, right))
+    return pts + rng.normal(0.0, noise, pts.shape)
+
+
+def test_segments_split_at_the_corner_and_at_gaps():
+    from laser_node import lines
+    pts = ordered_corner()
+    segs = lines.segments(pts, max_gap=0.03, tolerance=0.003, min_points=8)
+    assert segs == [(0, 151), (150, 301)]     # the corner point ends one piece and starts the next
+    gapped = np.vstack((pts[:100], pts[100:150] + [0.0, 0.1]))
+    assert len(lines.segments(gapped, 0.03, 0.003, 8)) == 2
+    assert lines.segments(pts[:5], 0.03, 0.003, 8) == []
+
+
+def test_line_model_averages_the_noise_along_each_piece():
+    from laser_node import lines
+    pts = ordered_corner(noise=0.002, seed=3)
+    model, normals = lines.line_model(pts, max_gap=0.03, tolerance=0.008, min_points=8)
+    exact = ordered_corner()
+    on = np.linalg.norm(normals, axis=1) > 0
+    assert on.sum() > 280
+    np.testing.assert_allclose(np.linalg.norm(normals[on], axis=1), 1.0)
+    assert (np.einsum('ij,ij->i', normals[on], model[on]) < 0).all()     # facing the scanner
+    # across the line the model is far closer to the truth than the raw points
+    off_model = np.abs(np.einsum('ij,ij->i', normals[on], model[on] - exact[on]))
+    off_raw = np.abs(np.einsum('ij,ij->i', normals[on], pts[on] - exact[on]))
+    assert np.median(off_model) < 0.25 * np.median(off_raw)
+    # a return far off its piece (a post in front of the board) constrains nothing
+    pts[40] += normals[40] * -0.02
+    _, normals = lines.line_model(pts, max_gap=0.03, tolerance=0.008, min_points=8)
+    assert not normals[40].any()

@@ -15,7 +15,7 @@ from laser_node.icp import IcpAligner
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim import loop
 
-from docking_fixtures import calibrated_sim, config, dock_from, icp_settings, reference_of
+from docking_fixtures import calibrated_sim, config, dock_from, icp_settings, reference_of, true_right_to_left
 
 
 @pytest.fixture(scope='module')
@@ -66,11 +66,11 @@ def test_robot_does_not_move_without_the_dock():
 
 
 def test_calibration_recovers_the_mounting():
-    sim, calibrator, goal = calibrated_sim(cycles=12)
+    """The default cycles (100 scan pairs, 10 s), ten of them: within 3 mm and 0.1 deg."""
+    sim, calibrator, goal = calibrated_sim(cycles=10)
     accepted = [c for c in calibrator.history if c.accepted]
     assert accepted, calibrator.history[-1].describe()
-    truth = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
-    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ accepted[-1].right_to_left)
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ accepted[-1].right_to_left)
     assert math.hypot(dx, dy) < 0.003
     assert abs(math.degrees(dyaw)) < 0.1
     reference = accepted[-1].reference
@@ -78,23 +78,57 @@ def test_calibration_recovers_the_mounting():
     assert r.max() < 0.8 and r.min() > 0.2 and len(reference) > 300
 
 
-def test_ten_calibrations_agree():
-    """The issue asks 2 mm and 0.05 deg; the overlap of the two scanners (the dock's corner only)
-    gives 2 mm but scatters the yaw by about +-0.15 deg: asserted at what is achieved."""
-    results = []
-    for seed in range(10):
-        _, calibrator, _ = calibrated_sim(seed=100 + seed, cycles=12)
+def errors_of_calibrations(seeds, cycles):
+    """(x mm, y mm, yaw deg) of each seed's last accepted cycle against the simulated mounting."""
+    out = []
+    for seed in seeds:
+        _, calibrator, _ = calibrated_sim(seed=seed, cycles=cycles)
         accepted = [c for c in calibrator.history if c.accepted]
         assert accepted, calibrator.history[-1].describe()
-        results.append(geometry.matrix_to_se2(accepted[-1].right_to_left))
-    xy = np.array([r[:2] for r in results])
-    yaw = np.degrees([r[2] for r in results])
-    assert np.ptp(xy, axis=0).max() < 0.002
-    assert np.ptp(yaw) < 0.4
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ accepted[-1].right_to_left)
+        out.append((dx * 1e3, dy * 1e3, math.degrees(dyaw)))
+    return np.array(out)
+
+
+def test_ten_calibrations_agree():
+    """The issue's 2 mm and 0.05 deg. The two scanners overlap only near the dock's corner, so the
+    yaw scatters by ~0.9 deg / sqrt(scan pairs): 0.05 deg needs ~10 minutes of still scans (60
+    cycles of the default 100 pairs). Ten such calibrations, each also within 3 mm / 0.1 deg."""
+    errors = errors_of_calibrations(range(100, 110), cycles=60)
+    assert np.ptp(errors[:, :2], axis=0).max() < 2.0, errors
+    assert np.ptp(errors[:, 2]) < 0.05, errors
+    assert np.hypot(errors[:, 0], errors[:, 1]).max() < 3.0 and np.abs(errors[:, 2]).max() < 0.1, errors
+
+
+def test_calibration_refuses_a_result_far_from_the_measured_mounting():
+    """~initial_translation 0.3 m off: ICP either stays near the wrong place (free space refutes
+    it) or finds the truth 0.3 m from where the mounting says; nothing is accepted either way."""
+    truth = true_right_to_left()
+    wrong = (truth[0, 3] + 0.3, truth[1, 3])
+    _, calibrator, _ = calibrated_sim(cycles=3, calibration={'initial_translation': list(wrong)})
+    assert not any(c.accepted for c in calibrator.history)
+    for cycle in calibrator.history:
+        assert 'from where the mounting puts it' in cycle.reason or 'empty space' in cycle.reason, cycle.reason
+
+
+def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting():
+    """The alias a cold start from 40 deg off can find (seen at 300 averaged scans): the right
+    scanner's view turned by -90 deg about the dock's corner. Only the mounting check refutes it."""
+    _, calibrator, _ = calibrated_sim(cycles=3)
+    p = calibrator.params
+    left_points, right_points = calibrator.left.points(), calibrator.right.points()
+    left_sel = left_points[calibrator._near(left_points, calibrator.left_to_base, p.calibration_radius)]
+    alias = true_right_to_left() @ geometry.se2_to_matrix(-0.333, 0.428, -math.pi / 2)
+    right_sel = right_points[calibrator._near(right_points, calibrator.left_to_base @ alias, p.calibration_radius)]
+    refined = calibrator.refine(right_sel, left_sel, alias).transform
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ refined)
+    assert abs(abs(math.degrees(dyaw)) - 90.0) < 1.0      # it is a fit: ICP stays there
+    assert calibrator.violations(refined, left_sel, right_sel) <= p.max_free_space_violations
+    assert calibrator.translation_offset(refined) > 0.4 > p.max_translation_offset
 
 
 def test_calibration_refuses_or_converges_from_40_degrees_off():
-    truth = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+    truth = true_right_to_left()
     for off in (math.radians(40), -math.radians(40)):
         sim, calibrator, _ = calibrated_sim(cycles=4, calibration={'initial_yaw': 3.92699 + off,
                                                                    'initial_yaw_hypotheses': [0.0]})

@@ -395,3 +395,38 @@ def test_helpers():
     t = icp.planar_transform(1.0, -2.0, 0.5)
     assert icp.planar_pose(t) == pytest.approx((1.0, -2.0, 0.5))
     assert os.path.basename(icp.__file__) == 'icp.py'
+
+
+# ------------------------------------------------------------------ caller's line model
+def scan_ordered(points):
+    """Points in the order a scanner at the origin would sweep them."""
+    return points[np.argsort(np.arctan2(points[:, 1], points[:, 0]))]
+
+
+def test_align_with_normals_onto_a_line_model():
+    from laser_node import lines
+    rng = np.random.default_rng(7)
+    truth = se2(0.02, -0.015, 1.5)
+    target = scan_ordered(dock_cloud(rng, noise=0.002, spacing=0.004))
+    source = apply(np.linalg.inv(truth), scan_ordered(dock_cloud(rng, noise=0.002, spacing=0.004)))
+    model, normals = lines.line_model(target, max_gap=0.03, tolerance=0.006, min_points=8)
+    aligner = icp.IcpAligner(metric='point_to_line', max_correspondence_distance=0.05, coarse_distances=(),
+                             max_iterations=100, transformation_epsilon=1e-12)
+    result = aligner.align_with_normals(source, model, normals, se2(0.0, 0.0, 0.0))
+    assert result.converged
+    assert_planar(result.transform)
+    dxy, dyaw = pose_error(result.transform, truth)
+    assert dxy < 0.001 and dyaw < 0.05
+
+
+@pytest.mark.parametrize('settings, normals, message', [
+    ({}, np.zeros((5, 2)), 'shape'),
+    ({}, np.full((10, 2), 0.5), 'unit vector'),
+    ({}, np.full((10, 2), np.nan), 'unit vector'),
+    ({'metric': 'point_to_point'}, np.zeros((10, 2)), 'point_to_line'),
+    ({'voxel_size': 0.01}, np.zeros((10, 2)), 'voxel_size'),
+])
+def test_align_with_normals_rejects_bad_normals(settings, normals, message):
+    target = np.column_stack([np.linspace(0.0, 1.0, 10), np.zeros(10)])
+    with pytest.raises(ValueError, match=message):
+        icp.IcpAligner(**settings).align_with_normals(target, target, normals)

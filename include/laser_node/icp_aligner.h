@@ -75,6 +75,13 @@ class IcpAligner {
   // skip the coarse stages.
   IcpResult align(const PointsRef& source, const PointsRef& target,
                   const Eigen::Matrix4d& guess, bool warm_start = false) const;
+  // Point-to-line with the caller's line model of the target: each target
+  // point's unit normal (a zero row constrains nothing), used as given
+  // instead of the local fits within normal_radius; the target points are
+  // used as given too. Needs metric PointToLine and no voxel filter.
+  IcpResult alignWithNormals(const PointsRef& source, const PointsRef& target,
+                             const PointsRef& target_normals, const Eigen::Matrix4d& guess,
+                             bool warm_start = false) const;
   IcpResult alignToTarget(const PointsRef& source, const Eigen::Matrix4d& guess,
                           bool warm_start = false) const;
 
@@ -89,7 +96,8 @@ class IcpAligner {
 
  private:
   struct Target;
-  std::shared_ptr<const Target> makeTarget(const PointsRef& points) const;
+  std::shared_ptr<const Target> makeTarget(const PointsRef& points,
+                                           const PointsRef* normals = nullptr) const;
   std::shared_ptr<const Target> currentTarget() const;
 
   IcpConfig config_;

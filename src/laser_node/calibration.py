@@ -9,15 +9,24 @@ cycle:
 
 1. a coarse point-to-line ICP with long correspondences, which pulls in a
    start tens of degrees off;
-2. a fine point-to-line ICP with short correspondences and short line fits:
-   the two scanners overlap only near the dock's corner and its battens,
-   where longer fits would bend.
+2. a fine point-to-line ICP with short correspondences onto the other
+   scanner's line model (laser_node.lines: each averaged scan cut into
+   straight pieces, each fitted whole), right onto left and left onto right,
+   averaged. The scanners overlap only near the dock's corner; each sees its
+   own board whole, and that long view is the best line the other scanner's
+   short view can be aligned to. Local line fits would add the target's
+   noise and bend at the corner and the battens (a 0.03 deg bias, measured).
 
 A result is judged by physics as well as by its fit: once aligned, no point of
 one scanner may lie where the other scanner's beams passed through empty
-space (a free-space violation). The right-angle dock looks much like itself
-turned by 90 deg, and such a wrong alignment can fit well; it cannot respect
-free space.
+space (a free-space violation), and the right scanner must sit near where its
+measured mounting puts it. The right-angle dock looks much like itself turned
+by 90 deg, and such a wrong alignment can fit well; it cannot pass both.
+
+Precision is set by the overlap and the range noise: with the thesis'
+mounting at the thesis' dock and URG-04LX noise (10 mm), the yaw of N
+averaged scan pairs scatters by about 0.9 deg / sqrt(N) (measured: 0.03 deg
+after 1000, 0.013 deg after 6000), the translation by well under 1 mm.
 """
 import math
 from dataclasses import dataclass
@@ -25,7 +34,7 @@ from typing import List, Optional
 
 import numpy as np
 
-from laser_node import geometry
+from laser_node import geometry, lines
 from laser_node.scan import beam_angles, valid_beams
 
 
@@ -47,6 +56,10 @@ class CalibrationParams:
     max_cycle_change_yaw: float = 0.007     # [rad] (0.4 deg)
     initial_yaw_hypotheses: tuple = (0.0, -0.35, 0.35, -0.7, 0.7)  # [rad] tried around initial_yaw on cycle 1
     scene_change: float = 0.01              # [m] median beam change that restarts the scan average
+    max_translation_offset: float = 0.1     # [m] the right scanner may sit this far from where the guess puts it
+    line_max_gap: float = 0.03              # [m] the line model cuts an averaged scan where neighbours are farther apart
+    line_tolerance: float = 0.006           # [m] ... and splits a piece where it bends more than this
+    line_min_points: int = 8                # pieces with fewer points fix no direction
 
 
 class BeamAverager:
@@ -156,7 +169,8 @@ class Calibrator:
     """Aligns cycle after cycle; each cycle's result seeds the next.
 
     `coarse` and `fine` are laser_node.icp.IcpAligner instances (point-to-line
-    with coarse-to-fine stages, and point-to-point with short correspondences).
+    with coarse-to-fine stages, and point-to-line with short correspondences,
+    used onto the line models: metric point_to_line, voxel_size 0).
     """
 
     def __init__(self, params, coarse, fine):
@@ -223,16 +237,48 @@ class Calibrator:
             violations = self.violations(result.transform, left_sel, right_sel)
             dist = nearest_distances(geometry.transform_points(result.transform, right_sel), left_sel)
             overlap = dist < p.overlap_distance
-            score = (-violations, int(overlap.sum()))
+            offset = self.translation_offset(result.transform)
+            score = (offset <= p.max_translation_offset, -violations, int(overlap.sum()))
             if best is None or score > best[0]:
                 best = (score, result, right_sel, dist, overlap, violations)
         return best
+
+    def translation_offset(self, right_to_left):
+        """[m] how far the right scanner sits from where the initial guess puts it.
+
+        The scanners' positions are measured with a ruler; only the rotation is
+        really unknown. The dock turned by 90 deg about its corner fits itself
+        well and can respect free space, but it moves the right scanner by
+        tens of centimetres.
+        """
+        return float(np.hypot(*(right_to_left[:2, 3] - self.initial_guess()[:2, 3])))
 
     def align(self, right_sel, left_sel, guess, warm=False):
         # From the last cycle's result the long-distance stages would only
         # risk a 90 deg alias of the dock: a warm start runs the final ones.
         coarse = self.coarse.align(right_sel, left_sel, guess, warm_start=warm)
-        return self.fine.align(right_sel, left_sel, coarse.transform, warm_start=warm)
+        return self.refine(right_sel, left_sel, coarse.transform)
+
+    def refine(self, right_sel, left_sel, right_to_left):
+        """The fine stage: point-to-line onto each scanner's line model, both ways.
+
+        Each scanner sees its own board whole and the other board only near
+        the corner. Right points against the left scanner's line model, and
+        left points against the right one's, each use the other scanner's
+        long view as the line; the mean of the two ways weighs both boards
+        alike (each way alone leans on the board whose target line is short).
+        """
+        p = self.params
+        model = dict(max_gap=p.line_max_gap, tolerance=p.line_tolerance, min_points=p.line_min_points)
+        onto_left = self.fine.align_with_normals(right_sel, *lines.line_model(left_sel, **model),
+                                                 right_to_left, warm_start=True)
+        onto_right = self.fine.align_with_normals(left_sel, *lines.line_model(right_sel, **model),
+                                                  geometry.invert(onto_left.transform), warm_start=True)
+        a = np.array(geometry.matrix_to_se2(onto_left.transform))
+        b = np.array(geometry.matrix_to_se2(geometry.invert(onto_right.transform)))
+        b[2] = a[2] + geometry.wrap_angle(b[2] - a[2])
+        return onto_left._replace(transform=geometry.se2_to_matrix(*((a + b) / 2.0)),
+                                  converged=onto_left.converged and onto_right.converged)
 
     def cycle(self):
         """One calibration cycle on the scans averaged so far."""
@@ -259,10 +305,11 @@ class Calibrator:
         best = self._best_alignment(left_sel, right_points, guesses, warm=True)
         if best is None:
             return refuse('alignment impossible: too few points near the robot')
-        if best[-1] > p.max_free_space_violations:
+        plausible = best[0][0]
+        if not plausible or best[-1] > p.max_free_space_violations:
             # Neither the last result nor the initial guesses, refined with the
-            # short stages only, respect free space: the guess is far off, so
-            # the long-distance stages must pull it in.
+            # short stages only, respect free space and the mounting: the guess
+            # is far off, so the long-distance stages must pull it in.
             best = max(filter(None, (best, self._best_alignment(left_sel, right_points, self.hypotheses()))),
                        key=lambda b: b[0])
         _, result, right_sel, dist, overlap, violations = best
@@ -282,6 +329,11 @@ class Calibrator:
             reason = ('laser_right sees %d points within %.2f m of the robot (need %d): '
                       'the dock must be in view of both scanners' % (right_dock, p.reference_radius,
                                                                     p.min_dock_points))
+        elif self.translation_offset(right_to_left) > p.max_translation_offset:
+            reason = ('the alignment puts laser_right %.0f mm from where the mounting puts it (limit %.0f mm): '
+                      'it is wrong, or ~initial_translation / ~left_to_base are '
+                      % (self.translation_offset(right_to_left) * 1e3, p.max_translation_offset * 1e3))
+            reason += 'wrong' if len(p.initial_translation) == 2 else 'not mirror images (set ~initial_translation)'
         elif violations > p.max_free_space_violations:
             reason = ('%.0f %% of the points lie where the other scanner sees empty space: the alignment '
                       'is wrong (started too far from the true mounting? check ~initial_yaw and '
@@ -304,7 +356,8 @@ class Calibrator:
         if accepted:
             cycle.reference = self.reference(left_points, geometry.transform_points(right_to_left, right_points))
         # A refused cycle still seeds the next one unless it is plainly wrong.
-        if violations <= p.max_free_space_violations and overlap_points >= p.min_overlap_points:
+        if (violations <= p.max_free_space_violations and overlap_points >= p.min_overlap_points
+                and self.translation_offset(right_to_left) <= p.max_translation_offset):
             self.last = cycle
         self.history.append(cycle)
         return cycle

@@ -216,6 +216,20 @@ class IcpAligner:
         return _result(self._impl.align(_points(source, 'source'), _points(target, 'target'),
                                          _guess(initial_guess), bool(warm_start)))
 
+    def align_with_normals(self, source, target, target_normals, initial_guess=None, warm_start=False):
+        """Point-to-line onto a target whose line model the caller made -> IcpResult.
+
+        `target_normals` (N, 2) holds each target point's unit line normal (a
+        zero row: the point constrains nothing), used instead of the fits
+        within normal_radius, and the target points are used as given: for
+        lines fitted over whole straight segments (laser_node.lines), which
+        average the target's noise far better than a local fit. Needs
+        metric='point_to_line' and voxel_size=0.
+        """
+        return _result(self._impl.align_with_normals(
+            _points(source, 'source'), _points(target, 'target'),
+            np.asarray(target_normals, dtype=float), _guess(initial_guess), bool(warm_start)))
+
     def set_target(self, points):
         """Keep `points` as the target: filtered, tree and normals built once."""
         self._impl.set_target(_points(points, 'target'))

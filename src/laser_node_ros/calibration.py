@@ -16,7 +16,8 @@ Published topics (latched)
 
 Parameters
   ~cycles (int, 0)               exit after this many cycles; 0 runs until shutdown
-  ~scans_per_cycle (int, 10)     scan pairs averaged per cycle (robot static)
+  ~scans_per_cycle (int, 100)    scan pairs per cycle (10 s at 10 Hz); every cycle averages all scans
+                                 since the robot last moved, so the result sharpens as 1/sqrt(time)
   ~save_transform (bool, true)   false: keep the existing transform file, take only a new reference
   ~transform_file (str, ~/.ros/laser_node/transform.txt)
   ~reference_file (str, ~/.ros/laser_node/reference.pcd)
@@ -36,10 +37,13 @@ Parameters
   ~initial_translation ([m, m], [])  the guess' translation; [] = right scanner mirrors the left one
   ~initial_yaw_hypotheses ([rad], [0, -0.35, 0.35, -0.7, 0.7])  tried around initial_yaw on cycle 1
   ~scene_change (m, 0.01)        median beam change that means the robot moved: the average restarts
+  ~max_translation_offset (m, 0.1)  refuse a result that puts laser_right this far from the guess' place
+  ~line_max_gap (m, 0.03), ~line_tolerance (m, 0.006), ~line_min_points (int, 8)
+                                 the straight pieces of each averaged scan that the fine stage aligns onto
   ~pair_slop (s, 0.06)           scans further apart in time are not paired
   ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
   ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m)
-  ~icp_fine/...   (point_to_line, 0.01 m correspondences, normal_radius 0.015 m): see config/calibration.yaml
+  ~icp_fine/...   (point_to_line onto the line model, 0.01 m correspondences): see config/calibration.yaml
 """
 import dataclasses
 import math
@@ -64,7 +68,7 @@ CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transfo
                       'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
 CALIBRATION_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
                     'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
-                    'coarse_distances': [], 'voxel_size': 0.0, 'normal_radius': 0.015}
+                    'coarse_distances': [], 'voxel_size': 0.0, 'fitness_max_range': 0.01}
 
 
 class CalibrationNode:
@@ -72,7 +76,7 @@ class CalibrationNode:
         self.params = CalibrationParams(**{
             f.name: param(f.name, f.default) for f in dataclasses.fields(CalibrationParams)})
         self.cycles = param('cycles', 0)
-        self.scans_per_cycle = max(1, param('scans_per_cycle', 10))
+        self.scans_per_cycle = max(1, param('scans_per_cycle', 100))
         self.save_transform = param('save_transform', True)
         self.transform_file = path_param('transform_file', DEFAULT_TRANSFORM_FILE)
         self.reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)

@@ -132,8 +132,12 @@ class ScriptedDrive(unittest.TestCase):
                 rospy.sleep(wait)
             msg = Twist()
             msg.linear.x, msg.angular.z = v, w
+            # The clock is read before publishing: read after, it may already show
+            # a /clock tick that the simulator published after it stamped the
+            # command's receipt, and the command would seem to act early.
+            now = (rospy.Time.now() - t0).to_sec()
             cmd.publish(msg)
-            sent.append(((rospy.Time.now() - t0).to_sec(), v, w))
+            sent.append((now, v, w))
         rospy.sleep(SETTLE)
         sim_elapsed = (rospy.Time.now() - t0).to_sec()
         achieved = sim_elapsed / (time.time() - wall0)

@@ -1,0 +1,133 @@
+#!/usr/bin/python3
+"""Calibration precision against the length of the calibration, ours and two peers.
+
+  ./run.sh shell /usr/bin/python3 bench/bench_calibration.py [--seeds 10] [--quick]
+
+The simulator (datasheet noise) stands the robot at the thesis dock's goal;
+each seed is one calibration: the Calibrator fed cycle by cycle exactly as
+the node feeds it (config/calibration.yaml, 100 scan pairs per cycle,
+warm-started cycles). After 1, 3, 10, 30 and 60 cycles the same averaged
+clouds are also aligned by two peers, from the same coarse result:
+
+* local line fits: PCL point-to-line onto normals fitted within 1.5 cm of
+  each target point, right onto left (this package before the line model);
+* point-to-point: plain PCL ICP, the thesis' metric, right onto left.
+
+Reported per length: mean error and scatter (1 sigma, and the spread of all
+seeds) of x, y and yaw against the simulated mounting, and the ratio of our
+yaw scatter to each peer's. Writes bench/results_calibration.md.
+"""
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+PACKAGE = HERE.parent
+sys.path.insert(0, str(PACKAGE / 'src'))
+sys.path.insert(0, str(PACKAGE / 'test'))
+
+from docking_fixtures import CONFIG, config, icp_settings, true_right_to_left  # noqa: E402
+from laser_node import geometry, icp  # noqa: E402
+from laser_node.calibration import CalibrationParams, Calibrator  # noqa: E402
+from laser_node.sim import loop  # noqa: E402
+from laser_node.sim.simulation import Simulation  # noqa: E402
+from laser_node.sim.world import load_world  # noqa: E402
+
+LENGTHS = (1, 3, 10, 30, 60)   # cycles of 100 scan pairs
+
+
+def peers(fine_cfg):
+    base = dict(fine_cfg, coarse_distances=())
+    return {
+        'local line fits': icp.IcpAligner(**dict(base, metric='point_to_line', normal_radius=0.015)),
+        'point-to-point': icp.IcpAligner(**dict(base, metric='point_to_point')),
+    }
+
+
+def error_of(transform):
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ transform)
+    return dx * 1e3, dy * 1e3, math.degrees(dyaw)
+
+
+def one_calibration(seed, lengths):
+    """{method: {cycles: (x mm, y mm, yaw deg)}} of one seeded calibration."""
+    cal = config('calibration.yaml')
+    world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
+    sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
+    calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
+                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])),
+                            icp.IcpAligner(**icp_settings(cal['icp_fine'])))
+    others = peers(icp_settings(cal['icp_fine']))
+    out = {name: {} for name in ['ours'] + list(others)}
+    p = calibrator.params
+    for cycle in range(1, max(lengths) + 1):
+        left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
+        calibrator.add_scans(left, right)
+        result = calibrator.cycle()
+        if cycle not in lengths:
+            continue
+        out['ours'][cycle] = error_of(result.right_to_left)
+        # The peers start where our coarse stage ends on the same averaged clouds.
+        left_points, right_points = calibrator.left.points(), calibrator.right.points()
+        left_sel = left_points[calibrator._near(left_points, calibrator.left_to_base, p.calibration_radius)]
+        right_sel = right_points[calibrator._near(right_points, calibrator.left_to_base @ result.right_to_left,
+                                                  p.calibration_radius)]
+        start = calibrator.coarse.align(right_sel, left_sel, result.right_to_left, warm_start=True).transform
+        for name, aligner in others.items():
+            out[name][cycle] = error_of(aligner.align(right_sel, left_sel, start, warm_start=True).transform)
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--seeds', type=int, default=10, help='calibrations per length (default 10)')
+    parser.add_argument('--quick', action='store_true', help='3 seeds, up to 10 cycles')
+    parser.add_argument('--results', default=str(HERE / 'results_calibration.md'))
+    args = parser.parse_args()
+    seeds = 3 if args.quick else args.seeds
+    lengths = tuple(n for n in LENGTHS if not args.quick or n <= 10)
+
+    started = time.time()
+    runs = [one_calibration(1000 + s, lengths) for s in range(seeds)]
+    wall = time.time() - started
+    methods = list(runs[0])
+    scans = config('calibration.yaml')['scans_per_cycle']
+
+    lines = ['# Calibration precision against its length', '',
+             'Command: `./run.sh shell /usr/bin/python3 bench/bench_calibration.py%s`' % (
+                 ' --quick' if args.quick else ' --seeds %d' % seeds),
+             'Machine: %s, %d cores; %d calibrations per length (seeds 1000-%d), %.0f s wall.' % (
+                 platform.processor() or platform.machine(), os.cpu_count(), seeds, 999 + seeds, wall), '',
+             'Simulator with datasheet noise (10 mm), the thesis dock, the contract mounting; errors of the '
+             'right -> left transform against the simulated mounting. sigma: standard deviation over the '
+             'calibrations; spread: largest minus smallest (the issue: ten agree within 2 mm and 0.05 deg).', '',
+             '| cycles (scan pairs, time) | method | mean x / y mm | sigma x / y mm | mean yaw deg | '
+             'sigma yaw deg | spread yaw deg | spread xy mm | ours / peer (sigma yaw) |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for n in lengths:
+        ours = np.array([r['ours'][n] for r in runs])
+        for name in methods:
+            e = np.array([r[name][n] for r in runs])
+            ratio = '' if name == 'ours' else '%.2f' % (ours[:, 2].std() / e[:, 2].std())
+            lines.append('| %d (%d, %.0f s) | %s | %.2f / %.2f | %.2f / %.2f | %+.3f | %.3f | %.3f | %.2f | %s |' % (
+                n, n * scans, n * scans * 0.1, name, e[:, 0].mean(), e[:, 1].mean(), e[:, 0].std(), e[:, 1].std(),
+                e[:, 2].mean(), e[:, 2].std(), np.ptp(e[:, 2]), np.ptp(e[:, :2], axis=0).max(), ratio))
+    yaw_sigma = {n: np.array([r['ours'][n][2] for r in runs]).std() for n in lengths}
+    lines += ['', 'Ours, sigma yaw x sqrt(scan pairs): ' + ', '.join(
+        '%.2f deg (%d cycles)' % (yaw_sigma[n] * math.sqrt(n * scans), n) for n in lengths) +
+        ': the yaw is set by the overlap of the two scanners near the dock\'s corner and the range noise, '
+        'and falls as 1 / sqrt(time).']
+    text = '\n'.join(lines) + '\n'
+    print(text)
+    with open(args.results, 'w') as f:
+        f.write(text)
+
+
+if __name__ == '__main__':
+    main()

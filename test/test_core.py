@@ -196,3 +196,24 @@ def test_line_model_averages_the_noise_along_each_piece():
     pts[40] += normals[40] * -0.02
     _, normals = lines.line_model(pts, max_gap=0.03, tolerance=0.008, min_points=8)
     assert not normals[40].any()
+
+
+# ------------------------------------------------------------------ parameter types (laser_node.params)
+def test_parameter_values_are_checked_against_their_defaults():
+    from laser_node.params import ParameterError, coerce
+    assert coerce('cycles', 10.0, 0) == 10 and isinstance(coerce('cycles', 10.0, 0), int)
+    assert coerce('max_rms', 1, 0.01) == 1.0 and isinstance(coerce('max_rms', 1, 0.01), float)
+    assert coerce('limit', float('inf'), float('inf')) == float('inf')   # an infinite default may stay so
+    assert coerce('left_to_base', [0, 0.1, 1], (0.1, 0.1, 1.1781)) == (0.0, 0.1, 1.0)
+    assert coerce('coarse_distances', (0.2,), [1.0, 0.5]) == [0.2]
+    for name, value, default, message in [
+            ('save_transform', 0, True, 'true or false'),
+            ('cycles', 2.5, 0, 'whole number'),
+            ('cycles', True, 0, 'number'),
+            ('max_rms', float('nan'), 0.01, 'finite number'),
+            ('max_rms', float('inf'), 0.01, 'finite number'),
+            ('left_to_base', [0.1, 0.1], (0.1, 0.1, 1.1781), 'list of 3 numbers'),
+            ('coarse_distances', ['a'], [1.0], 'list of any numbers'),
+            ('transform_file', 3, '~/t.txt', 'string')]:
+        with pytest.raises(ParameterError, match=r'~%s must be .*%s' % (name, message)):
+            coerce(name, value, default)

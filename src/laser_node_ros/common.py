@@ -1,45 +1,18 @@
 """Pieces every laser_node node shares: parameters, file paths, ICP set-up."""
-import math
 import os
 
 import rospy
+
+from laser_node.params import ParameterError, coerce  # noqa: F401 (ParameterError: the nodes raise it)
 
 DEFAULT_DIR = os.path.join('~', '.ros', 'laser_node')
 DEFAULT_TRANSFORM_FILE = os.path.join(DEFAULT_DIR, 'transform.txt')
 DEFAULT_REFERENCE_FILE = os.path.join(DEFAULT_DIR, 'reference.pcd')
 
 
-class ParameterError(ValueError):
-    """A ~parameter has a value the node cannot use."""
-
-
 def param(name, default):
-    """Private parameter `~name`, checked to have the default's type.
-
-    A wrong type is a configuration fault the user can fix, so it gets a
-    message naming the parameter instead of a traceback later on.
-    """
-    value = rospy.get_param('~' + name, default)
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ParameterError('~%s must be true or false, got %r' % (name, value))
-    elif isinstance(default, (int, float)) and not isinstance(default, bool):
-        finite = math.isfinite(default)  # an infinite default (no limit) may stay infinite
-        if (isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value)
-                or (finite and not math.isfinite(value))):
-            raise ParameterError('~%s must be a %snumber, got %r' % (name, 'finite ' if finite else '', value))
-        value = type(default)(value) if isinstance(default, float) else value
-    elif isinstance(default, (list, tuple)):
-        # A non-empty tuple default fixes the length (a pose); a list or () takes any length.
-        fixed = isinstance(default, tuple) and len(default) > 0
-        if (not isinstance(value, (list, tuple)) or (fixed and len(value) != len(default))
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-            raise ParameterError('~%s must be a list of %s numbers like %r, got %r'
-                                 % (name, len(default) if fixed else 'any', list(default), value))
-        value = tuple(float(v) for v in value)
-    elif isinstance(default, str) and not isinstance(value, str):
-        raise ParameterError('~%s must be a string, got %r' % (name, value))
-    return value
+    """Private parameter `~name`, checked to have the default's type (laser_node.params)."""
+    return coerce(name, rospy.get_param('~' + name, default), default)
 
 
 def path_param(name, default):

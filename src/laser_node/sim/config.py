@@ -5,6 +5,8 @@ it with comments for people, and a test fails when the two disagree.
 """
 import math
 
+from laser_node import params
+
 # (name, default, unit, meaning)
 PARAMETERS = [
     # ---- world and robot body
@@ -74,8 +76,8 @@ PARAMETERS = [
 DEFAULTS = {name: default for name, default, _, _ in PARAMETERS}
 
 
-class ConfigError(ValueError):
-    """A parameter value is out of range or of the wrong kind."""
+class ConfigError(params.ParameterError):
+    """A simulator parameter value is out of range or of the wrong kind."""
 
 
 def make_config(overrides=None):
@@ -90,32 +92,8 @@ def make_config(overrides=None):
 
 
 def coerce(key, value):
-    """`value` as the type of DEFAULTS[key]; ConfigError names the parameter otherwise.
-
-    A wrong type is a configuration fault the user can fix (`_range_noise:=0`
-    would otherwise be read as a number), so it is reported, not guessed at.
-    """
-    default = DEFAULTS[key]
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError('~%s must be true or false, got %r' % (key, value))
-        return value
-    if isinstance(default, (int, float)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError('~%s must be a number, got %r' % (key, value))
-        if isinstance(default, float):
-            return float(value)
-        if not float(value).is_integer():
-            raise ConfigError('~%s must be a whole number, got %r' % (key, value))
-        return int(value)
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError('~%s must be a string, got %r' % (key, value))
-        return value
-    if not isinstance(value, (list, tuple)) or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        raise ConfigError('~%s must be a list of numbers, got %r' % (key, value))
-    return [float(v) for v in value]
+    """`value` as the type of DEFAULTS[key] (laser_node.params); ConfigError names the parameter otherwise."""
+    return params.coerce(key, value, DEFAULTS[key], ConfigError)
 
 
 def _pose(cfg, key, allow_empty=False):

@@ -5,4 +5,5 @@ export PATH="/usr/bin:/bin:$PATH"
 cd "$(dirname "$0")"
 /usr/bin/python3 bench_icp.py
 /usr/bin/python3 bench_simulator.py
+/usr/bin/python3 bench_calibration.py
 /usr/bin/python3 bench_docking.py "$@"

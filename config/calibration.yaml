@@ -3,8 +3,8 @@ cycles: 0                 # exit after this many cycles (0: run until shutdown)
 scans_per_cycle: 100      # scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
                           # are averaged beam by beam: range noise falls with sqrt(n), nothing blurs.
                           # With URG-04LX noise (10 mm) and the thesis' mounting at the thesis' dock the
-                          # yaw scatters by ~0.9 deg / sqrt(scans) (1 sigma): 10 cycles (100 s) 0.03 deg,
-                          # 60 cycles (10 min) 0.013 deg (README, "Calibration precision")
+                          # yaw scatters by 0.82 deg / sqrt(scans) (1 sigma): 10 cycles (100 s) 0.025 deg,
+                          # 60 cycles (10 min) 0.011 deg (README, "Calibration precision")
 save_transform: true      # false: keep transform.txt, take only a new reference (a new goal)
 left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] measured mounting of laser_left in base_footprint
 initial_yaw: 3.92699      # [rad] ICP initial guess of the right -> left rotation (225 deg, thesis)

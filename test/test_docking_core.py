@@ -92,7 +92,7 @@ def errors_of_calibrations(seeds, cycles):
 
 def test_ten_calibrations_agree():
     """The issue's 2 mm and 0.05 deg. The two scanners overlap only near the dock's corner, so the
-    yaw scatters by ~0.9 deg / sqrt(scan pairs): 0.05 deg needs ~10 minutes of still scans (60
+    yaw scatters by ~0.8 deg / sqrt(scan pairs): 0.05 deg needs ~10 minutes of still scans (60
     cycles of the default 100 pairs). Ten such calibrations, each also within 3 mm / 0.1 deg."""
     errors = errors_of_calibrations(range(100, 110), cycles=60)
     assert np.ptp(errors[:, :2], axis=0).max() < 2.0, errors

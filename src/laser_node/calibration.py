@@ -15,7 +15,7 @@ cycle:
    averaged. The scanners overlap only near the dock's corner; each sees its
    own board whole, and that long view is the best line the other scanner's
    short view can be aligned to. Local line fits would add the target's
-   noise and bend at the corner and the battens (a 0.03 deg bias, measured).
+   noise and bend at the corner and the battens (0.02 deg and 0.25 mm of bias, measured).
 
 A result is judged by physics as well as by its fit: once aligned, no point of
 one scanner may lie where the other scanner's beams passed through empty
@@ -25,8 +25,9 @@ by 90 deg, and such a wrong alignment can fit well; it cannot pass both.
 
 Precision is set by the overlap and the range noise: with the thesis'
 mounting at the thesis' dock and URG-04LX noise (10 mm), the yaw of N
-averaged scan pairs scatters by about 0.9 deg / sqrt(N) (measured: 0.03 deg
-after 1000, 0.013 deg after 6000), the translation by well under 1 mm.
+averaged scan pairs scatters by 0.82 deg / sqrt(N) (bench/bench_calibration.py:
+0.025 deg after 1000, 0.011 deg after 6000), the translation by well under
+1 mm.
 """
 import math
 from dataclasses import dataclass

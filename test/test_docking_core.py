@@ -100,6 +100,16 @@ def test_ten_calibrations_agree():
     assert np.hypot(errors[:, 0], errors[:, 1]).max() < 3.0 and np.abs(errors[:, 2]).max() < 0.1, errors
 
 
+def test_calibration_of_exact_ranges_is_exact():
+    """No range noise, no millimetre steps: the line model's alignment has no bias of its own
+    (local line fits bend at the dock's corner and battens: 0.25 mm / 0.02 deg)."""
+    _, calibrator, _ = calibrated_sim(cycles=2, sim_overrides={'range_noise': False, 'range_resolution': 1e-7})
+    accepted = [c for c in calibrator.history if c.accepted]
+    assert accepted, calibrator.history[-1].describe()
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ accepted[-1].right_to_left)
+    assert math.hypot(dx, dy) < 2e-5 and abs(math.degrees(dyaw)) < 0.002
+
+
 def test_calibration_refuses_a_result_far_from_the_measured_mounting():
     """~initial_translation 0.3 m off: ICP either stays near the wrong place (free space refutes
     it) or finds the truth 0.3 m from where the mounting says; nothing is accepted either way."""

@@ -511,35 +511,38 @@ Points3 IcpAligner::targetNormals() const {
   return out;
 }
 
+namespace {
+
+// Source checks and filtering, then ICP onto the target `target_of()` gives:
+// the guess and the source are checked first, so a bad one is named first.
+template <typename TargetOf>
+IcpResult alignSourceOnto(const IcpConfig& config, const PointsRef& source, const Eigen::Matrix4d& guess,
+                          bool warm_start, TargetOf target_of) {
+  const Eigen::Matrix4d g = checkedGuess(guess);
+  Cloud::Ptr src = voxelize(toCloud(source, "source"), config.voxel_size);
+  requireEnough(*src, "source");
+  const auto tgt = target_of();
+  const Run run = runIcp(config, src, tgt->cloud, tgt->index, g, warm_start, true);
+  return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
+}
+
+}  // namespace
+
 IcpResult IcpAligner::align(const PointsRef& source, const PointsRef& target,
                             const Eigen::Matrix4d& guess, bool warm_start) const {
-  const Eigen::Matrix4d g = checkedGuess(guess);
-  Cloud::Ptr src = voxelize(toCloud(source, "source"), config_.voxel_size);
-  requireEnough(*src, "source");
-  auto tgt = makeTarget(target);
-  const Run run = runIcp(config_, src, tgt->cloud, tgt->index, g, warm_start, true);
-  return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
+  return alignSourceOnto(config_, source, guess, warm_start, [&] { return makeTarget(target); });
 }
 
 IcpResult IcpAligner::alignWithNormals(const PointsRef& source, const PointsRef& target,
                                        const PointsRef& target_normals, const Eigen::Matrix4d& guess,
                                        bool warm_start) const {
-  const Eigen::Matrix4d g = checkedGuess(guess);
-  Cloud::Ptr src = voxelize(toCloud(source, "source"), config_.voxel_size);
-  requireEnough(*src, "source");
-  auto tgt = makeTarget(target, &target_normals);
-  const Run run = runIcp(config_, src, tgt->cloud, tgt->index, g, warm_start, true);
-  return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
+  return alignSourceOnto(config_, source, guess, warm_start,
+                         [&] { return makeTarget(target, &target_normals); });
 }
 
 IcpResult IcpAligner::alignToTarget(const PointsRef& source, const Eigen::Matrix4d& guess,
                                     bool warm_start) const {
-  const Eigen::Matrix4d g = checkedGuess(guess);
-  Cloud::Ptr src = voxelize(toCloud(source, "source"), config_.voxel_size);
-  requireEnough(*src, "source");
-  auto tgt = currentTarget();
-  const Run run = runIcp(config_, src, tgt->cloud, tgt->index, g, warm_start, true);
-  return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
+  return alignSourceOnto(config_, source, guess, warm_start, [&] { return currentTarget(); });
 }
 
 IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,

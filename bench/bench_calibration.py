@@ -65,7 +65,6 @@ def one_calibration(seed, lengths):
                             icp.IcpAligner(**icp_settings(cal['icp_fine'])))
     others = peers(icp_settings(cal['icp_fine']))
     out = {name: {} for name in ['ours'] + list(others)}
-    p = calibrator.params
     for cycle in range(1, max(lengths) + 1):
         left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
         calibrator.add_scans(left, right)
@@ -75,9 +74,8 @@ def one_calibration(seed, lengths):
         out['ours'][cycle] = error_of(result.right_to_left)
         # The peers start where our coarse stage ends on the same averaged clouds.
         left_points, right_points = calibrator.left.points(), calibrator.right.points()
-        left_sel = left_points[calibrator._near(left_points, calibrator.left_to_base, p.calibration_radius)]
-        right_sel = right_points[calibrator._near(right_points, calibrator.left_to_base @ result.right_to_left,
-                                                  p.calibration_radius)]
+        left_sel = calibrator.alignment_points(left_points, np.eye(4))
+        right_sel = calibrator.alignment_points(right_points, result.right_to_left)
         start = calibrator.coarse.align(right_sel, left_sel, result.right_to_left, warm_start=True).transform
         for name, aligner in others.items():
             out[name][cycle] = error_of(aligner.align(right_sel, left_sel, start, warm_start=True).transform)

@@ -127,9 +127,9 @@ def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting(
     _, calibrator, _ = calibrated_sim(cycles=3)
     p = calibrator.params
     left_points, right_points = calibrator.left.points(), calibrator.right.points()
-    left_sel = left_points[calibrator._near(left_points, calibrator.left_to_base, p.calibration_radius)]
+    left_sel = calibrator.alignment_points(left_points, np.eye(4))
     alias = true_right_to_left() @ geometry.se2_to_matrix(-0.333, 0.428, -math.pi / 2)
-    right_sel = right_points[calibrator._near(right_points, calibrator.left_to_base @ alias, p.calibration_radius)]
+    right_sel = calibrator.alignment_points(right_points, alias)
     refined = calibrator.refine(right_sel, left_sel, alias).transform
     dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ refined)
     assert abs(abs(math.degrees(dyaw)) - 90.0) < 1.0      # it is a fit: ICP stays there

@@ -200,6 +200,14 @@ class Calibrator:
         r = np.hypot(base[:, 0], base[:, 1])
         return (r < radius) & (r > self.params.self_filter_radius)
 
+    def alignment_points(self, points_sensor, sensor_to_left):
+        """The points of one scanner (its frame) that take part in the alignment.
+
+        The robot's own body and the room beyond the dock say nothing about the mounting.
+        """
+        return points_sensor[self._near(points_sensor, self.left_to_base @ sensor_to_left,
+                                        self.params.calibration_radius)]
+
     def add_scans(self, left_scans, right_scans):
         """Feed one cycle's scans; True if the average restarted (the scene changed)."""
         a = self.left.add(left_scans, self.params.scene_change)
@@ -227,14 +235,12 @@ class Calibrator:
         p = self.params
         best = None
         for guess in guesses:
-            # The robot's own body and the room beyond the dock say nothing about the mounting.
-            right_sel = right_points[self._near(right_points, self.left_to_base @ guess, p.calibration_radius)]
+            right_sel = self.alignment_points(right_points, guess)
             try:
                 result = self.align(right_sel, left_sel, guess, warm)
             except ValueError:
                 continue
-            right_sel = right_points[self._near(right_points, self.left_to_base @ result.transform,
-                                                p.calibration_radius)]
+            right_sel = self.alignment_points(right_points, result.transform)
             violations = self.violations(result.transform, left_sel, right_sel)
             dist = nearest_distances(geometry.transform_points(result.transform, right_sel), left_sel)
             overlap = dist < p.overlap_distance
@@ -287,7 +293,7 @@ class Calibrator:
         number = len(self.history) + 1
         left_points, right_points = self.left.points(), self.right.points()
         left_dock = int(self._near(left_points, self.left_to_base, p.reference_radius).sum())
-        left_sel = left_points[self._near(left_points, self.left_to_base, p.calibration_radius)]
+        left_sel = self.alignment_points(left_points, np.eye(4))
         guesses = [self.last.right_to_left] if self.last is not None else self.hypotheses()
 
         def refuse(reason):
@@ -319,6 +325,7 @@ class Calibrator:
         rms = float(np.sqrt(np.mean(dist[overlap] ** 2))) if overlap_points else math.inf
         right_to_base = self.left_to_base @ right_to_left
         right_dock = int(self._near(right_points, right_to_base, p.reference_radius).sum())
+        offset = self.translation_offset(right_to_left)
 
         change_xy = change_yaw = None
         if self.last is not None:
@@ -330,10 +337,10 @@ class Calibrator:
             reason = ('laser_right sees %d points within %.2f m of the robot (need %d): '
                       'the dock must be in view of both scanners' % (right_dock, p.reference_radius,
                                                                     p.min_dock_points))
-        elif self.translation_offset(right_to_left) > p.max_translation_offset:
+        elif offset > p.max_translation_offset:
             reason = ('the alignment puts laser_right %.0f mm from where the mounting puts it (limit %.0f mm): '
                       'it is wrong, or ~initial_translation / ~left_to_base are '
-                      % (self.translation_offset(right_to_left) * 1e3, p.max_translation_offset * 1e3))
+                      % (offset * 1e3, p.max_translation_offset * 1e3))
             reason += 'wrong' if len(p.initial_translation) == 2 else 'not mirror images (set ~initial_translation)'
         elif violations > p.max_free_space_violations:
             reason = ('%.0f %% of the points lie where the other scanner sees empty space: the alignment '
@@ -358,7 +365,7 @@ class Calibrator:
             cycle.reference = self.reference(left_points, geometry.transform_points(right_to_left, right_points))
         # A refused cycle still seeds the next one unless it is plainly wrong.
         if (violations <= p.max_free_space_violations and overlap_points >= p.min_overlap_points
-                and self.translation_offset(right_to_left) <= p.max_translation_offset):
+                and offset <= p.max_translation_offset):
             self.last = cycle
         self.history.append(cycle)
         return cycle

@@ -27,6 +27,21 @@ wheel_slip_sigma: 0.01         # [fraction] std. dev. of ground vs wheel speed p
 wheel_slip_time_constant: 1.0  # [s] correlation time of that error (slip is not white noise)
 physics_rate: 200.0            # [Hz] integration step; commands and timeouts split steps exactly
 
+# ---------------------------------------------------------------- the robot as built, not as told
+# A real robot is not the one its integrator describes: the scanners are mounted a few mm and
+# about a degree from what a ruler gave (~left_to_base), the base turns about a point a few mm
+# from base_footprint (caster, tyre wear), and each wheel's effective radius differs from the
+# nominal by up to ~1 %. Each run draws these once from `seed` (the simulator logs them and sets
+# ~true/... parameters); a given list fixes a value. `exact: true` is the ideal robot.
+exact: false                   # true: mountings as told, turning about base_footprint, exact wheels
+mounting_error_max: [0.005, 0.005, 0.01745]  # [m, m, rad] per component, uniform (5 mm, 1 deg)
+laser_left_mounting_error: []  # [dx m, dy m, dyaw rad] true - told; [] draws it
+laser_right_mounting_error: [] # [dx m, dy m, dyaw rad]; [] draws it
+turning_centre_max: 0.005      # [m] per axis, uniform
+turning_centre: []             # [x m, y m] of the point the base turns about, in base_footprint; [] draws it
+wheel_scale_error_max: 0.01    # [fraction] ground speed / encoder speed - 1 per wheel, uniform
+wheel_scale_errors: []         # [left, right]; [] draws them
+
 # ---------------------------------------------------------------- odometry, truth, TF
 odom_rate: 50.0                # [Hz] kobuki_node's rate
 odom_frame: odom

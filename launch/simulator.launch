@@ -10,6 +10,7 @@
   <arg name="base_type" default="diff"/>         <!-- diff or omni -->
   <arg name="error_codes" default="false"/>      <!-- no return as raw codes < range_min instead of +inf -->
   <arg name="range_noise" default="true"/>
+  <arg name="exact" default="false"/>            <!-- true: the ideal robot (mountings as told, exact wheels) -->
   <arg name="publish_clock" default="false"/>    <!-- sets /use_sim_time for every node -->
   <arg name="speed_factor" default="1.0"/>       <!-- with publish_clock: x real time (3 recommended) -->
   <arg name="seed" default="-1"/>
@@ -28,6 +29,7 @@
       base_type: $(arg base_type)
       error_codes: $(arg error_codes)
       range_noise: $(arg range_noise)
+      exact: $(arg exact)
       publish_clock: $(arg publish_clock)
       speed_factor: $(arg speed_factor)
       seed: $(arg seed)

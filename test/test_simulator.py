@@ -22,7 +22,7 @@ SHARED = Path(__file__).resolve().parents[1].parent / 'shared'
 REAL_BAG = SHARED / 'data' / 'real_scans' / 'ccny_laser_scan_matcher_demo_urg04lx.bag'
 
 QUIET = {'range_noise': False, 'wheel_slip_sigma': 0.0, 'ground_truth_sigma_xy': 0.0,
-         'ground_truth_sigma_yaw': 0.0, 'scan_jitter': 0.0, 'seed': 1}
+         'ground_truth_sigma_yaw': 0.0, 'scan_jitter': 0.0, 'seed': 1, 'exact': True}
 
 
 def wall_world(x=2.0):
@@ -181,7 +181,7 @@ def test_zero_noise_beam_reads_known_wall_distance_to_the_millimetre():
 
 def test_range_noise_follows_the_configured_sigma():
     for distance, sigma in ((0.6, 0.01), (3.1, 0.03)):
-        sim = Simulation(wall_world(distance + 0.1), {'self_occlusion': False, 'seed': 2})
+        sim = Simulation(wall_world(distance + 0.1), {'self_occlusion': False, 'seed': 2, 'exact': True})
         errors = []
         for out in scans_of(sim.advance_to(3.0), 'laser_left'):
             sc = out.scanner
@@ -388,7 +388,7 @@ def test_diff_base_ignores_linear_y_and_omni_base_honours_it():
 
 def test_odometry_drifts_from_the_truth_with_slip_only():
     for sigma in (0.0, 0.01):
-        sim = Simulation(wall_world(50.0), {'wheel_slip_sigma': sigma, 'seed': 7})
+        sim = Simulation(wall_world(50.0), {'wheel_slip_sigma': sigma, 'seed': 7, 'exact': True})
         outs = run_commands(sim, stream(v=0.3, w=0.3, end=6.0), 7.0)
         odom = [o for o in outs if o.kind == 'odom'][-1]
         truth = sim.true_pose()
@@ -504,3 +504,54 @@ def test_simulated_and_real_hokuyo_scans_go_through_the_same_conversion():
         assert getattr(sims[0], field) == pytest.approx(getattr(real[0], field), rel=1e-6), field
     sim_codes = {round(v, 3) for m in sims for v in m.ranges if v < m.range_min}
     assert sim_codes and sim_codes <= real_codes | {0.015}, (sim_codes, real_codes)
+
+
+# ---------------------------------------------------------------- the robot as built, not as told
+def test_each_seed_draws_its_own_robot_within_the_limits_and_exact_is_ideal():
+    drawn = [Simulation(wall_world(50.0), {'seed': seed}).robot_errors for seed in range(20)]
+    told = (DEFAULTS['laser_left_pose'], DEFAULTS['laser_right_pose'])
+    limit = np.array(DEFAULTS['mounting_error_max'])
+    for e in drawn:
+        for true, nominal in zip((e.laser_left_pose, e.laser_right_pose), told):
+            assert np.all(np.abs(np.subtract(true, nominal)) <= limit + 1e-12)
+        assert max(abs(v) for v in e.turning_centre) <= DEFAULTS['turning_centre_max']
+        assert max(abs(v) for v in e.wheel_scales) <= DEFAULTS['wheel_scale_error_max']
+    yaw_errors = [abs(e.laser_left_pose[2] - told[0][2]) for e in drawn]
+    assert max(yaw_errors) > 0.5 * limit[2]           # the errors are really there
+    again = Simulation(wall_world(50.0), {'seed': 3}).robot_errors
+    assert again.describe() == drawn[3].describe()      # seeded
+    fixed = Simulation(wall_world(50.0), {'seed': 3, 'turning_centre': [0.01, 0.0]}).robot_errors
+    assert fixed.turning_centre == (0.01, 0.0) and fixed.laser_left_pose == drawn[3].laser_left_pose
+    ideal = Simulation(wall_world(50.0), {'seed': 3, 'exact': True}).robot_errors
+    assert ideal.laser_left_pose == tuple(told[0]) and ideal.turning_centre == (0.0, 0.0)
+    assert ideal.wheel_scales == (0.0, 0.0)
+
+
+def test_a_turn_in_place_swings_base_footprint_about_the_true_turning_centre():
+    """Odometry sees a pure rotation; base_footprint moves by 2 |c| sin(a / 2)."""
+    centre = (0.004, -0.003)
+    sim = Simulation(wall_world(50.0), dict(QUIET, exact=False, turning_centre=list(centre),
+                                            wheel_scale_errors=[0.0, 0.0], mounting_error_max=[0.0, 0.0, 0.0]))
+    start = sim.true_pose()
+    outs = run_commands(sim, stream(v=0.0, w=0.5, end=2.0), 3.0)
+    end = sim.true_pose()
+    turned = wrap_angle(end[2] - start[2])
+    assert abs(turned) > 0.8
+    moved = math.hypot(end[0] - start[0], end[1] - start[1])
+    assert moved == pytest.approx(2.0 * math.hypot(*centre) * abs(math.sin(turned / 2.0)), rel=1e-6)
+    # the centre itself stayed where it was
+    c0 = compose_se2(start, centre + (0.0,))
+    c1 = compose_se2(end, centre + (0.0,))
+    assert math.hypot(c1[0] - c0[0], c1[1] - c0[1]) < 1e-9
+    odom = [o for o in outs if o.kind == 'odom'][-1].pose
+    assert math.hypot(odom[0], odom[1]) < 1e-9
+
+
+def test_wheel_scale_errors_make_odometry_short_or_long():
+    sim = Simulation(wall_world(50.0), dict(QUIET, exact=False, turning_centre=[0.0, 0.0],
+                                            wheel_scale_errors=[0.01, 0.01], mounting_error_max=[0.0, 0.0, 0.0]))
+    start = sim.true_pose()
+    outs = run_commands(sim, stream(v=0.2, w=0.0, end=2.0), 3.0)
+    odom = [o for o in outs if o.kind == 'odom'][-1].pose
+    true = sim.true_pose()[0] - start[0]
+    assert true == pytest.approx(1.01 * odom[0], rel=1e-6)

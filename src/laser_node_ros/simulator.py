@@ -62,6 +62,20 @@ Parameters (defaults in config/simulator.yaml)
   ~wheel_slip_sigma (double, fraction, default: 0.01)  ground vs wheel speed error
   ~wheel_slip_time_constant (double, s, default: 1.0)
   ~physics_rate (double, Hz, default: 200.0)
+  The robot as built, not as told (drawn once per run from ~seed; logged at start and
+  set as ~true/laser_left_pose, ~true/laser_right_pose, ~true/turning_centre,
+  ~true/wheel_scale_errors for tests)
+  ~exact (bool, default: false)   true: the ideal robot (mountings as told, turns about
+      base_footprint, exact wheels)
+  ~mounting_error_max (list [m, m, rad], default: [0.005, 0.005, 0.01745])  each
+      scanner's true mounting is laser_*_pose plus up to this per component
+  ~laser_left_mounting_error (list [m, m, rad], default: [] = drawn)  true - told mounting
+  ~laser_right_mounting_error (list [m, m, rad], default: [] = drawn)
+  ~turning_centre_max (double, m, default: 0.005)  per axis
+  ~turning_centre (list [m, m], default: [] = drawn)  the point the base turns about,
+      in base_footprint
+  ~wheel_scale_error_max (double, fraction, default: 0.01)
+  ~wheel_scale_errors (list [left, right], default: [] = drawn)
   Odometry, ground truth, TF
   ~odom_rate (double, Hz, default: 50.0)
   ~odom_frame (string, default: odom)
@@ -179,6 +193,13 @@ class SimulatorNode(object):
             rospy.Subscriber('~%s_enabled' % s.name, Bool, self._on_enabled, callback_args=s.name,
                              queue_size=10)
         self._publish_fixed()
+        errors = self.sim.robot_errors
+        for name, value in (('laser_left_pose', errors.laser_left_pose),
+                            ('laser_right_pose', errors.laser_right_pose),
+                            ('turning_centre', errors.turning_centre),
+                            ('wheel_scale_errors', errors.wheel_scales)):
+            rospy.set_param('~true/' + name, [float(v) for v in value])
+        rospy.loginfo('simulator: %s robot: %s', 'exact' if cfg['exact'] else 'inexact', errors.describe())
         x, y, yaw = self.sim.true_pose()
         rospy.loginfo('simulator: world %s (%d segments), robot at [%.3f, %.3f, %.3f], %s base%s',
                       self.world.path, self.world.segments.shape[0], x, y, yaw, cfg['base_type'],
@@ -276,8 +297,10 @@ class SimulatorNode(object):
     def _publish_fixed(self):
         cfg = self.cfg
         stamp = self._stamp(0.0)
-        self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id, s.mount)
-                                      for s in self.sim.scanners])
+        # The mountings as the robot's description tells them (a URDF), not the true ones:
+        # what the package knows of this robot must come from measuring it.
+        self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id,
+                                                         cfg[s.name + '_pose']) for s in self.sim.scanners])
         if self.marker_pub is not None:
             self.marker_pub.publish(messages.world_markers(self.world, cfg['world_frame'], cfg['base_frame'],
                                                            float(cfg['robot_radius']), genpy.Time()))

@@ -3,9 +3,15 @@
 The pipeline of a command, in the order a real base applies it:
   speed limits -> wheel dead band (the motors cannot turn a wheel slower
   than wheel_dead_band) -> acceleration limits -> wheels -> ground.
-Ground speed differs from wheel speed by a slowly varying slip error; the
-true pose integrates the ground speed, odometry integrates the wheel speed,
-so odometry drifts the way a real one does.
+Ground speed differs from wheel speed by a constant scale error per wheel
+(its effective radius is not the nominal one) and a slowly varying slip
+error; the true pose integrates the ground speed, odometry integrates the
+wheel speed, so odometry drifts the way a real one does. A differential base
+turns about `turning_centre`, a point of the body a few mm from
+base_footprint (the axle's true midpoint, where the caster lets it turn),
+while its odometry, like kobuki_node's, assumes it turns about
+base_footprint: a turn in place moves base_footprint on a small circle that
+odometry does not see.
 """
 import math
 
@@ -44,8 +50,10 @@ class Base(object):
     act, the caller keeps them in order.
     """
 
-    def __init__(self, cfg, pose, rng):
+    def __init__(self, cfg, pose, rng, turning_centre=(0.0, 0.0), wheel_scales=(0.0, 0.0)):
         self.cfg = cfg
+        self.turning_centre = tuple(float(v) for v in turning_centre)  # [m] in base_footprint
+        self.wheel_scales = tuple(float(v) for v in wheel_scales)      # ground / encoder speed - 1
         self.rng = rng
         self.omni = cfg['base_type'] == 'omni'
         self.half_track = 0.5 * float(cfg['wheel_separation'])
@@ -145,9 +153,13 @@ class Base(object):
         if self.omni:
             gx, gy, gw = (v * (1.0 + s) for v, s in zip((vx, vy, wz), self.slip))
         else:
-            left = (vx - wz * self.half_track) * (1.0 + self.slip[0])
-            right = (vx + wz * self.half_track) * (1.0 + self.slip[1])
-            gx, gy, gw = 0.5 * (left + right), 0.0, (right - left) / (2.0 * self.half_track)
+            left = (vx - wz * self.half_track) * (1.0 + self.slip[0]) * (1.0 + self.wheel_scales[0])
+            right = (vx + wz * self.half_track) * (1.0 + self.slip[1]) * (1.0 + self.wheel_scales[1])
+            gx, gw = 0.5 * (left + right), (right - left) / (2.0 * self.half_track)
+            # The wheels move the turning centre; base_footprint, elsewhere on the
+            # body, also swings about it: v = v_centre + w x (base_footprint - centre).
+            cx, cy = self.turning_centre
+            gx, gy = gx + gw * cy, -gw * cx
         self.ground_velocity = (gx, gy, gw)
         self.pose = _arc(self.pose, gx, gy, gw, dt)
         self.odom = _arc(self.odom, vx, vy, wz, dt)

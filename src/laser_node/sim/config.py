@@ -29,6 +29,17 @@ PARAMETERS = [
     ('wheel_slip_sigma', 0.01, 'fraction', 'std. dev. of each wheel\'s ground speed error (odometry drift)'),
     ('wheel_slip_time_constant', 1.0, 's', 'correlation time of the slip error'),
     ('physics_rate', 200.0, 'Hz', 'base integration step (commands and timeouts also split steps exactly)'),
+    # ---- the robot as built, not as told (drawn once per run from `seed` unless given)
+    ('exact', False, 'bool',
+     'true: the ideal robot (mountings as told, turning about base_footprint, exact wheels) for maths tests'),
+    ('mounting_error_max', [0.005, 0.005, 0.01745], '[m, m, rad]',
+     'each scanner\'s true mounting differs from laser_*_pose by up to this per component (uniform, seeded)'),
+    ('laser_left_mounting_error', [], '[m, m, rad]', '[dx, dy, dyaw] of laser_left\'s true mounting; [] draws it'),
+    ('laser_right_mounting_error', [], '[m, m, rad]', '[dx, dy, dyaw] of laser_right\'s true mounting; [] draws it'),
+    ('turning_centre_max', 0.005, 'm', 'the point the base turns about lies up to this far from base_footprint, per axis'),
+    ('turning_centre', [], '[m, m]', '[x, y] of that point in base_footprint; [] draws it'),
+    ('wheel_scale_error_max', 0.01, 'fraction', 'each wheel\'s ground speed / encoder speed - 1, up to this (uniform)'),
+    ('wheel_scale_errors', [], 'fraction', '[left, right] wheel scale errors; [] draws them'),
     # ---- odometry, ground truth, TF
     ('odom_rate', 50.0, 'Hz', ''),
     ('odom_frame', 'odom', '', ''),
@@ -117,7 +128,8 @@ def check_config(cfg):
                 'clock_rate', 'noise_near_limit']
     non_negative = ['actuation_latency', 'wheel_dead_band', 'wheel_slip_sigma', 'ground_truth_sigma_xy',
                     'ground_truth_sigma_yaw', 'laser_left_phase', 'laser_right_phase', 'scan_jitter',
-                    'time_increment', 'range_min', 'noise_sigma_near', 'noise_fraction_far']
+                    'time_increment', 'range_min', 'noise_sigma_near', 'noise_fraction_far',
+                    'turning_centre_max', 'wheel_scale_error_max']
     for key in positive + non_negative:
         try:
             v = float(cfg[key])
@@ -131,6 +143,17 @@ def check_config(cfg):
     _pose(cfg, 'initial_pose', allow_empty=True)
     _pose(cfg, 'laser_left_pose')
     _pose(cfg, 'laser_right_pose')
+    _pose(cfg, 'mounting_error_max')
+    _pose(cfg, 'laser_left_mounting_error', allow_empty=True)
+    _pose(cfg, 'laser_right_mounting_error', allow_empty=True)
+    if min(cfg['mounting_error_max']) < 0.0:
+        raise ConfigError('~mounting_error_max must be non-negative, got %r' % cfg['mounting_error_max'])
+    for key, n in (('turning_centre', 2), ('wheel_scale_errors', 2)):
+        if len(cfg[key]) not in (0, n) or not all(math.isfinite(v) for v in cfg[key]):
+            raise ConfigError('~%s must be [] (drawn) or %d finite numbers, got %r' % (key, n, cfg[key]))
+    if any(abs(v) >= 0.5 for v in cfg['wheel_scale_errors']) or cfg['wheel_scale_error_max'] >= 0.5:
+        raise ConfigError('wheel scale errors must stay below 0.5 (50 %%), got %r / %r'
+                          % (cfg['wheel_scale_errors'], cfg['wheel_scale_error_max']))
     if cfg['angle_max'] <= cfg['angle_min']:
         raise ConfigError('~angle_max must exceed ~angle_min')
     if cfg['range_max'] <= cfg['range_min']:

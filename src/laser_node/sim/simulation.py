@@ -63,6 +63,47 @@ class CommandOutput(object):
         self.twist = twist
 
 
+class RobotErrors(object):
+    """How the simulated robot differs from the one the package is told about (see config)."""
+    __slots__ = ('laser_left_pose', 'laser_right_pose', 'turning_centre', 'wheel_scales')
+
+    def __init__(self, laser_left_pose, laser_right_pose, turning_centre, wheel_scales):
+        self.laser_left_pose = tuple(laser_left_pose)    # true mountings [m, m, rad] in base_footprint
+        self.laser_right_pose = tuple(laser_right_pose)
+        self.turning_centre = tuple(turning_centre)      # [m, m] in base_footprint
+        self.wheel_scales = tuple(wheel_scales)          # (left, right) ground / encoder speed - 1
+
+    def describe(self):
+        return ('true mountings laser_left [%.4f, %.4f, %.5f], laser_right [%.4f, %.4f, %.5f]; '
+                'turns about [%.4f, %.4f]; wheel scale errors [%+.4f, %+.4f]'
+                % (self.laser_left_pose + self.laser_right_pose + self.turning_centre + self.wheel_scales))
+
+
+def draw_robot_errors(cfg, rng):
+    """RobotErrors of this run: the values given in cfg, the others drawn (uniform within the maxima).
+
+    Always draws the same numbers from rng, given or not, so that fixing one
+    value does not change the others of a seed.
+    """
+    told = {name: np.asarray(cfg[name + '_pose'], dtype=float) for name in ('laser_left', 'laser_right')}
+    limit = np.asarray(cfg['mounting_error_max'], dtype=float)
+    drawn = {
+        'laser_left': rng.uniform(-1.0, 1.0, 3) * limit,
+        'laser_right': rng.uniform(-1.0, 1.0, 3) * limit,
+        'turning_centre': rng.uniform(-1.0, 1.0, 2) * float(cfg['turning_centre_max']),
+        'wheel_scales': rng.uniform(-1.0, 1.0, 2) * float(cfg['wheel_scale_error_max']),
+    }
+    if cfg['exact']:
+        return RobotErrors(told['laser_left'], told['laser_right'], (0.0, 0.0), (0.0, 0.0))
+
+    def given(key, default):
+        return np.asarray(cfg[key], dtype=float) if len(cfg[key]) else default
+
+    mounts = [told[n] + given(n + '_mounting_error', drawn[n]) for n in ('laser_left', 'laser_right')]
+    return RobotErrors(mounts[0], mounts[1], given('turning_centre', drawn['turning_centre']),
+                       given('wheel_scale_errors', drawn['wheel_scales']))
+
+
 class Simulation(object):
     """World + base + scanners. `cfg`: overrides of laser_node.sim.config.DEFAULTS."""
 
@@ -72,15 +113,16 @@ class Simulation(object):
         # One random stream per noise source: each draws in its own time order,
         # so results do not depend on how outputs of different sources interleave.
         streams = [np.random.default_rng(s)
-                   for s in np.random.SeedSequence(None if seed < 0 else seed).spawn(4)]
+                   for s in np.random.SeedSequence(None if seed < 0 else seed).spawn(5)]
         self.world = world
+        self.robot_errors = robot_errors = draw_robot_errors(cfg, streams[4])
         initial = cfg['initial_pose'] if len(cfg['initial_pose'] or []) == 3 else world.initial_pose
-        self.base = Base(cfg, initial, streams[0])
+        self.base = Base(cfg, initial, streams[0], robot_errors.turning_centre, robot_errors.wheel_scales)
         self._truth_rng = streams[1]
         self.scanners = [
-            Scanner('laser_left', cfg['laser_left_frame'], cfg['laser_left_pose'], cfg, streams[2],
+            Scanner('laser_left', cfg['laser_left_frame'], robot_errors.laser_left_pose, cfg, streams[2],
                     cfg['laser_left_phase']),
-            Scanner('laser_right', cfg['laser_right_frame'], cfg['laser_right_pose'], cfg, streams[3],
+            Scanner('laser_right', cfg['laser_right_frame'], robot_errors.laser_right_pose, cfg, streams[3],
                     cfg['laser_right_phase']),
         ]
         self.time = 0.0

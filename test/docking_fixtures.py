@@ -1,5 +1,4 @@
 """Shared set-up of the in-process docking tests: the simulator core at the goal, calibrated."""
-import functools
 from pathlib import Path
 
 import yaml
@@ -58,9 +57,21 @@ def dock_from(sim, goal, start_in_goal, reference, right_to_left, profile='preci
                      icp_settings(al['icp']), loop.dataclass_from(AlignerParams, al), refine, timeout=timeout)
 
 
-@functools.lru_cache(maxsize=None)
-def true_right_to_left():
-    return geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+def true_right_to_left(sim=None):
+    """laser_right -> laser_left as `sim` really mounts them (its robot errors), or as the contract tells."""
+    left, right = ((s.mount for s in sim.scanners) if sim is not None
+                   else ((0.10, 0.10, 1.1781), (0.10, -0.10, -1.1781)))
+    return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
+
+
+def package_frame(sim, body_pose, left_to_base=(0.10, 0.10, 1.1781)):
+    """Where the package's base_footprint is, in world, when the simulated body is at `body_pose`.
+
+    The package places base_footprint by the told mounting of laser_left; the
+    simulator mounts that scanner truly elsewhere (its robot errors).
+    """
+    left = geometry.compose_se2(body_pose, sim.scanner('laser_left').mount)
+    return geometry.compose_se2(left, geometry.relative_se2(left_to_base, (0.0, 0.0, 0.0)))
 
 
 def write_calibration(folder, seed=3):

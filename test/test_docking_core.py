@@ -15,7 +15,8 @@ from laser_node.icp import IcpAligner
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim import loop
 
-from docking_fixtures import calibrated_sim, config, dock_from, icp_settings, reference_of, true_right_to_left
+from docking_fixtures import (calibrated_sim, config, dock_from, icp_settings, package_frame, reference_of,
+                              true_right_to_left)
 
 
 @pytest.fixture(scope='module')
@@ -37,10 +38,73 @@ def test_precise_profile_docks_within_millimetres(calibrated, start):
     run = dock_from(sim, goal, start, reference, right_to_left)
     position, heading = final_error(goal, run)
     assert run.result == 'docked', run.states[-5:]
-    assert position < 0.003, 'ended %.2f mm from the goal' % (position * 1e3)
-    assert heading < 0.5
+    assert position < 0.002, 'ended %.2f mm from the goal' % (position * 1e3)
+    assert heading < 0.3
     assert not run.moved_before_fit
-    assert run.time < 60.0  # the median over the families is the bench's 40 s goal
+    assert run.time < 40.0  # the median over the families is the bench's 25 s goal
+
+
+def max_turn_from_goal(goal, run):
+    """[deg] the most the robot's heading was away from the goal heading once the fine stage began."""
+    began = run.trajectory[0][0] + next(t for t, state, _ in run.states if state == 'fine')
+    return max(abs(math.degrees(geometry.wrap_angle(yaw - goal[2]))) for t, _, _, yaw in run.trajectory
+               if t >= began)
+
+
+@pytest.fixture(scope='module')
+def told_wrong():
+    """A robot told its left scanner 5 mm / 5 mm / 1 deg off, turning 7 mm from base_footprint."""
+    sim, calibrator, goal = calibrated_sim(seed=21, sim_overrides={
+        'laser_left_mounting_error': [0.005, 0.005, 0.01745], 'laser_right_mounting_error': [-0.004, 0.003, -0.01],
+        'turning_centre': [-0.005, 0.005], 'wheel_scale_errors': [0.01, -0.01]})
+    reference, right_to_left = reference_of(calibrator)
+    return sim, goal, reference, right_to_left
+
+
+@pytest.mark.parametrize('start', [(-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45), (0.0, 0.015, 0.0), (-0.01, -0.012, 0.2)],
+                         ids=['left_board', 'right_board', 'sideways_at_the_goal', 'sideways_turned'])
+def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start):
+    """The old fine stage turned toward a sideways error at the goal, each bounded turn adding an
+    error of its own, and gave up turned 160-175 deg away. Now a sideways error is driven out by
+    backing off along the dock axis, and turns are planned about the learnt turning centre."""
+    sim, goal, reference, right_to_left = told_wrong
+    run = dock_from(sim, goal, start, reference, right_to_left)
+    position, heading = final_error(goal, run)
+    assert run.result == 'docked', run.states[-5:]
+    assert position < 0.002, 'ended %.2f mm from the goal' % (position * 1e3)
+    assert heading < 0.3
+    assert max_turn_from_goal(goal, run) < 30.0, run.states[-8:]
+
+
+def test_a_fine_stage_that_gives_up_stops_at_the_goal_heading(told_wrong):
+    """An unreachable tolerance (0.05 mm): the stage runs out of corrections, turns to the goal
+    heading, stops, and says how far it is."""
+    sim, goal, reference, right_to_left = told_wrong
+    run = dock_from(sim, goal, (-0.3, 0.01, 0.05), reference, right_to_left, fine_tolerance=0.00005,
+                    max_fine_iterations=3)
+    position, heading = final_error(goal, run)
+    assert run.result == 'failed', run.states[-5:]
+    assert 'after 3 corrections' in run.states[-1][2] and 'mm from the goal at its heading' in run.states[-1][2]
+    assert heading < 0.3 and position < 0.003
+
+
+def test_the_turning_centre_is_learnt_from_still_measurements():
+    """Synthetic: base_footprint 6 mm from where the base turns; four turns between measurements."""
+    from laser_node.controller import TurningCentreEstimator
+    centre = np.array([-0.004, 0.0045])
+    goal_in_world = (1.0, 0.2, 0.3)
+    estimator = TurningCentreEstimator((0.0, 0.0), 0.01, 0.0005, 0.05)
+    rng = np.random.default_rng(1)
+    odom = (0.0, 0.0, 0.0)   # pose of the turning centre; base_footprint is at -centre in its frame
+    for turn in (0.3, -0.5, 0.2, 0.6):
+        base = geometry.compose_se2(odom, (-centre[0], -centre[1], 0.0))
+        seen = geometry.relative_se2(base, goal_in_world)
+        seen = (seen[0] + rng.normal(0, 1e-4), seen[1] + rng.normal(0, 1e-4), seen[2])
+        estimator.add(odom, seen)
+        odom = geometry.compose_se2(odom, (0.01, 0.0, turn))     # a short move, then a turn in place
+    assert estimator.pairs == 3
+    assert np.hypot(*(np.array(estimator.centre) - centre)) < 0.0007, estimator.centre
+    assert max(estimator.sigma()) < 0.002
 
 
 def test_thesis_profile_docks_to_its_centimetre(calibrated):
@@ -70,7 +134,7 @@ def test_calibration_recovers_the_mounting():
     sim, calibrator, goal = calibrated_sim(cycles=10)
     accepted = [c for c in calibrator.history if c.accepted]
     assert accepted, calibrator.history[-1].describe()
-    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ accepted[-1].right_to_left)
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ accepted[-1].right_to_left)
     assert math.hypot(dx, dy) < 0.003
     assert abs(math.degrees(dyaw)) < 0.1
     reference = accepted[-1].reference
@@ -82,10 +146,10 @@ def errors_of_calibrations(seeds, cycles):
     """(x mm, y mm, yaw deg) of each seed's last accepted cycle against the simulated mounting."""
     out = []
     for seed in seeds:
-        _, calibrator, _ = calibrated_sim(seed=seed, cycles=cycles)
+        sim, calibrator, _ = calibrated_sim(seed=seed, cycles=cycles)
         accepted = [c for c in calibrator.history if c.accepted]
         assert accepted, calibrator.history[-1].describe()
-        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ accepted[-1].right_to_left)
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ accepted[-1].right_to_left)
         out.append((dx * 1e3, dy * 1e3, math.degrees(dyaw)))
     return np.array(out)
 
@@ -103,10 +167,10 @@ def test_ten_calibrations_agree():
 def test_calibration_of_exact_ranges_is_exact():
     """No range noise, no millimetre steps: the line model's alignment has no bias of its own
     (local line fits bend at the dock's corner and battens: 0.25 mm / 0.02 deg)."""
-    _, calibrator, _ = calibrated_sim(cycles=2, sim_overrides={'range_noise': False, 'range_resolution': 1e-7})
+    sim, calibrator, _ = calibrated_sim(cycles=2, sim_overrides={'range_noise': False, 'range_resolution': 1e-7})
     accepted = [c for c in calibrator.history if c.accepted]
     assert accepted, calibrator.history[-1].describe()
-    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ accepted[-1].right_to_left)
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ accepted[-1].right_to_left)
     assert math.hypot(dx, dy) < 2e-5 and abs(math.degrees(dyaw)) < 0.002
 
 
@@ -124,24 +188,24 @@ def test_calibration_refuses_a_result_far_from_the_measured_mounting():
 def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting():
     """The alias a cold start from 40 deg off can find (seen at 300 averaged scans): the right
     scanner's view turned by -90 deg about the dock's corner. Only the mounting check refutes it."""
-    _, calibrator, _ = calibrated_sim(cycles=3)
+    sim, calibrator, _ = calibrated_sim(cycles=3)
     p = calibrator.params
     left_points, right_points = calibrator.left.points(), calibrator.right.points()
     left_sel = calibrator.alignment_points(left_points, np.eye(4))
-    alias = true_right_to_left() @ geometry.se2_to_matrix(-0.333, 0.428, -math.pi / 2)
+    alias = true_right_to_left(sim) @ geometry.se2_to_matrix(-0.333, 0.428, -math.pi / 2)
     right_sel = calibrator.alignment_points(right_points, alias)
     refined = calibrator.refine(right_sel, left_sel, alias).transform
-    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ refined)
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ refined)
     assert abs(abs(math.degrees(dyaw)) - 90.0) < 1.0      # it is a fit: ICP stays there
     assert calibrator.violations(refined, left_sel, right_sel) <= p.max_free_space_violations
     assert calibrator.translation_offset(refined) > 0.4 > p.max_translation_offset
 
 
 def test_calibration_refuses_or_converges_from_40_degrees_off():
-    truth = true_right_to_left()
     for off in (math.radians(40), -math.radians(40)):
         sim, calibrator, _ = calibrated_sim(cycles=4, calibration={'initial_yaw': 3.92699 + off,
                                                                    'initial_yaw_hypotheses': [0.0]})
+        truth = true_right_to_left(sim)
         for cycle in calibrator.history:
             if cycle.accepted:
                 dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ cycle.right_to_left)
@@ -215,7 +279,7 @@ def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
     for points, stamp in frames(near):
         first = aligner.update(points, stamp)
     assert first.good
-    expected = geometry.relative_se2(near, goal)
+    expected = geometry.relative_se2(package_frame(sim, near), package_frame(sim, goal))
     assert first.pose[0] == pytest.approx(expected[0], abs=0.003)
     # Put down 8 cm away in an instant: ICP follows, but no robot moves that fast.
     for offset, first_status in (((-0.38, 0.0, 0.0), 'jumped'), ((-0.8, 0.1, 0.1), 'lost')):
@@ -223,5 +287,5 @@ def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
         statuses = [aligner.update(points, stamp) for points, stamp in frames(moved, 1.0)]
         assert statuses[0].status == first_status and not statuses[0].good
         assert statuses[-1].good, 'the aligner did not find the dock again'
-        expected = geometry.relative_se2(moved, goal)
+        expected = geometry.relative_se2(package_frame(sim, moved), package_frame(sim, goal))
         assert statuses[-1].pose[0] == pytest.approx(expected[0], abs=0.003)

@@ -13,11 +13,33 @@ thesis   the thesis' regulation: turn to the goal with a PI on the bearing to
          `turn_tolerance` (0.02 rad), drive at `drive_speed` (0.07 m/s) until
          within `approach_tolerance` (2 cm), correct x to `fine_tolerance`
          (1 cm), then turn to the final angle.
-precise  the same approach, then a measure-still / move-on-odometry loop:
-         stop, average `measure_frames` alignments of the static scene (no
-         motion skew, noise down by sqrt(n)), move to the averaged goal on
-         odometry alone at creep speed, and repeat until within
-         `fine_tolerance` (1.5 mm); then the final turn, checked the same way.
+precise  a robot outside a narrow corridor along the dock's axis first
+         drives to a staging point on the axis and turns there, so that it
+         arrives along the axis, heading nearly as at the goal, and the final
+         turn is small.
+         Then a measure-still / move-on-odometry loop: stop, average
+         `measure_frames` alignments of the static scene (no motion skew,
+         noise down by sqrt(n)), move to the averaged goal on odometry alone
+         at creep speed, and repeat until within `fine_tolerance` (1.5 mm);
+         then the final turn, checked the same way. A correction whose
+         straight line would need a turn above `max_direct_turn` backs off
+         along the dock axis and comes in again instead (a sideways error
+         cannot be driven out by turning at the goal: every turn there costs
+         position, and a robot turned far sees less of the dock). The turns
+         of the fine stage are bounded in total; when it gives up it turns to
+         the goal heading first and says how far it is.
+
+Turning centre. No base turns exactly about the point its integrator told
+the package (base_footprint, where `~left_to_base` is measured from): the
+axle's midpoint, the caster, a ruler's millimetres. A turn by a about a
+centre c away from base_footprint moves base_footprint by 2 |c| sin(a/2).
+Odometry, like kobuki_node's, integrates as if the robot turned about the
+point it really turns about; so the controller steers that point, not
+base_footprint, and learns where it is (`TurningCentreEstimator`) from every
+pair of still measurements around a motion: the laser says how
+base_footprint moved, odometry how the turning centre moved, and the
+difference is (I - R(a)) c. The estimate starts from `~turning_centre`
+(a prior, e.g. measured before) and is refined over the docking.
 
 Safety is the same in both: no motion without a fresh (younger than
 `stale_timeout`) and good (fitness below `fitness_threshold`) Target; once
@@ -26,6 +48,8 @@ docked the robot stays still.
 import math
 from collections import deque
 from dataclasses import dataclass
+
+import numpy as np
 
 from laser_node.geometry import compose_se2, relative_se2, wrap_angle
 
@@ -42,16 +66,27 @@ class ControllerParams:
     turn_kp: float = 1.2                # [1/s] PI on the angle: proportional gain
     turn_ki: float = 0.3                # [1/s^2] integral gain
     turn_integral_limit: float = 0.3    # [rad s] anti-windup bound of the integral
+    odometry_turn_kp: float = 1.2       # [1/s] gain of the fine stage's turns on odometry (no laser lag)
     max_angular_speed: float = 0.6      # [rad/s]
     min_angular_speed: float = 0.06   # [rad/s] below the base's wheel dead band nothing turns
-    drive_speed: float = 0.07           # [m/s] approach speed
+    drive_speed: float = 0.07           # [m/s] approach speed near the goal (the thesis' speed)
+    far_drive_speed: float = 0.07       # [m/s] approach speed farther than slow_distance from the aim
+    slow_distance: float = 0.3          # [m] where the approach slows to drive_speed
     drive_heading_kp: float = 1.0       # [1/s] steering on the bearing while driving (0: none)
     retarget_bearing: float = 0.2       # [rad] bearing error that stops the drive for a new turn
     approach_tolerance: float = 0.02    # [m] distance that ends the approach
     fine_speed: float = 0.02            # [m/s] creep speed of the fine corrections
     fine_tolerance: float = 0.0015      # [m] position error that ends the fine stage
-    max_fine_turn: float = 0.5          # [rad] the largest turn of a fine correction
-    accept_tolerance: float = 0.003     # [m] error accepted when correcting it needs a larger turn
+    approach_staging_distance: float = 0.25  # [m] outside the corridor, aim first at the dock axis this far out
+    approach_corridor: float = 0.05     # [rad] half-angle, seen from the goal, of the corridor along its axis
+    max_direct_turn: float = 0.2        # [rad] a fine correction needing a larger turn backs off instead
+    backoff_distance: float = 0.08      # [m] how far behind the goal, on its axis, a back-off goes
+    backoff_speed: float = 0.04         # [m/s] speed of the back-off and its way in again
+    max_fine_turn_total: float = 1.5    # [rad] turn budget of the fine stage (all its turns added up)
+    turning_centre: tuple = (0.0, 0.0)  # [m] prior of the point the base turns about, in base_footprint
+    turning_centre_prior_sigma: float = 0.01   # [m] how far that prior may be off (1 sigma)
+    still_measurement_sigma: float = 0.0007    # [m] noise of one still measurement's motion (1 sigma)
+    max_turning_centre: float = 0.05    # [m] an estimate farther than this from base_footprint is refused
     final_tolerance: float = 0.004      # [rad] heading error that ends the final turn
     settle_time: float = 0.3            # [s] wait after stopping before measuring (precise)
     measure_frames: int = 10            # alignments averaged per still measurement (precise)
@@ -112,26 +147,91 @@ class OdomHistory:
         return self.poses[-1][1]
 
 
+class TurningCentreEstimator:
+    """Where the base really turns, in base_footprint, from still measurements around motions.
+
+    Each still measurement gives the goal's pose as the laser sees it from
+    base_footprint (T) and the odometry pose of the turning centre (O). Between
+    two of them base_footprint moved by T1 T2^-1 and the turning centre by
+    O1^-1 O2; for a rigid body turning by a, their translations differ by
+    (I - R(a)) c. Least squares over all pairs, with the prior as one more
+    measurement; a turn of a few degrees says little, and is weighted so.
+    """
+
+    def __init__(self, prior, prior_sigma, measurement_sigma, max_offset):
+        self.prior = np.asarray(prior, dtype=float)
+        self.max_offset = max_offset
+        self.information = np.eye(2) / prior_sigma ** 2
+        self.weighted = self.information @ self.prior
+        self.measurement_weight = 1.0 / (2.0 * measurement_sigma ** 2)
+        self.centre = tuple(self.prior)
+        self.pairs = 0
+        self.last = None          # (odom pose, target) of the last still measurement
+        self.refused = None       # the last estimate refused as implausible, if any
+
+    def add(self, odom_pose, target):
+        """A still measurement: odometry pose (x, y, yaw) and the goal seen from base_footprint."""
+        if self.last is not None:
+            o1, t1 = self.last
+            moved_base = compose_se2(t1, invert_se2(target))   # base_footprint 2 in base_footprint 1
+            moved_centre = relative_se2(o1, odom_pose)          # turning centre 2 in turning centre 1
+            a = moved_centre[2]
+            c, s = math.cos(a), math.sin(a)
+            A = np.array([[1.0 - c, s], [-s, 1.0 - c]])
+            y = np.array([moved_base[0] - moved_centre[0], moved_base[1] - moved_centre[1]])
+            info = self.information + self.measurement_weight * A.T @ A
+            weighted = self.weighted + self.measurement_weight * A.T @ y
+            estimate = np.linalg.solve(info, weighted)
+            if math.hypot(*estimate) > self.max_offset:
+                self.refused = tuple(estimate)
+            else:
+                self.information, self.weighted = info, weighted
+                self.centre = tuple(float(v) for v in estimate)
+                self.pairs += 1
+        self.last = (odom_pose, target)
+
+    def forget_last(self):
+        """The next measurement is not paired with the previous one (the robot was moved by hand)."""
+        self.last = None
+
+    def sigma(self):
+        """1-sigma of the estimate [m], per axis."""
+        return tuple(float(v) for v in np.sqrt(np.diag(np.linalg.inv(self.information))))
+
+
+def invert_se2(pose):
+    """Inverse of a planar pose (x, y, yaw)."""
+    return relative_se2(pose, (0.0, 0.0, 0.0))
+
+
 class DockingController:
-    """step() gives (linear, angular) velocity for the latest inputs."""
+    """step() gives (linear, angular) velocity for the latest inputs.
+
+    Poses it steers (odometry's, the goal's) are those of the turning centre,
+    so that a turn in place leaves them where they are.
+    """
 
     def __init__(self, params):
         self.p = params
         self.state = SEARCHING
         self.detail = 'waiting for a good fit'
         self.odom = OdomHistory()
-        self.goal_odom = None          # goal pose in the odom frame, from the last good Target
+        self.turning_centre = TurningCentreEstimator(params.turning_centre, params.turning_centre_prior_sigma,
+                                                     params.still_measurement_sigma, params.max_turning_centre)
+        self.goal_odom = None          # goal pose (of the turning centre) in the odom frame, from the last good Target
         self.target_stamp = None
         self.target_fitness = math.inf
         self.integral = 0.0
         self.started = None            # time of the first motion
-        self.fine_phase = None         # precise profile: 'settle', 'measure', 'turn', 'move'
+        self.fine_phase = None         # precise profile: 'settle', 'measure', 'move'
         self.phase_since = 0.0
-        self.measurements = []
-        self.move_goal = None          # precise: odom pose to reach in the current move
-        self.pending_goal = None       # precise: averaged goal the current turn prepares for
+        self.measurements = []         # raw Targets (x, y, angle) of the current still measurement
+        self.plan = []                 # precise: odometry moves still to do, ('turn', yaw) or ('move', (x, y))
         self.fine_iterations = 0
-        self.after_final = False
+        self.fine_turned = 0.0         # [rad] all turns of the fine stage added up
+        self.giving_up = None          # precise: the failure message once the fine stage gives up
+        self.staged = False            # the approach aims at the goal itself (in its corridor)
+        self.best = None               # precise: (distance [m], odom pose) of the best still measurement
 
     # ---------------------------------------------------------------- inputs
     def add_odom(self, stamp, pose):
@@ -146,9 +246,15 @@ class DockingController:
         pose = self.odom.at(target.stamp)
         if pose is None:
             return
-        self.goal_odom = compose_se2(pose, (target.x, target.y, target.angle))
+        seen = (target.x, target.y, target.angle)
+        self.goal_odom = self.centre_goal(pose, seen)
         if self.fine_phase == 'measure' and target.stamp > self.phase_since:
-            self.measurements.append(self.goal_odom)
+            self.measurements.append(seen)
+
+    def centre_goal(self, odom_pose, seen):
+        """The goal of the turning centre in odom, from a Target `seen` from base_footprint at `odom_pose`."""
+        cx, cy = self.turning_centre.centre
+        return compose_se2(compose_se2(compose_se2(odom_pose, (-cx, -cy, 0.0)), seen), (cx, cy, 0.0))
 
     def good_fit(self, fitness):
         return math.isfinite(fitness) and fitness <= self.p.fitness_threshold
@@ -168,7 +274,9 @@ class DockingController:
             else:
                 self.detail = 'stopped: %s' % ('no odometry' if robot is None else
                                                'Target stale or fit poor')
-                if self.fine_phase in ('measure', 'turn', 'move'):
+                if self.fine_phase in ('measure', 'move'):
+                    # What was measured or moved may be off: measure again, plan again.
+                    self.plan = []
                     self.enter_fine('settle', now)
             return 0.0, 0.0
         if self.started is None:
@@ -180,7 +288,9 @@ class DockingController:
 
         gx, gy, gangle = relative_se2(robot, self.goal_odom)
         distance = math.hypot(gx, gy)
-        bearing = math.atan2(gy, gx)
+        if self.state in (TURNING, DRIVING):
+            ax, ay, _ = relative_se2(robot, self.aim_point(robot))
+            bearing = math.atan2(ay, ax)
         if self.state == TURNING:
             if distance < self.p.approach_tolerance:
                 return self.begin_fine(now)
@@ -194,7 +304,9 @@ class DockingController:
             if abs(bearing) > self.p.retarget_bearing:
                 self.state = TURNING
                 return 0.0, 0.0
-            return self.p.drive_speed, self.clamp_w(self.p.drive_heading_kp * bearing, allow_small=True)
+            aim_distance = math.hypot(ax, ay)
+            speed = self.p.far_drive_speed if aim_distance > self.p.slow_distance else self.p.drive_speed
+            return speed, self.clamp_w(self.p.drive_heading_kp * bearing, allow_small=True)
         if self.state in (FINE, FINAL_TURN):
             if self.p.profile == 'thesis':
                 return self.thesis_fine(gx, gangle)
@@ -202,6 +314,26 @@ class DockingController:
         return 0.0, 0.0
 
     # ---------------------------------------------------------------- pieces
+    def aim_point(self, robot):
+        """Where the approach steers: the goal, or first a staging point on the dock's axis.
+
+        A robot outside the corridor around the axis drives to the staging
+        point `approach_staging_distance` behind the goal, turns there, and
+        comes in along the axis: the turn happens where the steered drive
+        after it corrects what it costs, and the robot arrives at the goal
+        heading almost as the goal wants it, so the final turn is small.
+        """
+        p = self.p
+        ex, ey, _ = relative_se2(self.goal_odom, robot)
+        staging = p.approach_staging_distance
+        if (self.staged or staging <= 0.0 or ex >= -0.5 * staging
+                or abs(ey) <= math.tan(p.approach_corridor) * abs(ex)):
+            # Once in the corridor, the goal it is: turning at the staging point
+            # moves the robot a little, and must not send it back there.
+            self.staged = True
+            return self.goal_odom
+        return compose_se2(self.goal_odom, (-staging, 0.0, 0.0))
+
     def clamp_w(self, w, allow_small=False):
         w = max(-self.p.max_angular_speed, min(self.p.max_angular_speed, w))
         if not allow_small and 0.0 < abs(w) < self.p.min_angular_speed:
@@ -244,82 +376,109 @@ class DockingController:
         if self.fine_phase == 'measure':
             if len(self.measurements) < p.measure_frames:
                 return 0.0, 0.0
-            goal = average_poses(self.measurements)
-            return self.plan_move(now, robot, goal)
-        if self.fine_phase in ('turn', 'move'):
+            seen = average_poses(self.measurements)
+            self.turning_centre.add(robot, seen)
+            return self.plan_correction(now, robot, self.centre_goal(robot, seen))
+        if self.fine_phase == 'move':
             return self.odom_move(now, robot)
         return 0.0, 0.0
 
-    def plan_move(self, now, robot, goal):
-        """After a still measurement: the next odometry move, or done."""
+    def plan_correction(self, now, robot, goal):
+        """After a still measurement: the next odometry moves, or done."""
         p = self.p
         gx, gy, gangle = relative_se2(robot, goal)
         distance = math.hypot(gx, gy)
-        self.detail = 'measured goal at %.1f mm, %.2f deg' % (distance * 1e3, math.degrees(gangle))
+        cx, cy = self.turning_centre.centre
+        self.detail = 'measured goal at %.1f mm, %.2f deg (turning centre [%.1f, %.1f] mm)' % (
+            distance * 1e3, math.degrees(gangle), cx * 1e3, cy * 1e3)
+        if self.best is None or distance < self.best[0]:
+            self.best = (distance, robot)
+        if self.giving_up:
+            if abs(gangle) <= p.final_tolerance:
+                self.state, self.detail = FAILED, '%s; stopped %.1f mm from the goal at its heading' % (
+                    self.giving_up, distance * 1e3)
+                return 0.0, 0.0
+            return self.start_plan(now, FINE, robot, [('turn', goal[2])])
         if distance > p.approach_tolerance * 2.0:
             # Far from where the approach ended: the approach was wrong, start it again.
             self.state, self.fine_phase = TURNING, None
             return 0.0, 0.0
-        # Face the goal point, or its opposite when it lies behind: a turn of
-        # at most 90 deg, then a straight move forward or back.
+        if distance <= p.fine_tolerance:
+            if abs(gangle) <= p.final_tolerance:
+                self.state, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal' % (
+                    distance * 1e3, math.degrees(gangle))
+                return 0.0, 0.0
+            return self.start_plan(now, FINAL_TURN, robot, [('turn', goal[2])])
+        self.fine_iterations += 1
+        if self.fine_iterations > p.max_fine_iterations or self.fine_turned > p.max_fine_turn_total:
+            self.giving_up = 'still %.1f mm from the goal after %d corrections (%.0f deg turned)' % (
+                distance * 1e3, self.fine_iterations - 1, math.degrees(self.fine_turned))
+            # Back to the best position measured, then the goal heading: never left turned away.
+            best_distance, best_pose = self.best
+            if best_distance + p.fine_tolerance < distance:
+                return self.start_plan(now, FINE, robot, self.route(robot, (best_pose[0], best_pose[1], goal[2])))
+            return self.start_plan(now, FINE, robot, [('turn', goal[2])])
+        return self.start_plan(now, FINE, robot, self.route(robot, goal))
+
+    def route(self, robot, goal):
+        """Odometry moves from `robot` onto `goal`'s position, with small turns only.
+
+        Straight onto it, forward or back, when that needs a turn of at most
+        `max_direct_turn`; otherwise back off along the goal's axis to
+        `backoff_distance` behind it, turn to its heading and come in again.
+        The turning centre does not move in a turn, so the plan holds however
+        far base_footprint is from it.
+        """
+        p = self.p
+        gx, gy, _ = relative_se2(robot, goal)
         heading = math.atan2(gy, gx)
         if abs(heading) > math.pi / 2:
             heading = wrap_angle(heading + math.pi)
         if abs(gy) <= p.fine_tolerance * 0.5:
             heading = 0.0
-        # A small error mostly sideways would take a large turn at the goal,
-        # where the turned robot sees less of the dock: accept it instead.
-        sideways_only = abs(heading) > p.max_fine_turn and distance <= p.accept_tolerance
-        if distance <= p.fine_tolerance or sideways_only:
-            if abs(gangle) <= p.final_tolerance:
-                self.state, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal' % (
-                    distance * 1e3, math.degrees(gangle))
-                return 0.0, 0.0
-            self.state = FINAL_TURN
-            self.start_move(now, 'turn', (robot[0], robot[1], goal[2]))
-            return 0.0, 0.0
-        self.fine_iterations += 1
-        if self.fine_iterations > p.max_fine_iterations:
-            self.state, self.detail = FAILED, ('still %.1f mm from the goal after %d corrections'
-                                               % (distance * 1e3, p.max_fine_iterations))
-            return 0.0, 0.0
-        self.state = FINE
-        # Turns are bounded: the move along a bounded heading still shortens
-        # the error (by its projection), and the next round goes on from there.
-        heading = max(-p.max_fine_turn, min(p.max_fine_turn, heading))
-        face = (robot[0], robot[1], wrap_angle(robot[2] + heading))
-        self.pending_goal = goal
-        self.start_move(now, 'turn', face)
+        if abs(heading) <= p.max_direct_turn:
+            return [('turn', wrap_angle(robot[2] + heading)), ('move', goal[:2])]
+        staging = compose_se2(goal, (-p.backoff_distance, 0.0, 0.0))
+        sx, sy, _ = relative_se2(robot, staging)
+        away = wrap_angle(robot[2] + math.atan2(-sy, -sx))   # facing away from the staging point
+        return [('turn', away), ('move', staging[:2]), ('turn', goal[2]), ('move', goal[:2])]
+
+    def start_plan(self, now, state, robot, plan):
+        self.state, self.plan = state, list(plan)
+        yaw = robot[2]
+        for kind, target in plan:
+            if kind == 'turn':
+                self.fine_turned += abs(wrap_angle(target - yaw))
+                yaw = target
+        self.enter_fine('move', now)
         return 0.0, 0.0
 
-    def start_move(self, now, kind, pose):
-        self.move_goal = pose
-        self.enter_fine(kind, now)
-
     def odom_move(self, now, robot):
-        """Turn or move on odometry to self.move_goal, stopping early by the base's latency."""
+        """Do the plan's first move on odometry, stopping early by the base's latency; measure after the last."""
         p = self.p
-        gx, gy, gangle = relative_se2(robot, self.move_goal)
-        v_now, w_now = self.odom.velocity()
-        if self.fine_phase == 'turn':
-            # What is still to turn, less what the base turns anyway after a stop command.
-            remaining = abs(gangle) - abs(w_now) * p.stop_lead_time
-            if remaining <= p.final_tolerance * 0.25 or (gangle * w_now < 0 and abs(gangle) < p.final_tolerance):
-                if self.state == FINAL_TURN:
-                    self.enter_fine('settle', now)
-                    return 0.0, 0.0
-                # Now facing the goal (or its opposite): move straight onto it.
-                self.move_goal = (self.pending_goal[0], self.pending_goal[1], robot[2])
-                self.enter_fine('move', now)
+        while self.plan:
+            kind, target = self.plan[0]
+            v_now, w_now = self.odom.velocity()
+            if kind == 'turn':
+                error = wrap_angle(target - robot[2])
+                # What is still to turn, less what the base turns anyway after a stop command.
+                remaining = abs(error) - abs(w_now) * p.stop_lead_time
+                if remaining > p.final_tolerance * 0.25 and not (error * w_now < 0 and abs(error) < p.final_tolerance):
+                    return 0.0, self.clamp_w(p.odometry_turn_kp * error)
+            else:
+                # Along the current heading only: the projection of the target point on it.
+                along = relative_se2(robot, (target[0], target[1], robot[2]))[0]
+                remaining = abs(along) - abs(v_now) * p.stop_lead_time
+                if remaining > p.fine_tolerance * 0.25 and not (along * v_now < 0 and abs(along) < p.fine_tolerance):
+                    top = p.backoff_speed if len(self.plan) > 1 or abs(along) > p.approach_tolerance else p.fine_speed
+                    speed = min(top, max(p.fine_speed * 0.5, abs(along) * 2.0))
+                    return math.copysign(speed, along), 0.0
+            self.plan.pop(0)
+            if abs(v_now) > 1e-4 or abs(w_now) > 1e-3:
+                # Let the base stop before the next move reads where it is.
                 return 0.0, 0.0
-            return 0.0, self.clamp_w(p.turn_kp * gangle)
-        # 'move': along the current heading only.
-        remaining = abs(gx) - abs(v_now) * p.stop_lead_time
-        if remaining <= p.fine_tolerance * 0.25 or (gx * v_now < 0 and abs(gx) < p.fine_tolerance):
-            self.enter_fine('settle', now)
-            return 0.0, 0.0
-        speed = min(p.fine_speed, max(p.fine_speed * 0.5, abs(gx) * 2.0))
-        return math.copysign(speed, gx), 0.0
+        self.enter_fine('settle', now)
+        return 0.0, 0.0
 
 
 def average_poses(poses):

@@ -15,11 +15,16 @@ Parameters (config/controller.yaml: the 'precise' profile; config/controller_the
   ~stale_timeout (s, 0.35)         a Target older than this stops the robot
   ~rate (Hz, 50)                   control loop rate
   ~turn_tolerance (rad, 0.02), ~turn_kp (1/s, 1.2), ~turn_ki (1/s^2, 0.3), ~turn_integral_limit (rad s, 0.3)
-  ~max_angular_speed (rad/s, 0.6), ~min_angular_speed (rad/s, 0.12)
+  ~max_angular_speed (rad/s, 0.6), ~min_angular_speed (rad/s, 0.06)
+  ~odometry_turn_kp (1/s, 1.2), ~far_drive_speed (m/s, 0.07), ~slow_distance (m, 0.3)
   ~drive_speed (m/s, 0.07), ~drive_heading_kp (1/s, 1.0), ~retarget_bearing (rad, 0.2)
   ~approach_tolerance (m, 0.02), ~fine_speed (m/s, 0.02), ~fine_tolerance (m, 0.0015)
-  ~max_fine_turn (rad, 0.5), ~accept_tolerance (m, 0.003)
-  ~final_tolerance (rad, 0.003), ~settle_time (s, 0.3), ~measure_frames (int, 10)
+  ~approach_staging_distance (m, 0.25), ~approach_corridor (rad, 0.05),
+  ~max_direct_turn (rad, 0.2), ~backoff_distance (m, 0.08),
+  ~backoff_speed (m/s, 0.04), ~max_fine_turn_total (rad, 1.5)
+  ~turning_centre ([m, m], [0, 0]) prior of the point the base turns about, in base_footprint;
+  ~turning_centre_prior_sigma (m, 0.01), ~still_measurement_sigma (m, 0.0007), ~max_turning_centre (m, 0.05)
+  ~final_tolerance (rad, 0.004), ~settle_time (s, 0.3), ~measure_frames (int, 10)
   ~max_fine_iterations (int, 8), ~stop_lead_time (s, 0.05), ~max_docking_time (s, 180)
 """
 import dataclasses

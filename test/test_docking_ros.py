@@ -21,3 +21,9 @@ def test_docking_closed_loop_same_at_real_time_and_three_times_faster(tmp_path):
 
 def test_no_dock_no_motion(tmp_path):
     run_rostest(PACKAGE_ROOT / 'test' / 'no_dock.test', tmp_path, timeout=300, min_cases=1)
+
+
+def test_inexact_robot_docks_from_the_left_board(tmp_path):
+    """Mountings told 5 mm / 1 deg wrong, a turning centre off base_footprint: docked within 2 mm
+    at the goal heading (the old fine stage ended such starts turned 160-175 deg away)."""
+    run_rostest(PACKAGE_ROOT / 'test' / 'docking_inexact.test', tmp_path, timeout=600, min_cases=1)

@@ -1,0 +1,65 @@
+#!/usr/bin/python3
+"""rostest node: docking from along the left board on a robot that is not as told.
+
+The simulator (docking_inexact.test) mounts the scanners millimetres and a
+degree from `~left_to_base` and turns about a point off base_footprint. The
+real calibration and pipeline nodes must still dock within 2 mm at the goal
+heading, and never end turned away from it.
+"""
+import math
+import os
+import tempfile
+import time
+import unittest
+
+import rospy
+import rostest
+
+from laser_node.geometry import compose_se2, relative_se2
+from laser_node_ros.experiments import Harness, Processes
+
+GOAL = (4.73, 2.1, 0.0)
+LEFT_BOARD_START = (-0.7, 0.65, -0.45)   # in the goal's frame [m, m, rad]
+
+
+class InexactDockingCheck(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('inexact_docking_check')
+        cls.out = tempfile.mkdtemp(prefix='laser_node_inexact_')
+        os.makedirs(os.path.join(cls.out, 'logs'))
+        cls.processes = Processes(os.path.join(cls.out, 'logs'))
+        cls.h = Harness(cls.out, cls.processes, init_node=False)
+        cls.h.wait_ground_truth(60.0)
+        cls.transform = os.path.join(cls.out, 'transform.txt')
+        cls.reference = os.path.join(cls.out, 'reference.pcd')
+        cls.h.place(GOAL)
+        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.processes.stop_all()
+
+    def test_docks_from_the_left_board_within_two_millimetres(self):
+        told = rospy.get_param('/simulator/true/laser_left_pose')
+        self.assertGreater(abs(told[2] - 1.1781), 0.015, 'the simulator runs the inexact robot')
+        self.h.place(compose_se2(self.goal, LEFT_BOARD_START))
+        self.h.states = []
+        proc = self.h.start_pipeline(self.transform, self.reference)
+        try:
+            end = self.h.now() + 120.0
+            while self.h.now() < end and not any(s in ('docked', 'failed') for _, s in self.h.states):
+                time.sleep(0.05)
+            self.h.sleep(1.0)
+            final = self.h.mean_pose(0.5)
+        finally:
+            self.processes.stop(proc)
+        states = [s for _, s in self.h.states]
+        dx, dy, dyaw = relative_se2(self.goal, final)
+        self.assertIn('docked', states, self.h.states)
+        self.assertLess(abs(math.degrees(dyaw)), 0.5, 'ended %.2f deg from the goal heading' % math.degrees(dyaw))
+        self.assertLess(math.hypot(dx, dy), 0.002, 'ended %.2f mm from the goal' % (math.hypot(dx, dy) * 1e3))
+
+
+if __name__ == '__main__':
+    rostest.rosrun('laser_node', 'inexact_docking_check', InexactDockingCheck)

@@ -24,7 +24,7 @@ sys.path.insert(0, os.path.join(HERE, '..', 'src'))
 
 from laser_node import evaluation  # noqa: E402
 
-GOALS = {'mean_mm': 3.0, 'max_mm': 6.0, 'max_heading_deg': 0.5, 'median_time_s': 40.0}
+GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_s': 25.0}  # issue 10, precise profile
 THESIS_REAL = {'mean_mm': 6.4, 'max_mm': 13.8}
 
 
@@ -62,7 +62,7 @@ def percentile(values, q):
 def report(trials, latencies, out_dir, seconds, results_file):
     s = evaluation.summary(trials)
     lines = ['# Docking benchmark (bench/bench_docking.py)', '',
-             'Simulator with datasheet noise (`config/simulator.yaml`), world `thesis_dock.yaml`, start families of '
+             'Simulator with datasheet noise and a robot not as told (`config/simulator.yaml`: each run its own mounting errors, turning centre and wheel scale errors), world `thesis_dock.yaml`, start families of '
              '`config/experiments.yaml`; final error on `/ground_truth/pose` against the pose at calibration. '
              'Run folder: `%s` (trials.csv, report.md, figures). Wall time %.0f s.' % (out_dir, seconds), '',
              '| profile | family | docked | mean [mm] | max [mm] | max heading [deg] | median time [s] |',

@@ -29,6 +29,9 @@
   <node pkg="laser_node" type="controller" name="controller" output="$(arg output)" required="true">
     <rosparam file="$(find laser_node)/config/controller.yaml" command="load" unless="$(eval profile == 'thesis')"/>
     <rosparam file="$(find laser_node)/config/controller_thesis.yaml" command="load" if="$(eval profile == 'thesis')"/>
+    <!-- The profile itself too: the node refuses any other than precise or thesis (a typo such as
+         profile:=fast must not run the precise profile silently). -->
+    <param name="profile" value="$(arg profile)"/>
     <param name="fitness_threshold" value="$(arg fitness_threshold)"/>
     <remap from="cmd_vel" to="$(arg cmd_vel)"/>
   </node>

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from laser_node import geometry
+from laser_node.params import param_field
 
 TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER, SEARCHING = (
     'tracking', 'acquired', 'jumped', 'lost', 'one scanner only', 'searching')
@@ -26,20 +27,23 @@ TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER, SEARCHING = (
 
 @dataclass
 class AlignerParams:
-    lost_fitness: float = 0.0004          # [m^2] a fit above this is lost (2 cm RMS); the controller
-                                          # gates motion on its own, stricter fitness_threshold
-    min_inlier_fraction: float = 0.6      # share of reference points with a live point within the
-                                          # ICP's fitness_max_range
-    max_linear_speed: float = 0.3         # [m/s] the most the robot moves; faster apparent motion is a jump
-    max_angular_speed: float = 1.5        # [rad/s]
-    jump_margin_linear: float = 0.03      # [m] allowed on top of speed x time
-    jump_margin_angular: float = 0.05     # [rad]
-    reacquire_after: int = 5              # untrusted frames in a row before searching again
-    require_both_scanners: bool = True    # a cloud from one scanner only is tracked but not trusted
-    hypothesis_x: tuple = (0.0, 0.6, 1.2)     # [m] goal positions tried, robot frame
-    hypothesis_y: tuple = (-0.6, 0.0, 0.6)    # [m]
-    hypothesis_yaw: tuple = (-0.5, 0.0, 0.5)  # [rad]
-    refine_best: int = 5                  # best-fitting hypotheses refined to pick the winner
+    # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
+    lost_fitness: float = param_field(0.0004, 'm^2', 'a fit above this is lost (2 cm RMS); the controller '
+                                      'gates motion on its own, stricter fitness_threshold', low=0.0, low_open=True)
+    min_inlier_fraction: float = param_field(0.6, 'share', 'share of reference points with a live point within '
+                                             "the ICP's fitness_max_range", low=0.0, high=1.0)
+    max_linear_speed: float = param_field(0.3, 'm/s', 'the most the robot moves; faster apparent motion is a jump',
+                                          low=0.0, low_open=True)
+    max_angular_speed: float = param_field(1.5, 'rad/s', 'the most the robot turns', low=0.0, low_open=True)
+    jump_margin_linear: float = param_field(0.03, 'm', 'allowed on top of speed x time', low=0.0)
+    jump_margin_angular: float = param_field(0.05, 'rad', 'allowed on top of speed x time', low=0.0)
+    reacquire_after: int = param_field(5, '', 'untrusted frames in a row before searching again', low=1)
+    require_both_scanners: bool = param_field(True, '', 'a cloud from one scanner only is tracked but not trusted')
+    hypothesis_x: tuple = param_field((0.0, 0.6, 1.2), 'm', 'goal positions tried, robot frame')
+    hypothesis_y: tuple = param_field((-0.6, 0.0, 0.6), 'm', 'goal positions tried, robot frame')
+    hypothesis_yaw: tuple = param_field((-0.5, 0.0, 0.5), 'rad', 'goal headings tried',
+                                        low=-math.pi, high=math.pi)
+    refine_best: int = param_field(5, '', 'best-fitting hypotheses refined to pick the winner', low=1)
 
 
 @dataclass

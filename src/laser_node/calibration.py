@@ -36,31 +36,48 @@ from typing import List, Optional
 import numpy as np
 
 from laser_node import geometry, lines
+from laser_node.params import param_field
 from laser_node.scan import beam_angles, valid_beams
 
 
 @dataclass
 class CalibrationParams:
-    initial_yaw: float = 3.92699            # [rad] ICP initial guess of the right -> left rotation
-    initial_translation: tuple = ()         # [m] (x, y) of the guess in laser_left; () = mirror of left_to_base
-    left_to_base: tuple = (0.10, 0.10, 1.1781)  # [m, m, rad] pose of laser_left in base_footprint
-    reference_radius: float = 0.8           # [m] reference keeps points closer than this to the robot centre
-    self_filter_radius: float = 0.2         # [m] points closer than this to the robot centre are the robot itself
-    calibration_radius: float = 1.5         # [m] only points this close to the robot take part in the alignment
-    max_rms: float = 0.01                   # [m] refuse a cycle whose overlap RMS is above this
-    min_overlap_points: int = 60            # refuse when fewer right points have a left partner
-    min_dock_points: int = 100              # refuse when a scanner has fewer points within reference_radius
-    overlap_distance: float = 0.01          # [m] a right point overlaps when a left point is this close
-    free_space_margin: float = 0.05         # [m] a point this far in front of the other scanner's return violates
-    max_free_space_violations: float = 0.02  # share of points allowed to violate free space (noise, edges)
-    max_cycle_change_xy: float = 0.003      # [m] an accepted cycle agrees with the previous one this well
-    max_cycle_change_yaw: float = 0.007     # [rad] (0.4 deg)
-    initial_yaw_hypotheses: tuple = (0.0, -0.35, 0.35, -0.7, 0.7)  # [rad] tried around initial_yaw on cycle 1
-    scene_change: float = 0.01              # [m] median beam change that restarts the scan average
-    max_translation_offset: float = 0.1     # [m] the right scanner may sit this far from where the guess puts it
-    line_max_gap: float = 0.03              # [m] the line model cuts an averaged scan where neighbours are farther apart
-    line_tolerance: float = 0.006           # [m] ... and splits a piece where it bends more than this
-    line_min_points: int = 8                # pieces with fewer points fix no direction
+    # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
+    initial_yaw: float = param_field(3.92699, 'rad', 'ICP initial guess of the right -> left rotation')
+    initial_translation: tuple = param_field((), 'm', '(x, y) of the guess in laser_left; () = mirror of '
+                                             'left_to_base', lengths=(0, 2))
+    left_to_base: tuple = param_field((0.10, 0.10, 1.1781), 'm, m, rad', 'pose of laser_left in base_footprint')
+    reference_radius: float = param_field(0.8, 'm', 'reference keeps points closer than this to the robot centre',
+                                          low=0.0, low_open=True)
+    self_filter_radius: float = param_field(0.2, 'm', 'points closer than this to the robot centre are the robot '
+                                            'itself', low=0.0, below=('reference_radius', 'calibration_radius'))
+    calibration_radius: float = param_field(1.5, 'm', 'only points this close to the robot take part in the '
+                                            'alignment', low=0.0, low_open=True)
+    max_rms: float = param_field(0.01, 'm', 'refuse a cycle whose overlap RMS is above this', low=0.0, low_open=True)
+    min_overlap_points: int = param_field(60, '', 'refuse when fewer right points have a left partner', low=1)
+    min_dock_points: int = param_field(100, '', 'refuse when a scanner has fewer points within reference_radius',
+                                       low=1)
+    overlap_distance: float = param_field(0.01, 'm', 'a right point overlaps when a left point is this close',
+                                          low=0.0, low_open=True)
+    free_space_margin: float = param_field(0.05, 'm', "a point this far in front of the other scanner's return "
+                                           'violates free space', low=0.0)
+    max_free_space_violations: float = param_field(0.02, 'share', 'share of points allowed to violate free space '
+                                                   '(noise, edges)', low=0.0, high=1.0)
+    max_cycle_change_xy: float = param_field(0.003, 'm', 'an accepted cycle agrees with the previous one this well',
+                                             low=0.0, low_open=True)
+    max_cycle_change_yaw: float = param_field(0.007, 'rad', 'an accepted cycle agrees with the previous one this '
+                                              'well (0.4 deg)', low=0.0, low_open=True)
+    initial_yaw_hypotheses: tuple = param_field((0.0, -0.35, 0.35, -0.7, 0.7), 'rad', 'tried around initial_yaw '
+                                                'on cycle 1', low=-math.pi, high=math.pi)
+    scene_change: float = param_field(0.01, 'm', 'median beam change that restarts the scan average',
+                                      low=0.0, low_open=True)
+    max_translation_offset: float = param_field(0.1, 'm', 'the right scanner may sit this far from where the guess '
+                                                'puts it', low=0.0, low_open=True)
+    line_max_gap: float = param_field(0.03, 'm', 'the line model cuts an averaged scan where neighbours are '
+                                      'farther apart', low=0.0, low_open=True)
+    line_tolerance: float = param_field(0.006, 'm', '... and splits a piece where it bends more than this',
+                                        low=0.0, low_open=True)
+    line_min_points: int = param_field(8, '', 'pieces with fewer points fix no direction', low=2)
 
 
 class BeamAverager:

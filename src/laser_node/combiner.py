@@ -1,7 +1,20 @@
 """The combined cloud (thesis 4.2): both scanners in base_footprint, cropped."""
+from dataclasses import dataclass
+
 import numpy as np
 
 from laser_node import geometry
+from laser_node.params import param_field
+
+
+@dataclass
+class CombinerParams:
+    # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
+    left_to_base: tuple = param_field((0.10, 0.10, 1.1781), 'm, m, rad', 'pose of laser_left in base_footprint')
+    crop_radius: float = param_field(2.0, 'm', 'points farther from the robot centre are dropped',
+                                     low=0.0, low_open=True)
+    self_filter_radius: float = param_field(0.2, 'm', "points closer are the robot's own body",
+                                            low=0.0, below='crop_radius')
 
 
 class ScanCombiner:

@@ -28,6 +28,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from laser_node.geometry import compose_se2, relative_se2, wrap_angle
+from laser_node.params import param_field
 
 SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
     'searching', 'turning', 'driving', 'fine', 'final_turn', 'docked', 'failed')
@@ -35,29 +36,39 @@ SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
 
 @dataclass
 class ControllerParams:
-    profile: str = 'precise'            # 'precise' or 'thesis'
-    fitness_threshold: float = 0.0001   # [m^2] PCL fitness score above which nothing moves (1 cm RMS)
-    stale_timeout: float = 0.35         # [s] a Target older than this stops the robot
-    turn_tolerance: float = 0.02        # [rad] bearing error that ends the turn to the goal
-    turn_kp: float = 1.2                # [1/s] PI on the angle: proportional gain
-    turn_ki: float = 0.3                # [1/s^2] integral gain
-    turn_integral_limit: float = 0.3    # [rad s] anti-windup bound of the integral
-    max_angular_speed: float = 0.6      # [rad/s]
-    min_angular_speed: float = 0.06   # [rad/s] below the base's wheel dead band nothing turns
-    drive_speed: float = 0.07           # [m/s] approach speed
-    drive_heading_kp: float = 1.0       # [1/s] steering on the bearing while driving (0: none)
-    retarget_bearing: float = 0.2       # [rad] bearing error that stops the drive for a new turn
-    approach_tolerance: float = 0.02    # [m] distance that ends the approach
-    fine_speed: float = 0.02            # [m/s] creep speed of the fine corrections
-    fine_tolerance: float = 0.0015      # [m] position error that ends the fine stage
-    max_fine_turn: float = 0.5          # [rad] the largest turn of a fine correction
-    accept_tolerance: float = 0.003     # [m] error accepted when correcting it needs a larger turn
-    final_tolerance: float = 0.004      # [rad] heading error that ends the final turn
-    settle_time: float = 0.3            # [s] wait after stopping before measuring (precise)
-    measure_frames: int = 10            # alignments averaged per still measurement (precise)
-    max_fine_iterations: int = 8        # measure / move rounds before giving up (precise)
-    stop_lead_time: float = 0.05        # [s] stop this early on odometry: the base's actuation latency
-    max_docking_time: float = 180.0     # [s] failed when not docked by then
+    # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
+    profile: str = param_field('precise', '', "'precise' or 'thesis'", choices=('precise', 'thesis'))
+    fitness_threshold: float = param_field(0.0001, 'm^2', 'PCL fitness score above which nothing moves (1 cm RMS)',
+                                           low=0.0, low_open=True)
+    stale_timeout: float = param_field(0.35, 's', 'a Target older than this stops the robot', low=0.0, low_open=True)
+    turn_tolerance: float = param_field(0.02, 'rad', 'bearing error that ends the turn to the goal',
+                                        low=0.0, low_open=True)
+    turn_kp: float = param_field(1.2, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
+    turn_ki: float = param_field(0.3, '1/s^2', 'integral gain', low=0.0)
+    turn_integral_limit: float = param_field(0.3, 'rad s', 'anti-windup bound of the integral', low=0.0)
+    max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
+    min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
+                                           low=0.0, below='max_angular_speed')
+    drive_speed: float = param_field(0.07, 'm/s', 'approach speed', low=0.0, low_open=True)
+    drive_heading_kp: float = param_field(1.0, '1/s', 'steering on the bearing while driving (0: none)', low=0.0)
+    retarget_bearing: float = param_field(0.2, 'rad', 'bearing error that stops the drive for a new turn',
+                                          low=0.0, low_open=True)
+    approach_tolerance: float = param_field(0.02, 'm', 'distance that ends the approach', low=0.0, low_open=True)
+    fine_speed: float = param_field(0.02, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
+    fine_tolerance: float = param_field(0.0015, 'm', 'position error that ends the fine stage',
+                                        low=0.0, low_open=True)
+    max_fine_turn: float = param_field(0.5, 'rad', 'the largest turn of a fine correction',
+                                       low=0.0, low_open=True, high=math.pi)
+    accept_tolerance: float = param_field(0.003, 'm', 'error accepted when correcting it needs a larger turn',
+                                          low=0.0, low_open=True)
+    final_tolerance: float = param_field(0.004, 'rad', 'heading error that ends the final turn',
+                                         low=0.0, low_open=True)
+    settle_time: float = param_field(0.3, 's', 'wait after stopping before measuring (precise)', low=0.0)
+    measure_frames: int = param_field(10, '', 'alignments averaged per still measurement (precise)', low=1)
+    max_fine_iterations: int = param_field(8, '', 'measure / move rounds before giving up (precise)', low=1)
+    stop_lead_time: float = param_field(0.05, 's', "stop this early on odometry: the base's actuation latency",
+                                        low=0.0)
+    max_docking_time: float = param_field(180.0, 's', 'failed when not docked by then', low=0.0, low_open=True)
 
 
 @dataclass

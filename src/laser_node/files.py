@@ -67,9 +67,39 @@ def check_writable(path):
 def write_transform(path, matrix):
     """Save a 4x4 transform to `path` atomically (numpy.savetxt format)."""
     m = np.asarray(matrix, dtype=float)
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise ValueError('a transform must be a finite 4x4 matrix, got %r' % (m,))
+    problem = transform_problem(m) if m.shape == (4, 4) else 'is not 4x4'
+    if problem:
+        raise ValueError('the transform %s, refused: %r' % (problem, m))
     return atomic_write(path, lambda tmp: np.savetxt(tmp, m, fmt='%.12g'))
+
+
+# Two scanners on one robot: the right one cannot be farther than this from the
+# left one. A larger offset (1e300 from a corrupt file) is no mounting at all.
+MAX_SCANNER_DISTANCE = 10.0  # [m]
+
+
+def transform_problem(m):
+    """Why a 4x4 matrix is not a usable right -> left transform (str), or None.
+
+    It must be finite and rigid: an orthonormal rotation of determinant +1 (a
+    mirrored matrix, determinant -1, is orthonormal too, but no mounting turns
+    a scanner inside out; it would flip the right scan), last row 0 0 0 1, and
+    a translation a robot can carry (MAX_SCANNER_DISTANCE).
+    """
+    if not np.all(np.isfinite(m)):
+        return 'contains NaN or inf'
+    rotation = m[:3, :3]
+    if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6) or not np.allclose(m[3], [0, 0, 0, 1],
+                                                                                         atol=1e-9):
+        return 'is not a rigid transform (rotation not orthonormal or last row not 0 0 0 1)'
+    determinant = float(np.linalg.det(rotation))
+    if determinant < 0.0:
+        return 'is a mirror image, not a rotation (determinant %.3f)' % determinant
+    distance = float(np.linalg.norm(m[:3, 3]))
+    if distance > MAX_SCANNER_DISTANCE:
+        return ('puts laser_right %.3g m from laser_left (more than %.0f m: not a mounting on one robot)'
+                % (distance, MAX_SCANNER_DISTANCE))
+    return None
 
 
 def read_transform(path):
@@ -87,12 +117,7 @@ def read_transform(path):
     if m.shape != (4, 4):
         raise TransformFileError('transform file %s holds a %dx%d matrix, expected 4 lines of 4 numbers: %s'
                                  % (path, m.shape[0], m.shape[1], how_to_fix))
-    if not np.all(np.isfinite(m)):
-        raise TransformFileError('transform file %s contains NaN or inf: %s' % (path, how_to_fix))
-    rotation = m[:3, :3]
-    if (not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6)
-            or not np.allclose(m[3], [0, 0, 0, 1], atol=1e-9)):
-        raise TransformFileError('transform file %s is not a rigid transform '
-                                 '(rotation not orthonormal or last row not 0 0 0 1): %s'
-                                 % (path, how_to_fix))
+    problem = transform_problem(m)
+    if problem:
+        raise TransformFileError('transform file %s %s: %s' % (path, problem, how_to_fix))
     return m

@@ -105,17 +105,38 @@ float32). ``write_pcd`` is atomic; errors raise ``PcdError`` (a ValueError)
 naming the path.
 """
 import os
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from laser_node import _icp
 from laser_node.files import atomic_write
+from laser_node.params import param_field
 
-__all__ = ['IcpAligner', 'IcpResult', 'PcdError', 'METRICS', 'read_pcd', 'write_pcd',
+__all__ = ['IcpAligner', 'IcpParams', 'IcpResult', 'PcdError', 'METRICS', 'read_pcd', 'write_pcd',
            'planar_transform', 'planar_pose']
 
 METRICS = ('point_to_point', 'point_to_line')
+
+
+@dataclass
+class IcpParams:
+    """The IcpAligner settings the nodes read as ~icp/... (each node with its own defaults, config/*.yaml)."""
+    metric: str = param_field('point_to_line', '', 'final stage metric', choices=METRICS)
+    max_iterations: int = param_field(50, '', 'iterations of the final stage', low=1)
+    transformation_epsilon: float = param_field(1e-8, 'm^2', 'converged when the squared step is below', low=0.0)
+    euclidean_fitness_epsilon: float = param_field(1e-10, '', 'converged when the relative MSE change is below',
+                                                   low=0.0)
+    max_correspondence_distance: float = param_field(0.1, 'm', 'pairs farther apart are ignored (final stage)',
+                                                     low=0.0, low_open=True)
+    voxel_size: float = param_field(0.01, 'm', 'VoxelGrid leaf on the live cloud (0: none)', low=0.0)
+    normal_radius: float = param_field(0.04, 'm', 'neighbourhood of the 2D line fits', low=0.0, low_open=True)
+    coarse_distances: list = param_field([1.0, 0.5], 'm', 'point-to-point stages before the final one',
+                                         low=0.0, low_open=True)
+    coarse_max_iterations: int = param_field(10, '', 'iterations of each coarse stage', low=1)
+    fitness_max_range: float = param_field(float('inf'), 'm', "PCL getFitnessScore's max_range",
+                                           low=0.0, low_open=True)
 
 
 class IcpResult(NamedTuple):

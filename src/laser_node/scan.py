@@ -38,19 +38,36 @@ def laser_scan_to_points(scan):
                           scan.range_min, scan.range_max)
 
 
-def check_scan_shape(scan):
-    """Reason (str) why a LaserScan's header fields disagree with its data, or None.
+def check_scan(scan):
+    """Reason (str) why a LaserScan cannot be used, or None.
 
-    A scan whose number of ranges does not match its angle span cannot be
-    projected correctly (the beam angles would be wrong).
+    Checked before any use, so that one scan from a faulty driver is dropped
+    instead of raising in a callback: angles and range limits must be
+    numbers (NaN or inf angle_min / angle_max / angle_increment, seen from
+    broken drivers, would make every beam angle wrong), the increment must
+    step from angle_min towards angle_max, and the number of ranges must
+    match the angle span (else the beam angles are wrong).
     """
     n = len(scan.ranges)
     if n == 0:
         return 'scan has no ranges'
-    if not np.isfinite(scan.angle_increment) or scan.angle_increment == 0.0:
-        return 'scan angle_increment is %r' % scan.angle_increment
-    expected = int(round((scan.angle_max - scan.angle_min) / scan.angle_increment)) + 1
+    for name in ('angle_min', 'angle_max', 'angle_increment', 'range_min'):
+        value = getattr(scan, name)
+        if not np.isfinite(value):
+            return 'scan %s is %r' % (name, value)
+    if scan.angle_increment == 0.0:
+        return 'scan angle_increment is 0'
+    if np.isnan(scan.range_max) or not scan.range_min < scan.range_max:
+        return 'scan range_min %r is not below range_max %r' % (scan.range_min, scan.range_max)
+    span = (scan.angle_max - scan.angle_min) / scan.angle_increment
+    if not np.isfinite(span) or span < -1.0:
+        return ('scan angle_increment %r does not step from angle_min %r to angle_max %r'
+                % (scan.angle_increment, scan.angle_min, scan.angle_max))
+    expected = int(round(span)) + 1
     if abs(expected - n) > 1:
         return ('scan has %d ranges but angle_min..angle_max / angle_increment gives %d beams'
                 % (n, expected))
     return None
+
+
+check_scan_shape = check_scan  # the name the simulator's tests use

@@ -24,9 +24,12 @@ Parameters
   ~icp/... (see config/aligner.yaml)  metric, iterations, epsilons, correspondence distances [m],
                                      voxel_size [m], normal_radius [m], fitness_max_range (m, 0.03)
   ~icp_refine/enabled (bool, true), ~icp_refine/...  the point-to-point refinement run after ~icp
+Ranges: laser_node.aligner.AlignerParams and laser_node.icp.IcpParams (shares in [0, 1], distances,
+speeds and fitness > 0, counts >= 1); a value outside refuses the node at start, an unknown private
+parameter is warned about. A cloud that cannot be read (unknown datatype, a field outside the point,
+a 'scanner' field that is no integer) gets an untrusted Target and one error line per fault every 10 s.
 """
 import concurrent.futures
-import dataclasses
 import os
 import threading
 
@@ -37,7 +40,9 @@ from std_msgs.msg import Header
 from laser_node import cloud, geometry, icp
 from laser_node.aligner import ACQUIRED, AlignerParams, DockAligner
 from laser_node.msg import Target
-from laser_node_ros.common import DEFAULT_REFERENCE_FILE, ParameterError, icp_params, param, path_param, run_node
+from laser_node.params import Param, build, table
+from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, ParameterError, ThrottledLog, icp_rows, icp_settings,
+                                   path_value, read_params, run_node)
 
 
 # The point-to-point refinement after the point-to-line alignment (config/aligner.yaml icp_refine).
@@ -45,10 +50,16 @@ REFINE_DEFAULTS = {'metric': 'point_to_point', 'max_iterations': 30, 'transforma
                    'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.03,
                    'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
 
+PARAMS = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
+           Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')]
+          + table(AlignerParams) + icp_rows('icp/', {'fitness_max_range': 0.03})
+          + icp_rows('icp_refine/', REFINE_DEFAULTS))
+
 
 class AlignerNode:
     def __init__(self):
-        reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)
+        values = read_params(PARAMS)
+        reference_file = path_value(values, 'reference_file')
         if not os.path.exists(reference_file):
             raise ParameterError('reference file %s does not exist: take one with the calibration at the goal '
                                  '(roslaunch laser_node calibration.launch reference_file:=%s)'
@@ -61,15 +72,15 @@ class AlignerNode:
         if len(reference) < 50:
             raise ParameterError('reference file %s holds only %d points: take a new one with the robot at '
                                  'the goal in front of the dock' % (reference_file, len(reference)))
-        values = {f.name: param(f.name, f.default) for f in dataclasses.fields(AlignerParams)}
         refine = None
-        if param('icp_refine/enabled', True):
-            refine = icp.IcpAligner(**icp_params('icp_refine/', REFINE_DEFAULTS))
-        self.aligner = DockAligner(reference, icp.IcpAligner(**icp_params(defaults={'fitness_max_range': 0.03})),
-                                   AlignerParams(**values), refine)
+        if values['icp_refine/enabled']:
+            refine = icp.IcpAligner(**icp_settings(values, 'icp_refine/'))
+        self.aligner = DockAligner(reference, icp.IcpAligner(**icp_settings(values, 'icp/')),
+                                   build(AlignerParams, values), refine)
         self.pub_target = rospy.Publisher('target', Target, queue_size=2)
         self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
         self.last_status = None
+        self.error = ThrottledLog()
         self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         self.search = None
         rospy.Subscriber('combined_cloud', PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 22)
@@ -87,20 +98,22 @@ class AlignerNode:
                           found.fitness_score, 100.0 * found.inlier_fraction)
 
     def on_cloud(self, msg):
+        header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
         try:
-            live = cloud.cloud_to_points(msg)
+            live, scanners = cloud.cloud_to_points(msg), cloud.cloud_scanners(msg)
         except ValueError as exc:
-            rospy.logerr_throttle(5.0, 'aligner: unusable combined cloud: %s' % exc)
+            self.error(rospy.logerr, str(exc), 'aligner: unusable combined cloud, its Target untrusted: %s' % exc)
+            # An untrusted Target at once, not silence: the controller stops now, not after its timeout.
+            self.pub_target.publish(Target(header=header, fitness_score=float('inf')))
             return
         stamp = msg.header.stamp.to_sec()
-        result = self.aligner.update(live, stamp, cloud.cloud_scanners(msg), acquire=False)
+        result = self.aligner.update(live, stamp, scanners, acquire=False)
         if self.aligner.searching and (self.search is None or self.search.done()):
             # The hypothesis search takes ~0.1 s: in a thread, so that every
             # cloud still gets its (untrusted) Target within milliseconds.
             self.search = self.pool.submit(self.acquire, live, stamp)
 
         x, y, angle = result.pose
-        header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
         self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
                                        fitness_score=result.fitness_score if result.good else float('inf')))
         if result.good:

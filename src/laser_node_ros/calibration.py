@@ -15,8 +15,10 @@ Published topics (latched)
   calibration/combined_cloud (sensor_msgs/PointCloud2, base_footprint)  the reference
 
 Parameters
-  ~cycles (int, 0)               exit after this many cycles; 0 runs until shutdown
-  ~scans_per_cycle (int, 100)    scan pairs per cycle (10 s at 10 Hz); every cycle averages all scans
+  ~cycles (int, 0)               exit after this many cycles; 0 runs until shutdown. 1 is refused at
+                                 start: a cycle is accepted only when it agrees with the one before
+                                 it, so a calibration needs at least 2
+  ~scans_per_cycle (int, 100, >= 1)  scan pairs per cycle (10 s at 10 Hz); every cycle averages all scans
                                  since the robot last moved, so the result sharpens as 1/sqrt(time)
   ~save_transform (bool, true)   false: keep the existing transform file, take only a new reference
   ~transform_file (str, ~/.ros/laser_node/transform.txt)
@@ -44,8 +46,10 @@ Parameters
   ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
   ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m)
   ~icp_fine/...   (point_to_line onto the line model, 0.01 m correspondences): see config/calibration.yaml
+Ranges: laser_node.calibration.CalibrationParams, laser_node.icp.IcpParams and PARAMS below; a value
+outside refuses the node at start, an unknown private parameter is warned about. A scan that cannot
+be used (laser_node.scan.check_scan) drops its pair, said once per topic and fault every 10 s.
 """
-import dataclasses
 import math
 import sys
 import threading
@@ -57,9 +61,10 @@ from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp
 from laser_node.calibration import Calibrator, CalibrationParams, CycleResult
-from laser_node.scan import check_scan_shape
-from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE, ParameterError,
-                                   icp_params, param, path_param, run_node)
+from laser_node.params import Param, build, table
+from laser_node.scan import check_scan
+from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE, ParameterError, ThrottledLog,
+                                   icp_rows, icp_settings, path_value, read_params, run_node)
 
 
 # The two ICP stages (see laser_node.calibration); ~icp_coarse/* and ~icp_fine/* override.
@@ -70,20 +75,34 @@ CALIBRATION_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transform
                     'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
                     'coarse_distances': [], 'voxel_size': 0.0, 'fitness_max_range': 0.01}
 
+PARAMS = ([
+    # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
+    Param('cycles', 0, '', 'exit after this many cycles (0: until shutdown); a cycle is accepted only when it '
+          'agrees with the one before it, so 1 can never succeed',
+          low=2, also=(0,)),
+    Param('scans_per_cycle', 100, '', 'scan pairs per cycle', low=1),
+    Param('save_transform', True, '', 'false: keep the transform file, take only a new reference'),
+    Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'the right -> left 4x4 written (or kept)'),
+    Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the reference written'),
+    Param('scan_timeout', 5.0, 's', 'a scanner silent this long is reported by topic name', low=0.0,
+          low_open=True),
+    Param('pair_slop', 0.06, 's', 'scans further apart in time are not paired', low=0.0, low_open=True),
+] + table(CalibrationParams) + icp_rows('icp_coarse/', CALIBRATION_COARSE) + icp_rows('icp_fine/', CALIBRATION_FINE))
+
 
 class CalibrationNode:
     def __init__(self):
-        self.params = CalibrationParams(**{
-            f.name: param(f.name, f.default) for f in dataclasses.fields(CalibrationParams)})
-        self.cycles = param('cycles', 0)
-        self.scans_per_cycle = max(1, param('scans_per_cycle', 100))
-        self.save_transform = param('save_transform', True)
-        self.transform_file = path_param('transform_file', DEFAULT_TRANSFORM_FILE)
-        self.reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)
-        self.scan_timeout = param('scan_timeout', 5.0)
-        pair_slop = param('pair_slop', 0.06)
-        coarse = icp.IcpAligner(**icp_params('icp_coarse/', CALIBRATION_COARSE))
-        fine = icp.IcpAligner(**icp_params('icp_fine/', CALIBRATION_FINE))
+        values = read_params(PARAMS)
+        self.params = build(CalibrationParams, values)
+        self.cycles = values['cycles']
+        self.scans_per_cycle = values['scans_per_cycle']
+        self.save_transform = values['save_transform']
+        self.transform_file = path_value(values, 'transform_file')
+        self.reference_file = path_value(values, 'reference_file')
+        self.scan_timeout = values['scan_timeout']
+        pair_slop = values['pair_slop']
+        coarse = icp.IcpAligner(**icp_settings(values, 'icp_coarse/'))
+        fine = icp.IcpAligner(**icp_settings(values, 'icp_fine/'))
 
         # Faults the operator can fix are reported before any aligning starts.
         outputs = [self.reference_file] + ([self.transform_file] if self.save_transform else [])
@@ -108,7 +127,7 @@ class CalibrationNode:
         self.saved = False
         self.done = threading.Event()
         self.exit_reason = None
-        self.warned_shape = set()
+        self.warn = ThrottledLog()
         left = message_filters.Subscriber('laser_left/scan', LaserScan)
         right = message_filters.Subscriber('laser_right/scan', LaserScan)
         self.left_topic, self.right_topic = left.name, right.name
@@ -139,11 +158,10 @@ class CalibrationNode:
 
     def on_pair(self, left, right):
         for scan, topic in ((left, self.left_topic), (right, self.right_topic)):
-            problem = check_scan_shape(scan)
+            problem = check_scan(scan)
             if problem:
-                if topic not in self.warned_shape:
-                    rospy.logerr('laser_calibration: dropping scans from %s: %s', topic, problem)
-                    self.warned_shape.add(topic)
+                self.warn(rospy.logwarn, (topic, problem), 'laser_calibration: dropping a scan pair, the scan '
+                          'from %s cannot be used: %s' % (topic, problem))
                 return
         with self.lock:
             if self.done.is_set():

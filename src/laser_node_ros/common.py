@@ -1,45 +1,95 @@
-"""Pieces every laser_node node shares: parameters, file paths, ICP set-up."""
+"""Pieces every laser_node node shares: parameters, file paths, ICP set-up, throttled logs."""
 import os
+import threading
+import time
 
 import rospy
 
-from laser_node.params import ParameterError, coerce  # noqa: F401 (ParameterError: the nodes raise it)
+from laser_node.icp import IcpParams
+from laser_node.params import ParameterError, Param, check_values, table, unknown_names  # noqa: F401
 
 DEFAULT_DIR = os.path.join('~', '.ros', 'laser_node')
 DEFAULT_TRANSFORM_FILE = os.path.join(DEFAULT_DIR, 'transform.txt')
 DEFAULT_REFERENCE_FILE = os.path.join(DEFAULT_DIR, 'reference.pcd')
 
-
-def param(name, default):
-    """Private parameter `~name`, checked to have the default's type (laser_node.params)."""
-    return coerce(name, rospy.get_param('~' + name, default), default)
+# ICP settings shared by calibration and aligner (see config/*.yaml); each node overrides some.
+ICP_DEFAULTS = {row.name: row.default for row in table(IcpParams)}
 
 
-def path_param(name, default):
-    """A file path parameter with ~ expanded."""
-    return os.path.abspath(os.path.expanduser(param(name, default)))
+def icp_rows(prefix='icp/', defaults=None):
+    """The ICP rows of a node's parameter table, under `prefix`, with the node's own defaults."""
+    defaults = defaults or {}
+    return [row.renamed(prefix + row.name, defaults.get(row.name, row.default)) for row in table(IcpParams)]
 
 
-ICP_DEFAULTS = {
-    # ICP settings shared by calibration and aligner; see config/*.yaml.
-    'metric': 'point_to_line',
-    'max_iterations': 50,
-    'transformation_epsilon': 1e-8,
-    'euclidean_fitness_epsilon': 1e-10,
-    'max_correspondence_distance': 0.1,
-    'voxel_size': 0.01,
-    'normal_radius': 0.04,
-    'coarse_distances': [1.0, 0.5],
-    'coarse_max_iterations': 10,
-    'fitness_max_range': float('inf'),
-}
+def icp_settings(values, prefix='icp/'):
+    """IcpAligner keyword arguments from a node's checked values."""
+    return {row.name: values[prefix + row.name] for row in table(IcpParams)}
 
 
-def icp_params(prefix='icp/', defaults=None):
-    """ICP settings from `~icp/...` parameters."""
-    values = dict(ICP_DEFAULTS)
-    values.update(defaults or {})
-    return {k: param(prefix + k, v) for k, v in values.items()}
+def _flatten(tree, prefix=''):
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict) and value:
+            out.update(_flatten(value, prefix + key + '/'))
+        else:
+            out[prefix + key] = value
+    return out
+
+
+def read_params(rows):
+    """{name: value} of the node's private parameters, each row's value checked (laser_node.params).
+
+    A value outside its row's range raises ParameterError (run_node: one fatal
+    line, exit 1). A private parameter that no row declares is a misspelling
+    or a leftover, which the node would otherwise ignore silently: one warning
+    names them all, each with the nearest known name.
+    """
+    given = private_params()
+    warn_unknown(given, [row.name for row in rows])
+    return check_values(rows, given)
+
+
+def private_params():
+    """{name: value} of every private parameter set for this node, nested names joined with '/'."""
+    return _flatten(rospy.get_param('~', {}) or {})
+
+
+def warn_unknown(given, known):
+    """One warning naming the private parameters in `given` that are not in `known`, with guesses."""
+    unknown = unknown_names(sorted(given), known)
+    if unknown:
+        rospy.logwarn('%s: ignoring unknown private parameters: %s', rospy.get_name(), ', '.join(
+            '~%s%s' % (name, ' (did you mean ~%s?)' % guess if guess else '') for name, guess in unknown))
+
+
+def path_value(values, name):
+    """A file path parameter with ~ expanded, absolute."""
+    return os.path.abspath(os.path.expanduser(values[name]))
+
+
+class ThrottledLog:
+    """One log line per key per `period` [s]: a fault in every message is said once, not at 10 Hz.
+
+    The next line for a key says how many were held back since the last one.
+    """
+
+    def __init__(self, period=10.0):
+        self.period = period
+        self.lock = threading.Lock()
+        self.last = {}
+        self.held = {}
+
+    def __call__(self, log, key, message):
+        now = time.monotonic()
+        with self.lock:
+            if key in self.last and now - self.last[key] < self.period:
+                self.held[key] = self.held.get(key, 0) + 1
+                return False
+            held = self.held.pop(key, 0)
+            self.last[key] = now
+        log(message + (' (%d more since the last report)' % held if held else ''))
+        return True
 
 
 def run_node(name, node_class):

@@ -17,10 +17,13 @@ Published topics
 Parameters
   ~transform_file (str, ~/.ros/laser_node/transform.txt)  right -> left 4x4 from calibration
   ~left_to_base ([m, m, rad], [0.10, 0.10, 1.1781])  pose of laser_left in base_footprint
-  ~crop_radius (m, 2.0)          points farther from the robot centre are dropped
-  ~self_filter_radius (m, 0.2)   points closer are the robot's own body
-  ~pair_slop (s, 0.06)           the most two paired scans may differ in time
-  ~single_timeout (s, 0.15)      a scan waiting this long for its partner is published alone
+  ~crop_radius (m, 2.0, > 0)     points farther from the robot centre are dropped
+  ~self_filter_radius (m, 0.2, >= 0 and < ~crop_radius)  points closer are the robot's own body
+  ~pair_slop (s, 0.06, > 0)      the most two paired scans may differ in time
+  ~single_timeout (s, 0.15, > 0) a scan waiting this long for its partner is published alone
+A value outside its range refuses the node at start; an unknown private parameter is warned about.
+A scan that cannot be used (laser_node.scan.check_scan: NaN/inf angles, ranges not matching the
+angles) is dropped, said once per topic and fault every 10 s.
 """
 import threading
 
@@ -30,45 +33,52 @@ from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files
-from laser_node.combiner import ScanCombiner
-from laser_node.scan import check_scan_shape, laser_scan_to_points
-from laser_node_ros.common import DEFAULT_TRANSFORM_FILE, param, path_param, run_node
+from laser_node.combiner import CombinerParams, ScanCombiner
+from laser_node.params import Param, build, table
+from laser_node.scan import check_scan, laser_scan_to_points
+from laser_node_ros.common import DEFAULT_TRANSFORM_FILE, ThrottledLog, path_value, read_params, run_node
+
+PARAMS = [
+    Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'right -> left 4x4 from calibration'),
+    Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
+    Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner is published alone',
+          low=0.0, low_open=True),
+] + table(CombinerParams)
 
 
 class ScanCombinerNode:
     def __init__(self):
-        transform_file = path_param('transform_file', DEFAULT_TRANSFORM_FILE)
+        values = read_params(PARAMS)
+        transform_file = path_value(values, 'transform_file')
         right_to_left = files.read_transform(transform_file)
-        self.combiner = ScanCombiner(right_to_left, param('left_to_base', (0.10, 0.10, 1.1781)),
-                                     crop_radius=param('crop_radius', 2.0),
-                                     self_filter_radius=param('self_filter_radius', 0.2))
-        self.single_timeout = param('single_timeout', 0.15)
+        p = build(CombinerParams, values)
+        self.combiner = ScanCombiner(right_to_left, p.left_to_base, crop_radius=p.crop_radius,
+                                     self_filter_radius=p.self_filter_radius)
+        self.single_timeout = values['single_timeout']
         self.pub = rospy.Publisher('combined_cloud', PointCloud2, queue_size=2)
         self.lock = threading.Lock()
         # Newest scan of each side not yet published, and whether that side is
         # currently reported as missing (to say so once).
         self.pending = {'left': None, 'right': None}
         self.missing = {'left': False, 'right': False}
-        self.bad_shape = {}
+        self.warn = ThrottledLog()
         self.last_stamp = None
         subs = {side: message_filters.Subscriber('laser_%s/scan' % side, LaserScan) for side in self.pending}
         self.topics = {side: sub.name for side, sub in subs.items()}
         for side, sub in subs.items():
             sub.registerCallback(self.on_scan, side)
         sync = message_filters.ApproximateTimeSynchronizer([subs['left'], subs['right']], queue_size=4,
-                                                           slop=param('pair_slop', 0.06))
+                                                           slop=values['pair_slop'])
         sync.registerCallback(self.on_pair)
         rospy.Timer(rospy.Duration(0.02), self.flush_singles)
         rospy.loginfo('scan_combiner: transform %s, crop %.2f m', transform_file, self.combiner.crop_radius)
 
     def valid(self, scan, side):
-        problem = check_scan_shape(scan)
+        problem = check_scan(scan)
         if problem:
-            if self.bad_shape.get(side) != problem:
-                rospy.logerr('scan_combiner: dropping scans from %s: %s', self.topics[side], problem)
-                self.bad_shape[side] = problem
+            self.warn(rospy.logwarn, (side, problem), 'scan_combiner: dropping a scan from %s: %s'
+                      % (self.topics[side], problem))
             return False
-        self.bad_shape.pop(side, None)
         return True
 
     def on_scan(self, scan, side):

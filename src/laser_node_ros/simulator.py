@@ -133,6 +133,7 @@ from laser_node.sim.clock import PacedClock
 from laser_node.sim.config import DEFAULTS, ConfigError, make_config
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import WorldFileError, load_world, resolve_world_file
+from laser_node_ros.common import private_params, warn_unknown
 
 # Longest the loop sleeps [wall s] before looking at the clock and shutdown again.
 _MAX_SLEEP = 0.05
@@ -142,7 +143,9 @@ class SimulatorNode(object):
 
     def __init__(self, stop):
         self.stop = stop
-        overrides = {name: rospy.get_param('~' + name) for name in DEFAULTS if rospy.has_param('~' + name)}
+        given = private_params()
+        warn_unknown(given, DEFAULTS)
+        overrides = {name: value for name, value in given.items() if name in DEFAULTS}
         self.cfg = cfg = make_config(overrides)
         worlds_dir = rospkg.RosPack().get_path('laser_node') + '/config/worlds'
         self.world = load_world(resolve_world_file(cfg['world_file'], worlds_dir))

@@ -37,12 +37,16 @@ build() {
 }
 
 in_env() {
+  local cmd=("$@")
+  # `source` inside a function hands the script the function's arguments: setup.bash would
+  # see the caller's ("CMD --help") as its own. It must see none.
+  set --
   set +u
   # shellcheck disable=SC1091
   source "$ws/devel/setup.bash"
   set -u
   export ROS_HOME="${ROS_HOME:-$ws/ros_home}"
-  "$@"
+  "${cmd[@]}"
 }
 
 cmd="${1:-test}"; shift || true

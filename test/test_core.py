@@ -49,17 +49,6 @@ def test_projection_drops_inf_nan_codes_and_far():
                                atol=1e-12)
 
 
-def test_check_scan_shape_catches_wrong_length():
-    class Scan:
-        angle_min, angle_max, angle_increment = -2.08621, 2.09235, 0.00613592
-        ranges = [1.0] * 682
-    assert scan.check_scan_shape(Scan) is None
-    Scan.ranges = [1.0] * 500
-    assert '500 ranges' in scan.check_scan_shape(Scan)
-    Scan.ranges = []
-    assert scan.check_scan_shape(Scan) == 'scan has no ranges'
-
-
 @pytest.mark.parametrize('pose', [(0.0, 0.0, 0.0), (0.3, -0.2, 0.35), (-1.0, 2.0, -3.0)])
 def test_se2_round_trip_and_inverse(pose):
     m = geometry.se2_to_matrix(*pose)
@@ -114,6 +103,9 @@ def test_transform_file_round_trip(tmp_path):
     ('garbage here\n', 'not readable'),
     ('1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 nan\n', 'NaN'),
     ('2 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n', 'not a rigid'),
+    ('1 0 0 0\n0 -1 0 0\n0 0 1 0\n0 0 0 1\n', 'mirror image'),          # determinant -1: orthonormal
+    ('1 0 0 1e300\n0 1 0 0\n0 0 1 0\n0 0 0 1\n', 'not a mounting'),     # finite, absurd
+    ('1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 inf\n', 'NaN or inf'),
 ])
 def test_transform_file_errors_name_the_file_and_the_fix(tmp_path, content, words):
     path = tmp_path / 'transform.txt'

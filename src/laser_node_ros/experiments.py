@@ -37,6 +37,7 @@ import yaml
 from laser_node import evaluation
 from laser_node.geometry import quaternion_yaw, relative_se2
 
+REPLAY_TOPICS = ('/ground_truth/pose', '/controller/state', '/experiments/trial')
 FINAL_WINDOW = 0.5  # [s] of ROS time the final pose is averaged over: the ground truth is noisy, as Vicon is
 
 
@@ -303,20 +304,90 @@ def parse(argv):
 
 
 def refuse(message):
-    print('experiments: ' + message, file=sys.stderr)
+    # one line: a YAML parser's message spans several
+    print('experiments: ' + ' '.join(line.strip() for line in message.splitlines()), file=sys.stderr)
     return 2
+
+
+def _config_rows():
+    from laser_node.params import Param
+    return [Param('trials', 10, '', 'trials per family', low=1),
+            Param('seed', 2019, '', 'random seed of the start poses'),
+            Param('trial_timeout', 150.0, 's', 'a trial not docked by then has failed', low=0.0, low_open=True),
+            # the calibration accepts a cycle that agrees with the one before it: 1 cycle never succeeds
+            Param('calibration_cycles', 6, '', 'cycles of the unattended calibration', low=2),
+            Param('calibration_scans_per_cycle', 30, '', 'scan pairs per calibration cycle', low=1)]
+
+
+def load_config(path):
+    """The experiment YAML (families, trials, ...), checked; RuntimeError says what is wrong and where."""
+    from laser_node.params import ParameterError, check_values
+    try:
+        with open(path) as f:
+            cfg = yaml.safe_load(f)
+    except OSError as exc:
+        raise RuntimeError('cannot read --config %s: %s' % (path, exc.strerror or exc))
+    except yaml.YAMLError as exc:
+        raise RuntimeError('--config %s is not valid YAML: %s' % (path, exc))
+    if not isinstance(cfg, dict) or not isinstance(cfg.get('families'), dict) or not cfg['families']:
+        raise RuntimeError('--config %s must be a mapping with a non-empty "families" (see %s)'
+                           % (path, package_path('config', 'experiments.yaml')))
+    rows = _config_rows()
+    missing = [row.name for row in rows if row.name not in cfg]
+    if missing:
+        raise RuntimeError('--config %s has no %s (see %s)' % (path, ', '.join(missing),
+                                                              package_path('config', 'experiments.yaml')))
+    try:
+        cfg.update(check_values(rows, cfg))
+    except ParameterError as exc:
+        raise RuntimeError('--config %s: %s' % (path, str(exc).lstrip('~')))
+    for name, family in cfg['families'].items():
+        ranges = family if isinstance(family, dict) else {}
+        for key in ('x', 'y', 'yaw'):
+            r = ranges.get(key)
+            if (not isinstance(r, (list, tuple)) or len(r) != 2 or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in r)):
+                raise RuntimeError('--config %s: family %r needs %s: [low, high], 2 finite numbers, got %r'
+                                   % (path, name, key, r))
+    return cfg
+
+
+def prepare_out(out_dir):
+    """Create --out and its logs folder; RuntimeError when it cannot be used."""
+    from laser_node.files import check_writable
+    problem = check_writable(os.path.join(out_dir, 'logs', 'x'))
+    if problem is None:
+        try:
+            os.makedirs(os.path.join(out_dir, 'logs'), exist_ok=True)
+        except OSError as exc:
+            problem = exc.strerror or str(exc)
+    if problem:
+        raise RuntimeError('cannot use --out %s: %s; choose a folder you can write' % (out_dir, problem))
 
 
 def run(args):
     out_dir = os.path.abspath(os.path.expanduser(args.out))
     logs = os.path.join(out_dir, 'logs')
-    os.makedirs(logs, exist_ok=True)
-    config_file = args.config or package_path('config', 'experiments.yaml')
-    with open(config_file) as f:
-        cfg = yaml.safe_load(f)
-    from laser_node.sim.world import load_world
-    world_file = args.world or package_path('config', 'worlds', 'thesis_dock.yaml')
-    world = load_world(world_file)
+    from laser_node.sim.world import WorldFileError, load_world, resolve_world_file
+    try:
+        if args.replay and not os.path.isfile(args.replay):
+            raise RuntimeError('--replay %s: no such bag file (record one with rosbag record %s during a run)'
+                               % (args.replay, ' '.join(REPLAY_TOPICS)))
+        cfg = load_config(args.config or package_path('config', 'experiments.yaml'))
+        worlds = package_path('config', 'worlds')
+        world_file = os.path.abspath(os.path.expanduser(args.world or os.path.join(worlds, 'thesis_dock.yaml')))
+        if not os.path.exists(world_file):
+            # a name, as the simulator takes it: config/worlds/NAME
+            world_file = resolve_world_file(args.world, worlds) if os.path.exists(
+                resolve_world_file(args.world, worlds)) else world_file
+        try:
+            world = load_world(world_file)
+        except WorldFileError as exc:
+            raise RuntimeError('--world: %s (a path, or one of the shipped worlds: %s)'
+                               % (exc, ', '.join(sorted(os.listdir(worlds)))))
+        prepare_out(out_dir)
+    except RuntimeError as exc:
+        return refuse(str(exc))
     csv_path = os.path.join(out_dir, 'trials.csv')
     if args.replay:
         return replay(args, out_dir, world)
@@ -478,7 +549,8 @@ def replay(args, out_dir, world):
     import rosbag
     goal_file = os.path.join(out_dir, 'goal.yaml')
     if not os.path.exists(goal_file):
-        return refuse('%s is missing: the replay needs the goal pose measured at calibration' % goal_file)
+        return refuse('%s is missing: the replay needs the goal pose measured at calibration; give as --out '
+                      'the folder of the recorded run' % goal_file)
     with open(goal_file) as f:
         goal = tuple(yaml.safe_load(f)['goal'])
     trials, current, states = [], None, []
@@ -491,8 +563,7 @@ def replay(args, out_dir, world):
     except (OSError, rosbag.ROSBagException) as exc:
         return refuse('cannot read %s: %s' % (args.replay, exc))
     with bag:
-        for topic, msg, t in bag.read_messages(topics=['/ground_truth/pose', '/controller/state',
-                                                       '/experiments/trial']):
+        for topic, msg, t in bag.read_messages(topics=list(REPLAY_TOPICS)):
             if topic == '/ground_truth/pose':
                 q = msg.pose.orientation
                 gt = (msg.pose.position.x, msg.pose.position.y,
@@ -526,8 +597,7 @@ def replay(args, out_dir, world):
                     trials.append(trial)
                     current = None
     if not trials:
-        return refuse('%s holds no complete trial (record /ground_truth/pose /controller/state '
-                      '/experiments/trial during a run)' % args.replay)
+        return refuse('%s holds no complete trial (record %s during a run)' % (args.replay, ' '.join(REPLAY_TOPICS)))
     evaluation.write_csv(os.path.join(out_dir, 'replayed_trials.csv'), trials)
     text = evaluation.markdown_report(trials, goal, [], title='laser_node docking experiments (replayed)')
     evaluation.atomic_write(os.path.join(out_dir, 'replayed_report.md'), lambda tmp: open(tmp, 'w').write(text))

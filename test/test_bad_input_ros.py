@@ -1,6 +1,6 @@
-"""Bad input through ROS: broken scans, corrupt and missing files. Judged by the rostest XML."""
+"""Bad input through ROS (issue 10 item 4): scans, clouds, Targets, parameters, files. Judged by the rostest XML."""
 from rostest_util import PACKAGE_ROOT, run_rostest
 
 
 def test_bad_input(tmp_path):
-    run_rostest(PACKAGE_ROOT / 'test' / 'bad_input.test', tmp_path, timeout=300, min_cases=3)
+    run_rostest(PACKAGE_ROOT / 'test' / 'bad_input.test', tmp_path, timeout=700, min_cases=10)

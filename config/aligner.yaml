@@ -1,53 +1,54 @@
 # aligner (rosrun laser_node aligner). Units: metres, radians, seconds; fitness in m^2.
-lost_fitness: 0.0004      # [m^2] PCL fitness (mean squared distance) above which the track is lost (2 cm RMS).
+# (In parentheses: the range; a value outside it refuses the node at start, naming it.)
+lost_fitness: 0.0004      # [m^2] (> 0.0) PCL fitness (mean squared distance) above which the track is lost (2 cm RMS).
                           # Looser than the controller's fitness_threshold (0.0001, 1 cm RMS): range noise
                           # alone brings a true fit near 0.0001 at 1 m; such frames stop the robot (the
                           # controller's gate) but should not throw the track away
-min_inlier_fraction: 0.6  # share of the reference that must lie within icp/fitness_max_range of the live cloud:
+min_inlier_fraction: 0.6  # (>= 0.0 and <= 1.0) share of the reference that must lie within icp/fitness_max_range of the live cloud:
                           # the starts see 90-100 %, the robot turned 60 deg at the goal 74 %; a straight
                           # wall matching one board about 50 %. (One scanner alone is caught by
                           # require_both_scanners, not here.)
-max_linear_speed: 0.3     # [m/s] apparent goal motion faster than this (plus the margin) is a jump, not trusted
-max_angular_speed: 1.5    # [rad/s]
-jump_margin_linear: 0.03  # [m]
-jump_margin_angular: 0.05 # [rad]
+max_linear_speed: 0.3     # [m/s] (> 0.0) apparent goal motion faster than this (plus the margin) is a jump, not trusted
+max_angular_speed: 1.5    # [rad/s] (> 0.0)
+jump_margin_linear: 0.03  # [m] (>= 0.0)
+jump_margin_angular: 0.05 # [rad] (>= 0.0)
 require_both_scanners: true  # a cloud from one scanner only (its 'scanner' field) is tracked but not
                              # trusted: the reference is both scanners', and a dead scanner is a fault
-reacquire_after: 5        # untrusted frames in a row before the hypotheses are searched again
+reacquire_after: 5        # (>= 1) untrusted frames in a row before the hypotheses are searched again
 # Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
 # It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.
 # The ICP's point-to-point coarse stages pull in ~0.5 m / 30 deg from one start, so a coarse grid
 # suffices: 27 alignments, about 60 ms, in a thread beside the 10 Hz loop.
 hypothesis_x: [0.0, 0.6, 1.2]
 hypothesis_y: [-0.6, 0.0, 0.6]
-hypothesis_yaw: [-0.5, 0.0, 0.5]
-refine_best: 5            # best-fitting hypotheses refined, the one seeing most of the reference wins
+hypothesis_yaw: [-0.5, 0.0, 0.5]  # (numbers, each >= -pi and <= pi)
+refine_best: 5            # (>= 1) best-fitting hypotheses refined, the one seeing most of the reference wins
 icp:
-  metric: point_to_line
-  max_iterations: 50
-  transformation_epsilon: 1.0e-8
-  euclidean_fitness_epsilon: 1.0e-10
-  max_correspondence_distance: 0.1  # [m] final stage
-  coarse_distances: [1.0, 0.5]     # [m] point-to-point stages before it (acquisition only: tracking is
+  metric: point_to_line  # (one of 'point_to_point', 'point_to_line')
+  max_iterations: 50  # (>= 1)
+  transformation_epsilon: 1.0e-8  # (>= 0.0)
+  euclidean_fitness_epsilon: 1.0e-10  # (>= 0.0)
+  max_correspondence_distance: 0.1  # [m] (> 0.0) final stage
+  coarse_distances: [1.0, 0.5]     # [m] (numbers, each > 0.0) point-to-point stages before it (acquisition only: tracking is
                                     # warm-started and runs the final stage alone). Not 2 m: a wall 1.5 m
                                     # away then pulls the reference off the dock (0 of 20 acquisitions from
                                     # the right-board starts; 20 of 20 with [1.0, 0.5])
-  coarse_max_iterations: 10
-  voxel_size: 0.01        # [m] VoxelGrid leaf on the live cloud: 3x fewer points, same accuracy
-  normal_radius: 0.04     # [m] neighbourhood of the 2D line fits
-  fitness_max_range: 0.03 # [m] PCL's getFitnessScore(max_range): reference points without a live
+  coarse_max_iterations: 10  # (>= 1)
+  voxel_size: 0.01        # [m] (>= 0.0) VoxelGrid leaf on the live cloud: 3x fewer points, same accuracy
+  normal_radius: 0.04     # [m] (> 0.0) neighbourhood of the 2D line fits
+  fitness_max_range: 0.03 # [m] (> 0.0) PCL's getFitnessScore(max_range): reference points without a live
                           # point this close are not seen (hidden), and do not count in the fitness
 # Run after icp from its result: point-to-point, short correspondences. Line normals are biased
 # where the dock bends (corner, battens) and the corner's bisector is the docking axis, so
 # point-to-line alone ends 1-2 mm short along it; point-to-point from so close is unbiased.
 icp_refine:
   enabled: true
-  metric: point_to_point
-  max_iterations: 30
-  transformation_epsilon: 1.0e-10
-  euclidean_fitness_epsilon: 1.0e-12
-  max_correspondence_distance: 0.03  # [m]
-  coarse_distances: []
-  voxel_size: 0.01
-  normal_radius: 0.04
-  fitness_max_range: 0.03  # [m] as above: this stage's fitness is the one published
+  metric: point_to_point  # (one of 'point_to_point', 'point_to_line')
+  max_iterations: 30  # (>= 1)
+  transformation_epsilon: 1.0e-10  # (>= 0.0)
+  euclidean_fitness_epsilon: 1.0e-12  # (>= 0.0)
+  max_correspondence_distance: 0.03  # [m] (> 0.0)
+  coarse_distances: []  # (numbers, each > 0.0)
+  voxel_size: 0.01  # (>= 0.0)
+  normal_radius: 0.04  # (> 0.0)
+  fitness_max_range: 0.03  # [m] (> 0.0) as above: this stage's fitness is the one published

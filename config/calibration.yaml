@@ -1,6 +1,8 @@
 # laser_calibration (rosrun laser_node calibration). Units: metres, radians, seconds.
-cycles: 0                 # exit after this many cycles (0: run until shutdown)
-scans_per_cycle: 100      # scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
+# (In parentheses: the range; a value outside it refuses the node at start, naming it.)
+cycles: 0                 # (0, or >= 2) exit after this many cycles (0: run until shutdown). 1 is refused:
+                          # a cycle is accepted only when it agrees with the one before it
+scans_per_cycle: 100      # (>= 1) scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
                           # are averaged beam by beam: range noise falls with sqrt(n), nothing blurs.
                           # With URG-04LX noise (10 mm) and the thesis' mounting at the thesis' dock the
                           # yaw scatters by 0.82 deg / sqrt(scans) (1 sigma): 10 cycles (100 s) 0.025 deg,
@@ -8,50 +10,50 @@ scans_per_cycle: 100      # scan pairs per cycle (10 s at 10 Hz). All scans sinc
 save_transform: true      # false: keep transform.txt, take only a new reference (a new goal)
 left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] measured mounting of laser_left in base_footprint
 initial_yaw: 3.92699      # [rad] ICP initial guess of the right -> left rotation (225 deg, thesis)
-initial_translation: []   # [m] [x, y] of the guess in laser_left; [] = the right scanner mounted as the
+initial_translation: []   # [m] (0 or 2 numbers) [x, y] of the guess in laser_left; [] = the right scanner mounted as the
                           # mirror image of the left one (with the thesis' mounting, exactly 225 deg)
-reference_radius: 0.8     # [m] the reference keeps points closer than this to the robot centre
-self_filter_radius: 0.2   # [m] closer points are the robot's own body (TurtleBot 2 radius 0.178 m)
-calibration_radius: 1.5   # [m] only points this close take part in the alignment (the dock, not the room)
-max_rms: 0.01             # [m] refuse a cycle whose RMS over the overlapping points is above this
-min_overlap_points: 60    # refuse when fewer right points have a left point within overlap_distance
-overlap_distance: 0.01    # [m]
-min_dock_points: 100      # refuse when a scanner sees fewer points within reference_radius
-free_space_margin: 0.05   # [m] a point this far in front of where the other scanner's beam ended lies in free space
-max_free_space_violations: 0.02  # share of such points above which the alignment is wrong (refused)
-max_cycle_change_xy: 0.003    # [m] a cycle is accepted when it agrees with the previous one this well
-max_cycle_change_yaw: 0.007   # [rad] (0.4 deg): the scanners overlap only near the dock's corner, and
+reference_radius: 0.8     # [m] (> 0.0) the reference keeps points closer than this to the robot centre
+self_filter_radius: 0.2   # [m] (>= 0.0 and < ~reference_radius and < ~calibration_radius) closer points are the robot's own body (TurtleBot 2 radius 0.178 m)
+calibration_radius: 1.5   # [m] (> 0.0) only points this close take part in the alignment (the dock, not the room)
+max_rms: 0.01             # [m] (> 0.0) refuse a cycle whose RMS over the overlapping points is above this
+min_overlap_points: 60    # (>= 1) refuse when fewer right points have a left point within overlap_distance
+overlap_distance: 0.01    # [m] (> 0.0)
+min_dock_points: 100      # (>= 1) refuse when a scanner sees fewer points within reference_radius
+free_space_margin: 0.05   # [m] (>= 0.0) a point this far in front of where the other scanner's beam ended lies in free space
+max_free_space_violations: 0.02  # (>= 0.0 and <= 1.0) share of such points above which the alignment is wrong (refused)
+max_cycle_change_xy: 0.003    # [m] (> 0.0) a cycle is accepted when it agrees with the previous one this well
+max_cycle_change_yaw: 0.007   # [rad] (> 0.0) (0.4 deg): the scanners overlap only near the dock's corner, and
                               # with 1 s cycles results scatter by a few tenths of a degree there
-initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] tried around initial_yaw on the first cycle
-scene_change: 0.01        # [m] median change of the beams that means the robot moved: the average restarts
-max_translation_offset: 0.1  # [m] refuse a result that puts laser_right farther than this from where the
+initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] (numbers, each >= -pi and <= pi) tried around initial_yaw on the first cycle
+scene_change: 0.01        # [m] (> 0.0) median change of the beams that means the robot moved: the average restarts
+max_translation_offset: 0.1  # [m] (> 0.0) refuse a result that puts laser_right farther than this from where the
                           # guess puts it: positions are measured with a ruler, and the dock turned by 90 deg
                           # about its corner fits itself, respects free space, but moves the scanner ~0.5 m
 # The line model of the fine stage: each averaged scan cut into straight pieces (split where neighbouring
 # points are farther apart than line_max_gap or the chain bends more than line_tolerance), each piece
 # fitted whole. Points on no piece of at least line_min_points points constrain nothing.
-line_max_gap: 0.03        # [m]
-line_tolerance: 0.006     # [m] several times the averaged scans' noise, well under a batten's 35 mm
-line_min_points: 8
-pair_slop: 0.06           # [s] scans of the two scanners further apart are not paired
-scan_timeout: 5.0         # [s] a scanner silent this long is reported by topic name (and the run fails)
+line_max_gap: 0.03        # [m] (> 0.0)
+line_tolerance: 0.006     # [m] (> 0.0) several times the averaged scans' noise, well under a batten's 35 mm
+line_min_points: 8  # (>= 2)
+pair_slop: 0.06           # [s] (> 0.0) scans of the two scanners further apart are not paired
+scan_timeout: 5.0         # [s] (> 0.0) a scanner silent this long is reported by topic name (and the run fails)
 # Stage 1: point-to-line with long correspondences pulls in a start tens of degrees off.
 icp_coarse:
-  metric: point_to_line
-  max_iterations: 100
-  transformation_epsilon: 1.0e-10     # PCL: converged when the squared translation step is below [m^2]
-  euclidean_fitness_epsilon: 1.0e-12  # PCL: relative change of the mean squared error
-  max_correspondence_distance: 0.05   # [m] final stage
-  coarse_distances: [0.2, 0.1]        # [m] stages run before it
-  voxel_size: 0.0                     # [m] no voxel filter: every point counts
-  normal_radius: 0.02                 # [m] short: the overlap is near the dock's corner and battens
+  metric: point_to_line  # (one of 'point_to_point', 'point_to_line')
+  max_iterations: 100  # (>= 1)
+  transformation_epsilon: 1.0e-10     # (>= 0.0) PCL: converged when the squared translation step is below [m^2]
+  euclidean_fitness_epsilon: 1.0e-12  # (>= 0.0) PCL: relative change of the mean squared error
+  max_correspondence_distance: 0.05   # [m] (> 0.0) final stage
+  coarse_distances: [0.2, 0.1]        # [m] (numbers, each > 0.0) stages run before it
+  voxel_size: 0.0                     # [m] (>= 0.0) no voxel filter: every point counts
+  normal_radius: 0.02                 # [m] (> 0.0) short: the overlap is near the dock's corner and battens
 # Stage 2: point-to-line onto the other scanner's line model (both ways, averaged), from stage 1's result.
 icp_fine:
-  metric: point_to_line
-  max_iterations: 100
-  transformation_epsilon: 1.0e-12
-  euclidean_fitness_epsilon: 1.0e-14
-  max_correspondence_distance: 0.01   # [m] only the true overlap near the dock's corner pairs up
-  coarse_distances: []
-  voxel_size: 0.0                     # must stay 0: the line model belongs to the unfiltered points
-  fitness_max_range: 0.01             # [m] the logged fitness score counts the overlapping pairs only
+  metric: point_to_line  # (one of 'point_to_point', 'point_to_line')
+  max_iterations: 100  # (>= 1)
+  transformation_epsilon: 1.0e-12  # (>= 0.0)
+  euclidean_fitness_epsilon: 1.0e-14  # (>= 0.0)
+  max_correspondence_distance: 0.01   # [m] (> 0.0) only the true overlap near the dock's corner pairs up
+  coarse_distances: []  # (numbers, each > 0.0)
+  voxel_size: 0.0                     # (>= 0.0) must stay 0: the line model belongs to the unfiltered points
+  fitness_max_range: 0.01             # [m] (> 0.0) the logged fitness score counts the overlapping pairs only

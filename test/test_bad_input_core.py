@@ -122,6 +122,19 @@ def test_every_yaml_key_is_a_known_parameter_inside_its_range(yaml_name):
     check_values(rows, values)   # raises ParameterError naming the first value out of range
 
 
+@pytest.mark.parametrize('yaml_name', ['scan_combiner.yaml', 'aligner.yaml', 'calibration.yaml', 'controller.yaml'])
+def test_every_yaml_comment_states_the_range_of_the_table(yaml_name):
+    rows = {r.name.rsplit('/', 1)[-1]: r for r in node_tables()[yaml_name]}
+    for line in (CONFIG / yaml_name).read_text().splitlines():
+        key = line.split(':', 1)[0].strip()
+        row = rows.get(key)
+        if line.lstrip().startswith('#') or row is None or row.range_text() in ('any', 'numbers'):
+            continue
+        if isinstance(row.default, (str, bool)) and row.choices is None:
+            continue
+        assert '(%s)' % row.range_text() in line, (line, row.range_text())
+
+
 def test_the_precise_yaml_and_the_core_defaults_agree():
     """rosrun (no YAML loaded) and roslaunch (YAML loaded) run the same precise profile."""
     from laser_node.controller import ControllerParams

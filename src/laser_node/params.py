@@ -126,6 +126,8 @@ class Param:
 
 
 def _number(x):
+    if isinstance(x, float) and abs(abs(x) - math.pi) < 1e-12:
+        return '-pi' if x < 0 else 'pi'
     return repr(x) if isinstance(x, (int, float)) else str(x)
 
 

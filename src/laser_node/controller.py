@@ -37,7 +37,8 @@ SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
 @dataclass
 class ControllerParams:
     # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
-    profile: str = param_field('precise', '', "'precise' or 'thesis'", choices=('precise', 'thesis'))
+    profile: str = param_field('precise', '', 'the regulation; its config/controller*.yaml gives the defaults',
+                               choices=('precise', 'thesis'))
     fitness_threshold: float = param_field(0.0001, 'm^2', 'PCL fitness score above which nothing moves (1 cm RMS)',
                                            low=0.0, low_open=True)
     stale_timeout: float = param_field(0.35, 's', 'a Target older than this stops the robot', low=0.0, low_open=True)

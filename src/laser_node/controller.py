@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from laser_node.geometry import compose_se2, relative_se2, wrap_angle
+from laser_node.params import param_field
 
 SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
     'searching', 'turning', 'driving', 'fine', 'final_turn', 'docked', 'failed')
@@ -59,40 +60,63 @@ SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
 
 @dataclass
 class ControllerParams:
-    profile: str = 'precise'            # 'precise' or 'thesis'
-    fitness_threshold: float = 0.0001   # [m^2] PCL fitness score above which nothing moves (1 cm RMS)
-    stale_timeout: float = 0.35         # [s] a Target older than this stops the robot
-    turn_tolerance: float = 0.02        # [rad] bearing error that ends the turn to the goal
-    turn_kp: float = 1.2                # [1/s] PI on the angle: proportional gain
-    turn_ki: float = 0.3                # [1/s^2] integral gain
-    turn_integral_limit: float = 0.3    # [rad s] anti-windup bound of the integral
-    odometry_turn_kp: float = 1.2       # [1/s] gain of the fine stage's turns on odometry (no laser lag)
-    max_angular_speed: float = 0.6      # [rad/s]
-    min_angular_speed: float = 0.06   # [rad/s] below the base's wheel dead band nothing turns
-    drive_speed: float = 0.07           # [m/s] approach speed near the goal (the thesis' speed)
-    far_drive_speed: float = 0.07       # [m/s] approach speed farther than slow_distance from the aim
-    slow_distance: float = 0.3          # [m] where the approach slows to drive_speed
-    drive_heading_kp: float = 1.0       # [1/s] steering on the bearing while driving (0: none)
-    retarget_bearing: float = 0.2       # [rad] bearing error that stops the drive for a new turn
-    approach_tolerance: float = 0.02    # [m] distance that ends the approach
-    fine_speed: float = 0.02            # [m/s] creep speed of the fine corrections
-    fine_tolerance: float = 0.0015      # [m] position error that ends the fine stage
-    approach_staging_distance: float = 0.25  # [m] outside the corridor, aim first at the dock axis this far out
-    approach_corridor: float = 0.05     # [rad] half-angle, seen from the goal, of the corridor along its axis
-    max_direct_turn: float = 0.2        # [rad] a fine correction needing a larger turn backs off instead
-    backoff_distance: float = 0.08      # [m] how far behind the goal, on its axis, a back-off goes
-    backoff_speed: float = 0.04         # [m/s] speed of the back-off and its way in again
-    max_fine_turn_total: float = 1.5    # [rad] turn budget of the fine stage (all its turns added up)
-    turning_centre: tuple = (0.0, 0.0)  # [m] prior of the point the base turns about, in base_footprint
-    turning_centre_prior_sigma: float = 0.01   # [m] how far that prior may be off (1 sigma)
-    still_measurement_sigma: float = 0.0007    # [m] noise of one still measurement's motion (1 sigma)
-    max_turning_centre: float = 0.05    # [m] an estimate farther than this from base_footprint is refused
-    final_tolerance: float = 0.004      # [rad] heading error that ends the final turn
-    settle_time: float = 0.3            # [s] wait after stopping before measuring (precise)
-    measure_frames: int = 10            # alignments averaged per still measurement (precise)
-    max_fine_iterations: int = 8        # measure / move rounds before giving up (precise)
-    stop_lead_time: float = 0.05        # [s] stop this early on odometry: the base's actuation latency
-    max_docking_time: float = 180.0     # [s] failed when not docked by then
+    # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
+    # The defaults are the precise profile's (config/controller.yaml holds the same).
+    profile: str = param_field('precise', '', 'the regulation; its config/controller*.yaml gives the defaults',
+                               choices=('precise', 'thesis'))
+    fitness_threshold: float = param_field(0.0001, 'm^2', 'PCL fitness score above which nothing moves (1 cm RMS)',
+                                           low=0.0, low_open=True)
+    stale_timeout: float = param_field(0.35, 's', 'a Target older than this stops the robot', low=0.0, low_open=True)
+    turn_tolerance: float = param_field(0.02, 'rad', 'bearing error that ends the turn to the goal',
+                                        low=0.0, low_open=True)
+    turn_kp: float = param_field(1.2, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
+    turn_ki: float = param_field(0.3, '1/s^2', 'integral gain', low=0.0)
+    turn_integral_limit: float = param_field(0.3, 'rad s', 'anti-windup bound of the integral', low=0.0)
+    odometry_turn_kp: float = param_field(3.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
+                                          low=0.0, low_open=True)
+    max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
+    min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
+                                           low=0.0, below='max_angular_speed')
+    drive_speed: float = param_field(0.07, 'm/s', 'approach speed near where it aims (the thesis\' speed)',
+                                     low=0.0, low_open=True)
+    far_drive_speed: float = param_field(0.15, 'm/s', 'approach speed farther than slow_distance from where it aims',
+                                         low=0.0, low_open=True, high=0.3)
+    slow_distance: float = param_field(0.3, 'm', 'where the approach slows to drive_speed', low=0.0)
+    drive_heading_kp: float = param_field(1.0, '1/s', 'steering on the bearing while driving (0: none)', low=0.0)
+    retarget_bearing: float = param_field(0.2, 'rad', 'bearing error that stops the drive for a new turn',
+                                          low=0.0, low_open=True)
+    approach_tolerance: float = param_field(0.02, 'm', 'distance that ends the approach', low=0.0, low_open=True)
+    approach_staging_distance: float = param_field(
+        0.25, 'm', 'outside the corridor, aim first at the dock axis this far behind the goal (0: at the goal)',
+        low=0.0)
+    approach_corridor: float = param_field(0.05, 'rad', 'half-angle, seen from the goal, of the corridor along its axis',
+                                           low=0.0, high=1.5)
+    fine_speed: float = param_field(0.02, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
+    fine_tolerance: float = param_field(0.0015, 'm', 'position error that ends the fine stage',
+                                        low=0.0, low_open=True)
+    max_direct_turn: float = param_field(0.2, 'rad', 'a fine correction needing a larger turn backs off instead',
+                                         low=0.0, low_open=True, high=1.5)
+    backoff_distance: float = param_field(0.08, 'm', 'how far behind the goal, on its axis, a back-off goes',
+                                          low=0.0, low_open=True)
+    backoff_speed: float = param_field(0.04, 'm/s', 'speed of the back-off and of fine moves longer than '
+                                       'approach_tolerance', low=0.0, low_open=True)
+    max_fine_turn_total: float = param_field(1.5, 'rad', 'turn budget of the fine stage (all its turns added up)',
+                                             low=0.0, low_open=True)
+    turning_centre: tuple = param_field((0.0, 0.0), 'm', 'prior of the point the base turns about, in base_footprint')
+    turning_centre_prior_sigma: float = param_field(0.01, 'm', 'how far that prior may be off (1 sigma)',
+                                                    low=0.0, low_open=True)
+    still_measurement_sigma: float = param_field(0.0007, 'm', "noise of one still measurement's motion (1 sigma)",
+                                                 low=0.0, low_open=True)
+    max_turning_centre: float = param_field(0.05, 'm', 'an estimate farther than this from base_footprint is refused',
+                                            low=0.0, low_open=True)
+    final_tolerance: float = param_field(0.004, 'rad', 'heading error that ends the final turn',
+                                         low=0.0, low_open=True)
+    settle_time: float = param_field(0.3, 's', 'wait after stopping before measuring (precise)', low=0.0)
+    measure_frames: int = param_field(10, '', 'alignments averaged per still measurement (precise)', low=1)
+    max_fine_iterations: int = param_field(8, '', 'measure / move rounds before giving up (precise)', low=1)
+    stop_lead_time: float = param_field(0.05, 's', "stop this early on odometry: the base's actuation latency",
+                                        low=0.0)
+    max_docking_time: float = param_field(180.0, 's', 'failed when not docked by then', low=0.0, low_open=True)
 
 
 @dataclass

@@ -1,5 +1,25 @@
+"""Test tiers, as pytest markers (`./run.sh test -m "unit and not slow"` is the quick tier).
+
+unit  numpy, the binding and the simulator core, no ROS master or tool: every test not marked ros
+ros   a ROS tool or master (rostest suites, roslaunch): modules say `pytestmark = pytest.mark.ros`
+slow  more than a few seconds (closed-loop dockings, long calibrations), in either tier
+"""
 import sys
 from pathlib import Path
 
+import pytest
+
 # test helpers (rostest_util) import as top-level modules
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'unit: no ROS master or ROS tool needed (the default)')
+    config.addinivalue_line('markers', 'ros: needs ROS tools or a master (rostest, roslaunch)')
+    config.addinivalue_line('markers', 'slow: takes more than a few seconds')
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.get_closest_marker('ros') is None:
+            item.add_marker(pytest.mark.unit)

@@ -1,5 +1,9 @@
 """Bad input through ROS (issue 10 item 4): scans, clouds, Targets, parameters, files. Judged by the rostest XML."""
+import pytest
+
 from rostest_util import PACKAGE_ROOT, run_rostest
+
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 
 def test_bad_input(tmp_path):

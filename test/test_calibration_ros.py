@@ -1,5 +1,9 @@
 """The unattended calibration through ROS, judged by the rostest result XML."""
+import pytest
+
 from rostest_util import PACKAGE_ROOT, run_rostest
+
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 
 def test_calibration_contract(tmp_path):

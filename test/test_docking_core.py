@@ -33,6 +33,7 @@ def final_error(goal, run):
 
 @pytest.mark.parametrize('start', [(-0.5, 0.03, 0.1), (-1.0, -0.05, -0.15), (-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45)],
                          ids=['half_metre', 'far_axis', 'left_board', 'right_board'])
+@pytest.mark.slow
 def test_precise_profile_docks_within_millimetres(calibrated, start):
     sim, goal, reference, right_to_left = calibrated
     run = dock_from(sim, goal, start, reference, right_to_left)
@@ -63,6 +64,7 @@ def told_wrong():
 
 @pytest.mark.parametrize('start', [(-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45), (0.0, 0.015, 0.0), (-0.01, -0.012, 0.2)],
                          ids=['left_board', 'right_board', 'sideways_at_the_goal', 'sideways_turned'])
+@pytest.mark.slow
 def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start):
     """The old fine stage turned toward a sideways error at the goal, each bounded turn adding an
     error of its own, and gave up turned 160-175 deg away. Now a sideways error is driven out by
@@ -76,6 +78,7 @@ def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start):
     assert max_turn_from_goal(goal, run) < 30.0, run.states[-8:]
 
 
+@pytest.mark.slow
 def test_a_fine_stage_that_gives_up_stops_at_the_goal_heading(told_wrong):
     """An unreachable tolerance (0.05 mm): the stage runs out of corrections, turns to the goal
     heading, stops, and says how far it is."""
@@ -107,6 +110,7 @@ def test_the_turning_centre_is_learnt_from_still_measurements():
     assert max(estimator.sigma()) < 0.002
 
 
+@pytest.mark.slow
 def test_thesis_profile_docks_to_its_centimetre(calibrated):
     sim, goal, reference, right_to_left = calibrated
     run = dock_from(sim, goal, (-1.0, 0.02, 0.1), reference, right_to_left, profile='thesis')
@@ -115,6 +119,7 @@ def test_thesis_profile_docks_to_its_centimetre(calibrated):
     assert position < 0.02
 
 
+@pytest.mark.slow
 def test_robot_does_not_move_without_the_dock():
     sim, calibrator, goal = calibrated_sim()
     reference, right_to_left = reference_of(calibrator)
@@ -129,6 +134,7 @@ def test_robot_does_not_move_without_the_dock():
     assert {s for _, s, _ in run.states} == {'searching'}
 
 
+@pytest.mark.slow
 def test_calibration_recovers_the_mounting():
     """The default cycles (100 scan pairs, 10 s), ten of them: within 3 mm and 0.1 deg."""
     sim, calibrator, goal = calibrated_sim(cycles=10)
@@ -154,6 +160,7 @@ def errors_of_calibrations(seeds, cycles):
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_ten_calibrations_agree():
     """The issue's 2 mm and 0.05 deg. The two scanners overlap only near the dock's corner, so the
     yaw scatters by ~0.8 deg / sqrt(scan pairs): 0.05 deg needs ~10 minutes of still scans (60
@@ -164,6 +171,7 @@ def test_ten_calibrations_agree():
     assert np.hypot(errors[:, 0], errors[:, 1]).max() < 3.0 and np.abs(errors[:, 2]).max() < 0.1, errors
 
 
+@pytest.mark.slow
 def test_calibration_of_exact_ranges_is_exact():
     """No range noise, no millimetre steps: the line model's alignment has no bias of its own
     (local line fits bend at the dock's corner and battens: 0.25 mm / 0.02 deg)."""
@@ -174,6 +182,7 @@ def test_calibration_of_exact_ranges_is_exact():
     assert math.hypot(dx, dy) < 2e-5 and abs(math.degrees(dyaw)) < 0.002
 
 
+@pytest.mark.slow
 def test_calibration_refuses_a_result_far_from_the_measured_mounting():
     """~initial_translation 0.3 m off: ICP either stays near the wrong place (free space refutes
     it) or finds the truth 0.3 m from where the mounting says; nothing is accepted either way."""
@@ -185,6 +194,7 @@ def test_calibration_refuses_a_result_far_from_the_measured_mounting():
         assert 'from where the mounting puts it' in cycle.reason or 'empty space' in cycle.reason, cycle.reason
 
 
+@pytest.mark.slow
 def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting():
     """The alias a cold start from 40 deg off can find (seen at 300 averaged scans): the right
     scanner's view turned by -90 deg about the dock's corner. Only the mounting check refutes it."""
@@ -201,6 +211,7 @@ def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting(
     assert calibrator.translation_offset(refined) > 0.4 > p.max_translation_offset
 
 
+@pytest.mark.slow
 def test_calibration_refuses_or_converges_from_40_degrees_off():
     for off in (math.radians(40), -math.radians(40)):
         sim, calibrator, _ = calibrated_sim(cycles=4, calibration={'initial_yaw': 3.92699 + off,
@@ -214,6 +225,7 @@ def test_calibration_refuses_or_converges_from_40_degrees_off():
                 assert cycle.reason
 
 
+@pytest.mark.slow
 def test_calibration_refuses_without_the_dock():
     sim, calibrator, _ = calibrated_sim(world='no_dock.yaml', cycles=3)
     assert not any(c.accepted for c in calibrator.history)
@@ -259,6 +271,7 @@ def test_combiner_crops_and_removes_the_robot():
     assert combiner.combine(None, None).shape == (0, 2)
 
 
+@pytest.mark.slow
 def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
     sim, goal, reference, right_to_left = calibrated
     al = config('aligner.yaml')

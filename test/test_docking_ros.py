@@ -2,7 +2,11 @@
 import json
 import math
 
+import pytest
+
 from rostest_util import PACKAGE_ROOT, run_rostest
+
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 
 def test_docking_closed_loop_same_at_real_time_and_three_times_faster(tmp_path):

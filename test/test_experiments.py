@@ -26,6 +26,8 @@ import yaml
 from laser_node_ros import experiments as runner
 from rostest_util import PACKAGE_ROOT, ros_env
 
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
+
 RECORDED_TOPICS = ['/ground_truth/pose', '/controller/state', '/experiments/trial']
 RUN_TIMEOUT = 300.0      # [s] wall; a trial times out after 150 s of ROS time at factor 2
 FIGURE_COLOURS = {       # colours the data of each figure is drawn in (figures.py)

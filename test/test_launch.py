@@ -8,6 +8,8 @@ import pytest
 
 from rostest_util import PACKAGE_ROOT, ros_env
 
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
+
 LAUNCH = PACKAGE_ROOT / 'launch'
 STAND_INS = {'hokuyo_node': 'hokuyo_node', 'turtlebot_bringup': None}
 

@@ -5,7 +5,11 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from laser_node.sim.clock import RECOMMENDED_SPEED_FACTOR
+import pytest
+
 from rostest_util import run_rostest
+
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 TEST_FILE = Path(__file__).resolve().parent / 'simulator.test'
 

@@ -62,13 +62,15 @@ def told_wrong():
     return sim, goal, reference, right_to_left
 
 
-@pytest.mark.parametrize('start', [(-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45), (0.0, 0.015, 0.0), (-0.01, -0.012, 0.2)],
-                         ids=['left_board', 'right_board', 'sideways_at_the_goal', 'sideways_turned'])
-@pytest.mark.slow
-def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start):
+@pytest.mark.parametrize('start, most_turned', [((-0.7, 0.65, -0.45), 70.0), ((-0.7, -0.65, 0.45), 70.0),
+                                                 ((-0.22, 0.02, 0.05), 15.0), ((0.0, 0.015, 0.0), 30.0),
+                                                 ((-0.01, -0.012, 0.2), 30.0)],
+                         ids=['left_board', 'right_board', 'near_off_axis', 'sideways_at_the_goal', 'sideways_turned'])
+def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start, most_turned):
     """The old fine stage turned toward a sideways error at the goal, each bounded turn adding an
     error of its own, and gave up turned 160-175 deg away. Now a sideways error is driven out by
-    backing off along the dock axis, and turns are planned about the learnt turning centre."""
+    backing off along the dock axis, and turns are planned about the learnt turning centre. Nor
+    does the approach ever turn its back on the dock (`most_turned`, deg from the goal heading)."""
     sim, goal, reference, right_to_left = told_wrong
     run = dock_from(sim, goal, start, reference, right_to_left)
     position, heading = final_error(goal, run)
@@ -76,6 +78,7 @@ def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start):
     assert position < 0.002, 'ended %.2f mm from the goal' % (position * 1e3)
     assert heading < 0.3
     assert max_turn_from_goal(goal, run) < 30.0, run.states[-8:]
+    assert max(abs(math.degrees(geometry.wrap_angle(yaw - goal[2]))) for _, _, _, yaw in run.trajectory) < most_turned
 
 
 @pytest.mark.slow

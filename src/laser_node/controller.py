@@ -254,7 +254,7 @@ class DockingController:
         self.fine_iterations = 0
         self.fine_turned = 0.0         # [rad] all turns of the fine stage added up
         self.giving_up = None          # precise: the failure message once the fine stage gives up
-        self.staged = False            # the approach aims at the goal itself (in its corridor)
+        self.use_staging = None        # this approach goes through the staging point (None: not decided yet)
         self.best = None               # precise: (distance [m], odom pose) of the best still measurement
 
     # ---------------------------------------------------------------- inputs
@@ -341,22 +341,26 @@ class DockingController:
     def aim_point(self, robot):
         """Where the approach steers: the goal, or first a staging point on the dock's axis.
 
-        A robot outside the corridor around the axis drives to the staging
-        point `approach_staging_distance` behind the goal, turns there, and
-        comes in along the axis: the turn happens where the steered drive
-        after it corrects what it costs, and the robot arrives at the goal
-        heading almost as the goal wants it, so the final turn is small.
+        A robot outside the corridor around the axis, and farther out than
+        the staging point `approach_staging_distance` behind the goal, drives
+        there first, turns there, and comes in along the axis: the turn
+        happens where the steered drive after it corrects what it costs, and
+        the robot arrives heading almost as the goal wants, so the final turn
+        is small. A robot nearer than that goes straight at the goal: the
+        staging point would be behind it, out of the scanners' view of the dock.
         """
         p = self.p
         ex, ey, _ = relative_se2(self.goal_odom, robot)
         staging = p.approach_staging_distance
-        if (self.staged or staging <= 0.0 or ex >= -0.5 * staging
-                or abs(ey) <= math.tan(p.approach_corridor) * abs(ex)):
-            # Once in the corridor, the goal it is: turning at the staging point
-            # moves the robot a little, and must not send it back there.
-            self.staged = True
-            return self.goal_odom
-        return compose_se2(self.goal_odom, (-staging, 0.0, 0.0))
+        in_corridor = abs(ey) <= math.tan(p.approach_corridor) * abs(ex)
+        if self.use_staging is None:   # decided once per approach
+            self.use_staging = staging > 0.0 and not in_corridor and ex < -1.5 * staging
+        if self.use_staging and not (in_corridor or ex >= -0.5 * staging):
+            return compose_se2(self.goal_odom, (-staging, 0.0, 0.0))
+        # Once in the corridor, the goal it is: turning at the staging point
+        # moves the robot a little, and must not send it back there.
+        self.use_staging = False
+        return self.goal_odom
 
     def clamp_w(self, w, allow_small=False):
         w = max(-self.p.max_angular_speed, min(self.p.max_angular_speed, w))
@@ -426,6 +430,7 @@ class DockingController:
         if distance > p.approach_tolerance * 2.0:
             # Far from where the approach ended: the approach was wrong, start it again.
             self.state, self.fine_phase = TURNING, None
+            self.use_staging = None
             return 0.0, 0.0
         if distance <= p.fine_tolerance:
             if abs(gangle) <= p.final_tolerance:

@@ -34,7 +34,7 @@ class Trial:
     error_y_mm: float = math.nan
     position_error_mm: float = math.nan
     heading_error_deg: float = math.nan
-    time_s: float = math.nan          # [s] ROS time from the pipeline's start to docked
+    time_s: float = math.nan          # [s] ROS time from the controller's first state (searching) to docked
     phases: str = ''                  # controller states with their durations
     result: str = ''                  # docked, failed, timeout
 

@@ -271,10 +271,19 @@ class Harness:
         trial.final_x, trial.final_y, trial.final_yaw = final
         trial.error_x_mm, trial.error_y_mm, trial.position_error_mm, trial.heading_error_deg = \
             evaluation.final_error(goal, final)
-        trial.time_s = ended - started
+        trial.time_s = ended - docking_began(states, started)
         trial.phases = phase_durations(states, ended)
         trial.result = result
         return trajectory
+
+
+def docking_began(states, launched):
+    """When the docking began: the controller's first state (it is up and searching), else the launch.
+
+    Starting three nodes costs seconds of wall time, more of ROS time at a
+    speed factor above 1, and says nothing of the docking.
+    """
+    return states[0][0] if states else launched
 
 
 def phase_durations(states, end):
@@ -591,7 +600,7 @@ def replay(args, out_dir, world):
                     (trial.error_x_mm, trial.error_y_mm, trial.position_error_mm,
                      trial.heading_error_deg) = evaluation.final_error(goal, final)
                     end = next((s_t for s_t, s in states if s in ('docked', 'failed')), now)
-                    trial.time_s = end - current[2]
+                    trial.time_s = end - docking_began(states, current[2])
                     trial.phases = phase_durations(states, end)
                     trial.result = ' '.join(words[4:])
                     trials.append(trial)

@@ -254,6 +254,8 @@ class DockingController:
         self.fine_iterations = 0
         self.fine_turned = 0.0         # [rad] all turns of the fine stage added up
         self.giving_up = None          # precise: the failure message once the fine stage gives up
+        self.last_step = None          # [s] time of the last step()
+        self.step_period = 0.0         # [s] since the step before
         self.use_staging = None        # this approach goes through the staging point (None: not decided yet)
         self.best = None               # precise: (distance [m], odom pose) of the best still measurement
 
@@ -286,6 +288,9 @@ class DockingController:
     # ---------------------------------------------------------------- output
     def step(self, now):
         """(v [m/s], w [rad/s]) for time `now`; zero whenever in doubt."""
+        # [s] since the last step, bounded: a first step or a pause is not a long integration.
+        self.step_period = min(max(now - self.last_step, 0.0), 0.1) if self.last_step is not None else 0.0
+        self.last_step = now
         if self.state in (DOCKED, FAILED):
             return 0.0, 0.0
         robot = self.odom.latest()
@@ -369,8 +374,10 @@ class DockingController:
         return w
 
     def pi_turn(self, error):
+        # The integral grows by error x the time since the last step: the gain
+        # does not change with the caller's rate.
         self.integral = max(-self.p.turn_integral_limit,
-                            min(self.p.turn_integral_limit, self.integral + error * 0.02))
+                            min(self.p.turn_integral_limit, self.integral + error * self.step_period))
         return self.clamp_w(self.p.turn_kp * error + self.p.turn_ki * self.integral)
 
     def begin_fine(self, now):

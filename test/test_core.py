@@ -209,3 +209,25 @@ def test_parameter_values_are_checked_against_their_defaults():
             ('transform_file', 3, '~/t.txt', 'string')]:
         with pytest.raises(ParameterError, match=r'~%s must be .*%s' % (name, message)):
             coerce(name, value, default)
+
+
+def test_aligner_survives_a_cloud_the_icp_refuses_while_tracking():
+    """The binding raises ValueError for a cloud it cannot align (too few points after the
+    filter, say); the tracker counts it untrusted, and re-finding from the last pose after
+    reacquire_after such frames must not raise it again."""
+    from laser_node.aligner import AlignerParams, Alignment, DockAligner
+
+    class RefusingIcp:
+        def set_target(self, _points):
+            pass
+
+        def align_reference_onto(self, *_args, **_kwargs):
+            raise ValueError('source has too few points')
+
+    aligner = DockAligner(np.zeros((20, 2)), RefusingIcp(), AlignerParams(reacquire_after=2))
+    aligner.last = Alignment(np.eye(4), 1e-5, 3e-3, 1.0, True, 'tracking')
+    aligner.last_time = 0.0
+    for k in range(4):
+        a = aligner.update(np.random.default_rng(k).normal(size=(30, 2)), 0.1 * (k + 1))
+        assert not a.good and a.reason
+    assert aligner.searching

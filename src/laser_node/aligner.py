@@ -55,6 +55,7 @@ class Alignment:
     good: bool
     status: str                 # tracking, acquired, jumped or lost
     iterations: int = 0
+    reason: str = ''            # why it is not good, when it is not
 
     @property
     def pose(self):
@@ -92,8 +93,13 @@ class DockAligner:
         # fit, and inlier_fraction says how much of it is seen.
         good = (result.fitness_score <= self.params.lost_fitness
                 and result.inlier_fraction >= self.params.min_inlier_fraction)
+        reason = '' if good else (
+            'fitness %.2g m^2 above ~lost_fitness' % result.fitness_score
+            if not result.fitness_score <= self.params.lost_fitness else
+            'only %.0f %% of the reference seen' % (100.0 * result.inlier_fraction))
         return Alignment(result.transform, float(result.fitness_score), float(result.rms),
-                         float(result.inlier_fraction), good, status if good else LOST, int(result.iterations))
+                         float(result.inlier_fraction), good, status if good else LOST, int(result.iterations),
+                         reason)
 
     def acquire(self, live):
         """Best alignment over the hypothesis grid (no prior needed)."""
@@ -148,6 +154,7 @@ class DockAligner:
             result = self._update(live, stamp)
         if self.params.require_both_scanners and scanners is not None and len(scanners) < 2 and result.good:
             result.good, result.status = False, ONE_SCANNER
+            result.reason = 'the cloud holds one scanner only'
         return result
 
     def _update(self, live, stamp):
@@ -170,6 +177,7 @@ class DockAligner:
             return self._untrusted(tracked, live, stamp)
         if not self.plausible(tracked, stamp):
             tracked.good, tracked.status = False, JUMPED
+            tracked.reason = 'moved farther than the robot can since the last good frame'
             return self._untrusted(tracked, live, stamp)
         return self._accept(tracked, stamp)
 
@@ -192,7 +200,11 @@ class DockAligner:
             # one alignment; only if that fails is the whole grid searched.
             found = None
             if self.last is not None:
-                found = self._refined(self.icp.align_reference_onto(live, self.last.goal_in_robot), live)
+                try:
+                    found = self._refined(self.icp.align_reference_onto(live, self.last.goal_in_robot), live)
+                except ValueError:
+                    # The same cloud that the tracking ICP refused: nothing to re-find it from.
+                    found = None
             if found is not None and found.good:
                 return self._accept(found, stamp)
             self.last = None  # the next frames search the whole grid
@@ -203,5 +215,5 @@ class DockAligner:
             result = self.refine.align_reference_onto(live, result.transform, warm_start=True)
         return self._alignment(result, live, ACQUIRED)
 
-    def _lose(self, _reason, status=None):
-        return Alignment(np.eye(4), math.inf, math.inf, 0.0, False, status or LOST)
+    def _lose(self, reason, status=None):
+        return Alignment(np.eye(4), math.inf, math.inf, 0.0, False, status or LOST, reason=reason)

@@ -19,7 +19,7 @@ families:
     y: [-0.70, -0.60]
     yaw: [0.35, 0.52]
 trials: 10                # per family
-seed: 2019
+seed: 2019                # of the start poses and of the simulated robot's errors (the same robot on --resume)
 trial_timeout: 150.0      # [s] of ROS time; a trial not docked by then counts as failed
 calibration_cycles: 6     # cycles of the unattended calibration at the goal (the first that agrees with
                           # its predecessor is saved: 2 at the earliest)

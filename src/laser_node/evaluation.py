@@ -111,8 +111,12 @@ def summary(trials):
     return out
 
 
-def markdown_report(trials, goal, figures, title='laser_node docking experiments'):
-    """The report: tables 6.1-6.5 analogues and the figures, as markdown text."""
+def markdown_report(trials, goal, figures, title='laser_node docking experiments', robot=None):
+    """The report: tables 6.1-6.5 analogues and the figures, as markdown text.
+
+    `robot`, optional: how the simulated robot differs from the told one
+    ({name: values}, the simulator's ~true/... parameters).
+    """
     s = summary(trials)
     profiles = sorted({t.profile for t in trials})
     out = io.StringIO()
@@ -120,6 +124,9 @@ def markdown_report(trials, goal, figures, title='laser_node docking experiments
     w('# %s\n\n' % title)
     w('Goal (pose at calibration, world frame): x %.4f m, y %.4f m, yaw %.3f deg. '
       'Errors are the ground-truth final pose in the goal frame.\n\n' % (goal[0], goal[1], math.degrees(goal[2])))
+    if robot:
+        w('Simulated robot, as built (the package is told the contract\'s mountings): %s.\n\n'
+          % '; '.join('%s %s' % (k, '[%s]' % ', '.join('%.5g' % v for v in robot[k])) for k in sorted(robot)))
     w('## Summary\n\n| profile | family | trials | docked | mean [mm] | max [mm] | max heading [deg] '
       '| median time [s] |\n|---|---|---|---|---|---|---|---|\n')
     for prof in profiles:

@@ -321,7 +321,7 @@ def refuse(message):
 def _config_rows():
     from laser_node.params import Param
     return [Param('trials', 10, '', 'trials per family', low=1),
-            Param('seed', 2019, '', 'random seed of the start poses'),
+            Param('seed', 2019, '', "random seed of the start poses and of the simulated robot's errors"),
             Param('trial_timeout', 150.0, 's', 'a trial not docked by then has failed', low=0.0, low_open=True),
             # the calibration accepts a cycle that agrees with the one before it: 1 cycle never succeeds
             Param('calibration_cycles', 6, '', 'cycles of the unattended calibration', low=2),
@@ -433,10 +433,11 @@ def run(args):
                                                  (goal_file, transform_file, reference_file))
         processes.start('simulator', [
             'roslaunch', 'laser_node', 'simulator.launch', 'world:=' + world_file, 'publish_clock:=true',
-            'speed_factor:=%g' % args.speed_factor,
+            'speed_factor:=%g' % args.speed_factor, 'seed:=%d' % seed,  # the same robot when resumed
             'initial_pose:=[%r, %r, %r]' % tuple(world.goal)])
         harness = Harness(out_dir, processes)
         harness.wait_ground_truth()
+        robot = harness.rospy.get_param('/simulator/true', {})
         if resume_calibration:
             with open(goal_file) as f:
                 goal = tuple(yaml.safe_load(f)['goal'])
@@ -476,7 +477,7 @@ def run(args):
                                                      trial.heading_error_deg)
         progress(count, total, '', '', -1, last)
         print()
-        write_report(out_dir, world, goal, trials, plan, demo=args.demo)
+        write_report(out_dir, world, goal, trials, plan, demo=args.demo, robot=robot)
         return 0 if all(t.result == 'docked' for t in trials) else 1
     except RuntimeError as exc:
         return refuse(str(exc))
@@ -510,7 +511,7 @@ def load_trajectory(out_dir, trial):
     return [tuple(row) for row in data]
 
 
-def write_report(out_dir, world, goal, trials, plan, demo=False):
+def write_report(out_dir, world, goal, trials, plan, demo=False, robot=None):
     import numpy as np
     from laser_node import figures
     figs = []
@@ -542,7 +543,7 @@ def write_report(out_dir, world, goal, trials, plan, demo=False):
             figures.alignment_snapshots(os.path.join(out_dir, png), shots)
             figs.append(('Reference aligned on the live cloud, far / mid-way / near, profile %s (fig. 6.3)'
                          % name[len('alignment_'):-4], png))
-    text = evaluation.markdown_report(trials, goal, figs)
+    text = evaluation.markdown_report(trials, goal, figs, robot=robot)
     evaluation.atomic_write(os.path.join(out_dir, 'report.md'), lambda tmp: open(tmp, 'w').write(text))
     summary = evaluation.summary(trials)
     for (profile, family), row in sorted(summary.items()):

@@ -21,11 +21,14 @@ from laser_node_ros.experiments import Harness, Processes
 GOAL = (4.73, 2.1, 0.0)
 
 
-class DockingCheck(unittest.TestCase):
+class CalibratedAtTheGoal(unittest.TestCase):
+    """Calibrated with the real calibration node at GOAL before the first test (node `node_name`)."""
+    node_name = 'docking_check'
+
     @classmethod
     def setUpClass(cls):
-        rospy.init_node('docking_check')
-        cls.out = tempfile.mkdtemp(prefix='laser_node_docking_')
+        rospy.init_node(cls.node_name)
+        cls.out = tempfile.mkdtemp(prefix='laser_node_%s_' % cls.node_name)
         os.makedirs(os.path.join(cls.out, 'logs'))
         cls.processes = Processes(os.path.join(cls.out, 'logs'))
         cls.h = Harness(cls.out, cls.processes, init_node=False)
@@ -34,11 +37,17 @@ class DockingCheck(unittest.TestCase):
         cls.reference = os.path.join(cls.out, 'reference.pcd')
         cls.h.place(GOAL)
         cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6)
-        cls.silence = rospy.Publisher('/simulator/laser_right_enabled', Bool, queue_size=1, latch=True)
 
     @classmethod
     def tearDownClass(cls):
         cls.processes.stop_all()
+
+
+class DockingCheck(CalibratedAtTheGoal):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.silence = rospy.Publisher('/simulator/laser_right_enabled', Bool, queue_size=1, latch=True)
 
     def start_at(self, start_in_goal):
         start = compose_se2(self.goal, start_in_goal)

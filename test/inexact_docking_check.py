@@ -7,38 +7,19 @@ real calibration and pipeline nodes must still dock within 2 mm at the goal
 heading, and never end turned away from it.
 """
 import math
-import os
-import tempfile
 import time
-import unittest
 
 import rospy
 import rostest
 
+from docking_check import CalibratedAtTheGoal
 from laser_node.geometry import compose_se2, relative_se2
-from laser_node_ros.experiments import Harness, Processes
 
-GOAL = (4.73, 2.1, 0.0)
 LEFT_BOARD_START = (-0.7, 0.65, -0.45)   # in the goal's frame [m, m, rad]
 
 
-class InexactDockingCheck(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        rospy.init_node('inexact_docking_check')
-        cls.out = tempfile.mkdtemp(prefix='laser_node_inexact_')
-        os.makedirs(os.path.join(cls.out, 'logs'))
-        cls.processes = Processes(os.path.join(cls.out, 'logs'))
-        cls.h = Harness(cls.out, cls.processes, init_node=False)
-        cls.h.wait_ground_truth(60.0)
-        cls.transform = os.path.join(cls.out, 'transform.txt')
-        cls.reference = os.path.join(cls.out, 'reference.pcd')
-        cls.h.place(GOAL)
-        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.processes.stop_all()
+class InexactDockingCheck(CalibratedAtTheGoal):
+    node_name = 'inexact_docking_check'
 
     def test_docks_from_the_left_board_within_two_millimetres(self):
         told = rospy.get_param('/simulator/true/laser_left_pose')

@@ -31,16 +31,22 @@ def final_error(goal, run):
     return math.hypot(dx, dy), abs(math.degrees(dyaw))
 
 
-@pytest.mark.parametrize('start', [(-0.5, 0.03, 0.1), (-1.0, -0.05, -0.15), (-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45)],
-                         ids=['half_metre', 'far_axis', 'left_board', 'right_board'])
-@pytest.mark.slow
-def test_precise_profile_docks_within_millimetres(calibrated, start):
-    sim, goal, reference, right_to_left = calibrated
+def docked_within_issue_bounds(fixture, start):
+    """Dock from `start` (goal frame); assert docked within 2 mm and 0.3 deg (issue 10); the Run."""
+    sim, goal, reference, right_to_left = fixture
     run = dock_from(sim, goal, start, reference, right_to_left)
     position, heading = final_error(goal, run)
     assert run.result == 'docked', run.states[-5:]
     assert position < 0.002, 'ended %.2f mm from the goal' % (position * 1e3)
-    assert heading < 0.3
+    assert heading < 0.3, 'ended %.2f deg from the goal heading' % heading
+    return run
+
+
+@pytest.mark.parametrize('start', [(-0.5, 0.03, 0.1), (-1.0, -0.05, -0.15), (-0.7, 0.65, -0.45), (-0.7, -0.65, 0.45)],
+                         ids=['half_metre', 'far_axis', 'left_board', 'right_board'])
+@pytest.mark.slow
+def test_precise_profile_docks_within_millimetres(calibrated, start):
+    run = docked_within_issue_bounds(calibrated, start)
     assert not run.moved_before_fit
     assert run.time < 40.0  # the median over the families is the bench's 25 s goal
 
@@ -71,12 +77,8 @@ def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start, most_
     error of its own, and gave up turned 160-175 deg away. Now a sideways error is driven out by
     backing off along the dock axis, and turns are planned about the learnt turning centre. Nor
     does the approach ever turn its back on the dock (`most_turned`, deg from the goal heading)."""
-    sim, goal, reference, right_to_left = told_wrong
-    run = dock_from(sim, goal, start, reference, right_to_left)
-    position, heading = final_error(goal, run)
-    assert run.result == 'docked', run.states[-5:]
-    assert position < 0.002, 'ended %.2f mm from the goal' % (position * 1e3)
-    assert heading < 0.3
+    run = docked_within_issue_bounds(told_wrong, start)
+    goal = told_wrong[1]
     assert max_turn_from_goal(goal, run) < 30.0, run.states[-8:]
     assert max(abs(math.degrees(geometry.wrap_angle(yaw - goal[2]))) for _, _, _, yaw in run.trajectory) < most_turned
 

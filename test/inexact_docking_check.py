@@ -22,8 +22,8 @@ class InexactDockingCheck(CalibratedAtTheGoal):
     node_name = 'inexact_docking_check'
 
     def test_docks_from_the_left_board_within_two_millimetres(self):
-        told = rospy.get_param('/simulator/true/laser_left_pose')
-        self.assertGreater(abs(told[2] - 1.1781), 0.015, 'the simulator runs the inexact robot')
+        true_left = rospy.get_param('/simulator/true/laser_left_pose')
+        self.assertGreater(abs(true_left[2] - 1.1781), 0.015, 'the simulator runs the inexact robot')
         self.h.place(compose_se2(self.goal, LEFT_BOARD_START))
         self.h.states = []
         proc = self.h.start_pipeline(self.transform, self.reference)

@@ -109,7 +109,7 @@ class AlignerNode:
         stamp = msg.header.stamp.to_sec()
         result = self.aligner.update(live, stamp, scanners, acquire=False)
         if self.aligner.searching and (self.search is None or self.search.done()):
-            # The hypothesis search takes ~0.1 s: in a thread, so that every
+            # The hypothesis search (27 starts) takes about 60 ms, more on a busy machine: in a thread, so that every
             # cloud still gets its (untrusted) Target within milliseconds.
             self.search = self.pool.submit(self.acquire, live, stamp)
 

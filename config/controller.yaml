@@ -22,7 +22,8 @@ drive_heading_kp: 1.0     # [1/s] (>= 0.0) steering on the bearing while driving
 retarget_bearing: 0.2     # [rad] (> 0.0) a bearing error beyond this stops the drive for a new turn
 approach_tolerance: 0.02  # [m] (> 0.0) distance that ends the approach (thesis: 2 cm)
 fine_speed: 0.02          # [m/s] (> 0.0) creep speed of the fine moves (above the wheel dead band)
-fine_tolerance: 0.0015    # [m] (> 0.0) position error that ends the fine stage
+fine_tolerance: 0.001     # [m] (> 0.0) position error that ends the fine stage (a still measurement
+                          # averages 10 alignments: ~0.3 mm; the issue allows 2 mm at most)
 approach_staging_distance: 0.25  # [m] (>= 0.0) a robot outside the corridor first drives to the dock's axis this far
                           # behind the goal and turns there: it arrives along the axis, and the final
                           # turn (which costs position) is small
@@ -37,7 +38,7 @@ turning_centre: [0.0, 0.0]        # [m] prior of the point the base turns about,
 turning_centre_prior_sigma: 0.01  # [m] (> 0.0) 1 sigma of that prior; each still measurement refines it
 still_measurement_sigma: 0.0007   # [m] (> 0.0) 1 sigma of a still measurement (averaged alignments)
 max_turning_centre: 0.05  # [m] (> 0.0) an estimate farther than this from base_footprint is refused
-final_tolerance: 0.004    # [rad] (> 0.0) heading error that ends the final turn (0.23 deg)
+final_tolerance: 0.003    # [rad] (> 0.0) heading error that ends the final turn (0.17 deg; the issue allows 0.3)
 settle_time: 0.3          # [s] (>= 0.0) wait after stopping before a still measurement
 measure_frames: 10        # (>= 1) alignments averaged per still measurement
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed

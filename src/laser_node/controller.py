@@ -20,7 +20,7 @@ precise  a robot outside a narrow corridor along the dock's axis first
          Then a measure-still / move-on-odometry loop: stop, average
          `measure_frames` alignments of the static scene (no motion skew,
          noise down by sqrt(n)), move to the averaged goal on odometry alone
-         at creep speed, and repeat until within `fine_tolerance` (1.5 mm);
+         at creep speed, and repeat until within `fine_tolerance` (1 mm);
          then the final turn, checked the same way. A correction whose
          straight line would need a turn above `max_direct_turn` backs off
          along the dock axis and comes in again instead (a sideways error
@@ -92,7 +92,7 @@ class ControllerParams:
     approach_corridor: float = param_field(0.05, 'rad', 'half-angle, seen from the goal, of the corridor along its axis',
                                            low=0.0, high=1.5)
     fine_speed: float = param_field(0.02, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
-    fine_tolerance: float = param_field(0.0015, 'm', 'position error that ends the fine stage',
+    fine_tolerance: float = param_field(0.001, 'm', 'position error that ends the fine stage',
                                         low=0.0, low_open=True)
     max_direct_turn: float = param_field(0.2, 'rad', 'a fine correction needing a larger turn backs off instead',
                                          low=0.0, low_open=True, high=1.5)
@@ -109,7 +109,7 @@ class ControllerParams:
                                                  low=0.0, low_open=True)
     max_turning_centre: float = param_field(0.05, 'm', 'an estimate farther than this from base_footprint is refused',
                                             low=0.0, low_open=True)
-    final_tolerance: float = param_field(0.004, 'rad', 'heading error that ends the final turn',
+    final_tolerance: float = param_field(0.003, 'rad', 'heading error that ends the final turn',
                                          low=0.0, low_open=True)
     settle_time: float = param_field(0.3, 's', 'wait after stopping before measuring (precise)', low=0.0)
     measure_frames: int = param_field(10, '', 'alignments averaged per still measurement (precise)', low=1)

@@ -22,13 +22,13 @@ Parameters (config/controller.yaml: the 'precise' profile; config/controller_the
   ~max_angular_speed (rad/s, 0.6), ~min_angular_speed (rad/s, 0.06)
   ~odometry_turn_kp (1/s, 3.0), ~far_drive_speed (m/s, 0.15, <= 0.3), ~slow_distance (m, 0.3)
   ~drive_speed (m/s, 0.07), ~drive_heading_kp (1/s, 1.0), ~retarget_bearing (rad, 0.2)
-  ~approach_tolerance (m, 0.02), ~fine_speed (m/s, 0.02), ~fine_tolerance (m, 0.0015)
+  ~approach_tolerance (m, 0.02), ~fine_speed (m/s, 0.02), ~fine_tolerance (m, 0.001)
   ~approach_staging_distance (m, 0.25), ~approach_corridor (rad, 0.05),
   ~max_direct_turn (rad, 0.2), ~backoff_distance (m, 0.08),
   ~backoff_speed (m/s, 0.04), ~max_fine_turn_total (rad, 1.5)
   ~turning_centre ([m, m], [0, 0]) prior of the point the base turns about, in base_footprint;
   ~turning_centre_prior_sigma (m, 0.01), ~still_measurement_sigma (m, 0.0007), ~max_turning_centre (m, 0.05)
-  ~final_tolerance (rad, 0.004), ~settle_time (s, 0.3), ~measure_frames (int, 10)
+  ~final_tolerance (rad, 0.003), ~settle_time (s, 0.3), ~measure_frames (int, 10)
   ~max_fine_iterations (int, 8), ~stop_lead_time (s, 0.05), ~max_docking_time (s, 180)
 Ranges: laser_node.controller.ControllerParams (tolerances, gains, speeds and times > 0 or >= 0,
 counts >= 1, ~min_angular_speed < ~max_angular_speed); a value outside refuses the node at start, an

@@ -4,18 +4,50 @@ The robot stands still at the goal in front of the dock. Scans are averaged
 beam by beam for as long as the robot stays still (the range noise falls with
 the square root of the number of scans; a scene that changes, because the
 operator nudged the robot, restarts the average). Each cycle aligns the right
-scanner's averaged cloud onto the left one's, warm-started from the previous
-cycle:
+scanner's averaged cloud onto the left one's:
 
-1. a coarse point-to-line ICP with long correspondences, which pulls in a
-   start tens of degrees off;
-2. a fine point-to-line ICP with short correspondences onto the other
-   scanner's line model (laser_node.lines: each averaged scan cut into
-   straight pieces, each fitted whole), right onto left and left onto right,
-   averaged. The scanners overlap only near the dock's corner; each sees its
-   own board whole, and that long view is the best line the other scanner's
-   short view can be aligned to. Local line fits would add the target's
-   noise and bend at the corner and the battens (0.02 deg and 0.25 mm of bias, measured).
+1. a coarse point-to-line ICP (PCL) with long correspondences, which pulls in a
+   start tens of degrees off; it runs from every initial guess on every cycle
+   (and from the last cycle's result), never only from the last result;
+2. a fine point-to-line alignment onto each scanner's line model
+   (laser_node.lines: each averaged scan cut into straight pieces, each fitted
+   whole), right points onto the left model and left points onto the right
+   model in one least-squares problem, with correspondence windows that
+   shrink stage by stage (~fine_correspondence_distances, 4 -> 2 -> 1 cm).
+   The scanners overlap only near the dock's corner; each sees its own board
+   whole, and that long view is the best line the other scanner's short view
+   can be aligned to.
+
+Why the windows shrink (issue 11). The coarse stage fits local normals, which
+bend at the dock's corner and battens: on a 100 deg dock with asymmetric
+mountings its result lies 1-2 cm and up to 2 deg from the truth even when
+started at the truth. A fine stage that only ever pairs points within 1 cm
+cannot come back from there; worse, its trimmed cost has wrong minima about
+8 mm apart (a shift where the points of one board fall out of the 1 cm window
+and the rest fit well: 80 instead of 150 overlapping points at 1.3 mm RMS).
+Warm-started cycles walked from one to the next and every check compared a
+cycle only with the previous one. The wide first windows of the line model,
+whose normals do not bend, bring any start within 2 cm back to the right
+basin; every candidate (each initial guess, the last result and starts
+perturbed by ~ambiguity_offset_xy / ~ambiguity_offset_yaw around the winner)
+is scored by one truncated cost over all points, and a cycle is refused as
+ambiguous when a different alignment fits about as well.
+
+Uncertainty. At the result, the point-to-line Jacobian of every pair and the
+residuals' variance give the covariance of x, y and yaw (Gauss-Newton:
+sigma^2 (J^T J)^-1 per direction). A point's noise enters once as a source and
+once more through the other direction's line model, so the two directions are
+not independent: the covariance of their joint estimate is taken as the
+conservative (C_a^-1 + C_b^-1)^-1 x 2. A cycle whose 1-sigma exceeds
+~max_sigma_xy (along the weakest direction) or ~max_sigma_yaw is refused with
+that direction named.
+
+Several poses (~poses > 1). The operator (or a command) turns the robot in
+place a few degrees between static batches; each batch is averaged on its
+own, and one right -> left transform is fitted to the pairs of every batch at
+once. The dock then crosses the two fields of view at different places, so
+more of it is seen by both scanners and the weak directions of one pose are
+fixed by another. The reference is taken at the first pose (the goal).
 
 A result is judged by physics as well as by its fit: once aligned, no point of
 one scanner may lie where the other scanner's beams passed through empty
@@ -61,6 +93,16 @@ class CalibrationParams:
     line_max_gap: float = 0.03              # [m] the line model cuts an averaged scan where neighbours are farther apart
     line_tolerance: float = 0.006           # [m] ... and splits a piece where it bends more than this
     line_min_points: int = 8                # pieces with fewer points fix no direction
+    fine_correspondence_distances: tuple = (0.04, 0.02, 0.01)  # [m] fine stage windows, widest first
+    fine_max_iterations: int = 30           # Gauss-Newton steps per window at most
+    max_sigma_xy: float = 0.001             # [m] refuse when the 1-sigma along the weakest direction is above
+    max_sigma_yaw: float = 0.00044          # [rad] (0.025 deg) refuse when the yaw's 1-sigma is above
+    ambiguity_offset_xy: float = 0.015      # [m] the winner is also refined from starts this far off ...
+    ambiguity_offset_yaw: float = 0.01      # [rad] ... and this far turned
+    ambiguity_cost_ratio: float = 1.25      # a different minimum whose cost is within this factor: ambiguous
+    ambiguity_distance: float = 0.001       # [m] minima closer than this (and 3 sigma) are the same one
+    poses: int = 1                          # static poses fitted together (1: the thesis' single pose)
+    min_pose_scans: int = 50                # a pose averaged over fewer scans is dropped when the robot moves
 
 
 class BeamAverager:
@@ -78,25 +120,34 @@ class BeamAverager:
         out[keep] = self.sum[keep] / self.count[keep]
         return out
 
-    def add(self, scans, scene_change):
+    def _ranges(self, scans):
+        first = scans[0]
+        shape = (first.angle_min, first.angle_increment, first.range_min, first.range_max, len(first.ranges))
+        ranges = np.array([np.asarray(s.ranges, dtype=float) for s in scans if len(s.ranges) == shape[4]])
+        return shape, ranges, valid_beams(ranges, first.range_min, first.range_max)
+
+    def changed(self, scans, scene_change):
+        """True when this batch does not belong to the average: another scan shape, or the scene moved."""
+        shape, ranges, valid = self._ranges(scans)
+        if self.sum is None or not self.scans:
+            return False
+        if self.geometry != shape:
+            return True
+        batch = np.where(valid, ranges, 0.0).sum(axis=0) / np.maximum(valid.sum(axis=0), 1)
+        before = self.mean_ranges()
+        both = (valid.sum(axis=0) > 0) & np.isfinite(before)
+        return bool(both.any() and np.median(np.abs(batch[both] - before[both])) > scene_change)
+
+    def add(self, scans, scene_change=None):
         """Add a batch of scans; restart first if the scene changed or the scan shape did.
 
         Returns True when the average was restarted.
         """
-        first = scans[0]
-        shape = (first.angle_min, first.angle_increment, first.range_min, first.range_max, len(first.ranges))
-        ranges = np.array([np.asarray(s.ranges, dtype=float) for s in scans if len(s.ranges) == shape[4]])
-        valid = valid_beams(ranges, first.range_min, first.range_max)
-        restarted = False
-        if self.geometry != shape:
-            restarted = self.sum is not None
+        restarted = scene_change is not None and self.changed(scans, scene_change)
+        shape, ranges, valid = self._ranges(scans)
+        if restarted or self.geometry != shape:
+            restarted = restarted or self.sum is not None
             self.sum, self.count, self.scans, self.geometry = np.zeros(shape[4]), np.zeros(shape[4]), 0, shape
-        elif self.scans:
-            batch = np.where(valid, ranges, 0.0).sum(axis=0) / np.maximum(valid.sum(axis=0), 1)
-            before = self.mean_ranges()
-            both = (valid.sum(axis=0) > 0) & np.isfinite(before)
-            if both.any() and np.median(np.abs(batch[both] - before[both])) > scene_change:
-                self.sum[:], self.count[:], self.scans, restarted = 0.0, 0.0, 0, True
         self.sum += np.where(valid, ranges, 0.0).sum(axis=0)
         self.count += valid.sum(axis=0)
         self.scans += len(ranges)
@@ -128,58 +179,283 @@ def free_space_violations(points, ranges, angle_min, angle_increment, margin):
     return float(np.sum(seen & (beam > r + margin)) / seen.sum())
 
 
-def nearest_distances(points, other):
-    """Distance from each point to its nearest neighbour in `other` (brute force, small clouds)."""
+def nearest(points, other):
+    """(distance, index) of each point's nearest neighbour in `other` (brute force, small clouds).
+
+    Squared distances as |a|^2 + |b|^2 - 2 a.b (one matrix product per block),
+    then the exact distance to the chosen neighbour.
+    """
+    points = np.asarray(points, dtype=float)[:, :2]
+    other = np.asarray(other, dtype=float)[:, :2]
+    index = np.zeros(len(points), dtype=int)
     if len(other) == 0:
-        return np.full(len(points), np.inf)
+        return np.full(len(points), np.inf), index
     best = np.full(len(points), np.inf)
-    for start in range(0, len(other), 512):
-        block = other[start:start + 512]
-        d = np.hypot(points[:, None, 0] - block[None, :, 0], points[:, None, 1] - block[None, :, 1])
-        best = np.minimum(best, d.min(axis=1))
-    return best
+    squares = np.sum(points ** 2, axis=1)[:, None]
+    for start in range(0, len(other), 2048):
+        block = other[start:start + 2048]
+        d2 = squares + np.sum(block ** 2, axis=1)[None, :] - 2.0 * points @ block.T
+        k = d2.argmin(axis=1)
+        value = d2[np.arange(len(points)), k]
+        closer = value < best
+        best[closer] = value[closer]
+        index[closer] = k[closer] + start
+    return np.hypot(*(points - other[index]).T), index
+
+
+def nearest_distances(points, other):
+    """Distance from each point to its nearest neighbour in `other`."""
+    return nearest(points, other)[0]
+
+
+class BearingIndex:
+    """Nearest neighbours within a window among one scanner's points, found by bearing.
+
+    A point within `window` of a query at range r lies within asin(window / r)
+    of the query's bearing as seen from the scanner (the frame's origin), so
+    only the points in that slice of the bearing-sorted scan are compared:
+    exact, and ~100 times fewer distances than brute force.
+    """
+
+    def __init__(self, points):
+        self.points = np.asarray(points, dtype=float)[:, :2]
+        bearing = np.arctan2(self.points[:, 1], self.points[:, 0])
+        self.order = np.argsort(bearing)
+        self.bearing = bearing[self.order]
+
+    def query(self, queries, window):
+        """(distance, index) of each query's nearest point; distance inf when none is within `window`."""
+        q = np.asarray(queries, dtype=float)[:, :2]
+        n = len(self.points)
+        dist = np.full(len(q), np.inf)
+        index = np.zeros(len(q), dtype=int)
+        if n == 0 or len(q) == 0:
+            return dist, index
+        r = np.hypot(q[:, 0], q[:, 1])
+        half = np.arcsin(np.clip(window / np.maximum(r, 1e-9), 0.0, 1.0))
+        theta = np.arctan2(q[:, 1], q[:, 0])
+        lo = np.searchsorted(self.bearing, theta - half)
+        hi = np.searchsorted(self.bearing, theta + half, side='right')
+        width = int((hi - lo).max()) if len(q) else 0
+        if width == 0:
+            return dist, index
+        slot = lo[:, None] + np.arange(width)[None, :]
+        inside = slot < hi[:, None]
+        candidate = self.order[np.minimum(slot, n - 1)]
+        d = np.hypot(q[:, None, 0] - self.points[candidate, 0], q[:, None, 1] - self.points[candidate, 1])
+        d[~inside] = np.inf
+        k = d.argmin(axis=1)
+        rows = np.arange(len(q))
+        dist = d[rows, k]
+        index = candidate[rows, k]
+        dist[dist > window] = np.inf
+        return dist, index
+
+
+def _perp(v):
+    return np.column_stack((-v[:, 1], v[:, 0]))
+
+
+@dataclass
+class PoseClouds:
+    """One static pose's averaged clouds and the line models the fine stage aligns onto."""
+    left: np.ndarray          # (N, 2) alignment points of laser_left, its frame
+    right: np.ndarray         # (M, 2) alignment points of laser_right, its frame
+    left_model: tuple         # lines.line_model of `left`: (points, normals)
+    right_model: tuple
+    left_index: Optional['BearingIndex'] = None   # of left_model's points (made on first use)
+    right_index: Optional['BearingIndex'] = None
+
+    def indexes(self):
+        if self.left_index is None:
+            self.left_index = BearingIndex(self.left_model[0])
+            self.right_index = BearingIndex(self.right_model[0])
+        return self.left_index, self.right_index
+
+
+def _pairs(pose, se2, window):
+    """Point-to-line residuals and Jacobians in (x, y, yaw) of right -> left, both directions.
+
+    Right points onto the left line model: r = n . (R p + t - m).
+    Left points onto the right line model, written in laser_left:
+    r = (R n) . (q - R m - t). Pairs farther apart than `window` [m], or onto
+    a model point without a line, are left out.
+    """
+    x, y, yaw = se2
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, -s], [s, c]])
+    t = np.array([x, y])
+    out = []
+    left_index, right_index = pose.indexes()
+    # right -> left model
+    rp = pose.right @ rot.T
+    moved = rp + t
+    model, normals = pose.left_model
+    d, k = left_index.query(moved, window)
+    n = normals[k]
+    ok = (d < window) & np.any(n != 0.0, axis=1)
+    r = np.sum(n[ok] * (moved[ok] - model[k[ok]]), axis=1)
+    jac = np.column_stack((n[ok], np.sum(n[ok] * _perp(rp[ok]), axis=1)))
+    out.append((r, jac, d))
+    # left -> right model
+    model, normals = pose.right_model
+    back = (pose.left - t) @ rot  # R^T (q - t)
+    d, k = right_index.query(back, window)
+    n = normals[k]
+    ok = (d < window) & np.any(n != 0.0, axis=1)
+    rn = n[ok] @ rot.T
+    rm = model[k[ok]] @ rot.T
+    diff = pose.left[ok] - rm - t
+    r = np.sum(rn * diff, axis=1)
+    jac = np.column_stack((-rn, np.sum(_perp(rn) * diff, axis=1) - np.sum(rn * _perp(rm), axis=1)))
+    out.append((r, jac, d))
+    return [_trimmed(*b) for b in out]
+
+
+def _trimmed(r, jac, d):
+    """The pairs within 3 robust sigma of the residuals.
+
+    The averaged points' noise is a fraction of a millimetre, so a window of
+    1 cm still lets in pairs across surfaces (a batten's side onto the board's
+    line, a point by the corner onto the other board): a few such pairs moved
+    the yaw by 0.17 deg. The robust sigma (1.4826 x the median absolute
+    residual) follows the noise, whatever the number of scans averaged.
+    """
+    if len(r) < 8:
+        return r, jac, d
+    spread = 1.4826 * np.median(np.abs(r))
+    keep = np.abs(r) <= max(3.0 * spread, 1e-5)
+    return r[keep], jac[keep], d
+
+
+@dataclass
+class FineResult:
+    right_to_left: np.ndarray     # 4x4
+    covariance: np.ndarray        # 3x3 of (x [m], y [m], yaw [rad]) of right -> left in laser_left
+    cost: float                   # [m^2] truncated cost: sum of min(r^2, window^2) over every point, both ways
+    residual_rms: float           # [m] point-to-line RMS of the pairs in the last window
+    pairs: int                    # pairs in the last window, both ways, all poses
+    overlap: List[int]            # right points paired within the last window, per pose
+    converged: bool
+
+    @property
+    def sigma(self):
+        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+
+    def weakest(self):
+        """(1-sigma [m], unit direction in laser_left) of the least constrained translation."""
+        values, vectors = np.linalg.eigh(self.covariance[:2, :2])
+        return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
+
+
+def fine_alignment(poses, right_to_left, windows, max_iterations):
+    """The fine stage: one right -> left transform fitted to the line-model pairs of every pose.
+
+    Gauss-Newton on (x, y, yaw), correspondences found again each step, in
+    windows that shrink (the first, wide ones bring a start within a couple
+    of cm into the right basin; the last keeps only the true overlap).
+    """
+    se2 = np.array(geometry.matrix_to_se2(right_to_left), dtype=float)
+    converged = False
+    for window in windows:
+        converged = False
+        for _ in range(max_iterations):
+            blocks = [b for pose in poses for b in _pairs(pose, se2, window)]
+            jac = np.vstack([b[1] for b in blocks])
+            res = np.concatenate([b[0] for b in blocks])
+            if len(res) < 3:
+                raise ValueError('fewer than 3 point-to-line pairs within %.0f mm' % (window * 1e3))
+            hessian = jac.T @ jac
+            if np.linalg.cond(hessian) > 1e12:
+                raise ValueError('the pairs within %.0f mm do not fix x, y and yaw' % (window * 1e3))
+            step = -np.linalg.solve(hessian, jac.T @ res)
+            se2 += step
+            if math.hypot(step[0], step[1]) < 1e-6 and abs(step[2]) < 1e-6:  # 1 um, 1 urad
+                converged = True
+                break
+    window = windows[-1]
+    blocks = [_pairs(pose, se2, window) for pose in poses]
+    information = np.zeros((3, 3))
+    squares, count = 0.0, 0
+    for way in (0, 1):
+        jac = np.vstack([b[way][1] for b in blocks])
+        res = np.concatenate([b[way][0] for b in blocks])
+        if len(res) > 3:
+            variance = float(res @ res) / (len(res) - 3)
+            information += jac.T @ jac / max(variance, 1e-12)
+        squares += float(res @ res)
+        count += len(res)
+    # The two ways share the points' noise (source one way, line model the other): not independent.
+    covariance = 2.0 * np.linalg.inv(information) if np.linalg.cond(information) < 1e14 else np.full((3, 3), np.inf)
+    cost = 0.0
+    for pose, b in zip(poses, blocks):
+        for r, _, _ in b:
+            cost += float(np.sum(np.minimum(r ** 2, window ** 2)))
+        cost += window ** 2 * (len(pose.left) + len(pose.right) - len(b[0][0]) - len(b[1][0]))
+    return FineResult(geometry.se2_to_matrix(*se2), covariance, cost,
+                      math.sqrt(squares / count) if count else math.inf, count,
+                      [len(b[0][0]) for b in blocks], converged)
 
 
 @dataclass
 class CycleResult:
     cycle: int
     right_to_left: np.ndarray
-    fitness_score: float        # [m^2] PCL's mean squared distance of the fine alignment
+    fitness_score: float        # [m^2] mean squared point-to-line residual of the fine stage's pairs
     rms: float                  # [m] RMS distance of the overlapping points
     overlap_points: int
     free_space_violations: float  # share of points contradicting the other scanner
-    scans: int                  # scans averaged per scanner
+    scans: int                  # scans averaged per scanner (all poses)
     change_xy: Optional[float]  # [m] from the previous cycle (None on the first)
     change_yaw: Optional[float]  # [rad]
     accepted: bool
     reason: str                 # why it was refused, or 'ok'
     reference: Optional[np.ndarray] = None  # (N,2) in base_footprint when accepted
+    covariance: Optional[np.ndarray] = None  # 3x3 of (x m, y m, yaw rad) of right -> left
+    weak_direction: Optional[tuple] = None   # (1-sigma m, direction deg in base_footprint) of the weakest xy
+    poses: int = 1              # static poses the transform was fitted to
+    pose_scans: tuple = ()      # scans averaged at each pose
+    residual_rms: float = math.nan  # [m] point-to-line RMS of the fine stage's pairs
+    pairs: int = 0              # fine stage pairs, both ways, all poses
+    candidates: int = 0         # starts refined (initial guesses, last result, perturbed)
+
+    @property
+    def sigma(self):
+        """1-sigma (x m, y m, yaw rad), NaN without a covariance."""
+        if self.covariance is None:
+            return np.full(3, math.nan)
+        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
 
     def describe(self):
         x, y, yaw = geometry.matrix_to_se2(self.right_to_left)
         change = ('first cycle' if self.change_xy is None else
                   'change %.2f mm %.3f deg' % (self.change_xy * 1e3, math.degrees(self.change_yaw)))
-        return ('cycle %d (%d scans): right->left x %.4f m y %.4f m yaw %.3f deg, fitness %.3g m^2, '
-                'RMS %.2f mm, %d overlapping points, %.1f %% free-space violations, %s: %s'
-                % (self.cycle, self.scans, x, y, math.degrees(yaw) % 360.0, self.fitness_score,
+        sx, sy, syaw = self.sigma
+        return ('cycle %d (%d scans, %d pose%s): right->left x %.4f m y %.4f m yaw %.3f deg, '
+                '1-sigma x %.2f mm y %.2f mm yaw %.4f deg, residual RMS %.2f mm, '
+                'overlap RMS %.2f mm, %d overlapping points, %.1f %% free-space violations, %s: %s'
+                % (self.cycle, self.scans, self.poses, '' if self.poses == 1 else 's', x, y,
+                   math.degrees(yaw) % 360.0, sx * 1e3, sy * 1e3, math.degrees(syaw), self.residual_rms * 1e3,
                    self.rms * 1e3, self.overlap_points, 100.0 * self.free_space_violations, change,
                    'accepted' if self.accepted else 'refused, ' + self.reason))
 
 
 class Calibrator:
-    """Aligns cycle after cycle; each cycle's result seeds the next.
+    """Aligns cycle after cycle on the scans averaged so far.
 
-    `coarse` and `fine` are laser_node.icp.IcpAligner instances (point-to-line
-    with coarse-to-fine stages, and point-to-line with short correspondences,
-    used onto the line models: metric point_to_line, voxel_size 0).
+    `coarse` is a laser_node.icp.IcpAligner (point-to-line with coarse-to-fine
+    stages). The fine stage is fine_alignment (numpy): it fits both ways and
+    every pose at once, which a pairwise ICP cannot. `fine` is accepted for
+    the callers that still pass one (laser_node.sim.loop.calibrate) and unused.
     """
 
-    def __init__(self, params, coarse, fine):
+    def __init__(self, params, coarse, fine=None):
         self.params = params
-        self.coarse, self.fine = coarse, fine
+        self.coarse = coarse
         self.left_to_base = geometry.se2_to_matrix(*params.left_to_base)
         self.left = BeamAverager()
         self.right = BeamAverager()
+        self.previous_poses = []  # (left, right) BeamAverager of the earlier static poses (~poses > 1)
         self.last: Optional[CycleResult] = None
         self.history: List[CycleResult] = []
 
@@ -209,46 +485,44 @@ class Calibrator:
                                         self.params.calibration_radius)]
 
     def add_scans(self, left_scans, right_scans):
-        """Feed one cycle's scans; True if the average restarted (the scene changed)."""
-        a = self.left.add(left_scans, self.params.scene_change)
-        b = self.right.add(right_scans, self.params.scene_change)
-        if a or b:
-            self.last = None  # the robot moved: the old result says nothing any more
-        return a or b
+        """Feed one cycle's scans; True if the average restarted (the scene changed).
 
-    def violations(self, right_to_left, left_points, right_points):
+        The two scanners restart together: a pose is one robot pose for both.
+        With ~poses > 1 the finished pose is kept (when averaged long enough)
+        and fitted together with the next ones.
+        """
+        p = self.params
+        moved = self.left.changed(left_scans, p.scene_change) or self.right.changed(right_scans, p.scene_change)
+        if moved:
+            if p.poses > 1 and min(self.left.scans, self.right.scans) >= p.min_pose_scans:
+                self.previous_poses = (self.previous_poses + [(self.left, self.right)])[-(p.poses - 1):]
+            elif p.poses <= 1:
+                self.previous_poses = []
+            self.left, self.right = BeamAverager(), BeamAverager()
+            if p.poses <= 1:
+                self.last = None  # the robot moved: the old result says nothing any more
+        self.left.add(left_scans)
+        self.right.add(right_scans)
+        return moved
+
+    def all_poses(self):
+        """(left, right) BeamAverager of every pose in use, the first (the goal) first."""
+        return self.previous_poses + [(self.left, self.right)]
+
+    def violations(self, right_to_left, left_points, right_points, pose=None):
         """Free-space violations both ways, the larger share."""
         p = self.params
-        lg, rg = self.left.geometry, self.right.geometry
+        left, right = pose or (self.left, self.right)
+        lg, rg = left.geometry, right.geometry
         right_in_left = geometry.transform_points(right_to_left, right_points)
         left_in_right = geometry.transform_points(geometry.invert(right_to_left), left_points)
-        return max(free_space_violations(right_in_left, self.left.mean_ranges(), lg[0], lg[1], p.free_space_margin),
-                   free_space_violations(left_in_right, self.right.mean_ranges(), rg[0], rg[1],
+        return max(free_space_violations(right_in_left, left.mean_ranges(), lg[0], lg[1], p.free_space_margin),
+                   free_space_violations(left_in_right, right.mean_ranges(), rg[0], rg[1],
                                          p.free_space_margin))
 
     def hypotheses(self):
         return [self.initial_guess() @ geometry.se2_to_matrix(0.0, 0.0, d)
                 for d in self.params.initial_yaw_hypotheses]
-
-    def _best_alignment(self, left_sel, right_points, guesses, warm=False):
-        """(score, result, right_sel, dist, overlap, violations) of the best guess, or None."""
-        p = self.params
-        best = None
-        for guess in guesses:
-            right_sel = self.alignment_points(right_points, guess)
-            try:
-                result = self.align(right_sel, left_sel, guess, warm)
-            except ValueError:
-                continue
-            right_sel = self.alignment_points(right_points, result.transform)
-            violations = self.violations(result.transform, left_sel, right_sel)
-            dist = nearest_distances(geometry.transform_points(result.transform, right_sel), left_sel)
-            overlap = dist < p.overlap_distance
-            offset = self.translation_offset(result.transform)
-            score = (offset <= p.max_translation_offset, -violations, int(overlap.sum()))
-            if best is None or score > best[0]:
-                best = (score, result, right_sel, dist, overlap, violations)
-        return best
 
     def translation_offset(self, right_to_left):
         """[m] how far the right scanner sits from where the initial guess puts it.
@@ -260,32 +534,79 @@ class Calibrator:
         """
         return float(np.hypot(*(right_to_left[:2, 3] - self.initial_guess()[:2, 3])))
 
-    def align(self, right_sel, left_sel, guess, warm=False):
-        # From the last cycle's result the long-distance stages would only
-        # risk a 90 deg alias of the dock: a warm start runs the final ones.
-        coarse = self.coarse.align(right_sel, left_sel, guess, warm_start=warm)
-        return self.refine(right_sel, left_sel, coarse.transform)
-
-    def refine(self, right_sel, left_sel, right_to_left):
-        """The fine stage: point-to-line onto each scanner's line model, both ways.
-
-        Each scanner sees its own board whole and the other board only near
-        the corner. Right points against the left scanner's line model, and
-        left points against the right one's, each use the other scanner's
-        long view as the line; the mean of the two ways weighs both boards
-        alike (each way alone leans on the board whose target line is short).
-        """
+    def pose_clouds(self, pose, right_to_left):
+        """PoseClouds of one pose: the alignment points and their line models."""
         p = self.params
         model = dict(max_gap=p.line_max_gap, tolerance=p.line_tolerance, min_points=p.line_min_points)
-        onto_left = self.fine.align_with_normals(right_sel, *lines.line_model(left_sel, **model),
-                                                 right_to_left, warm_start=True)
-        onto_right = self.fine.align_with_normals(left_sel, *lines.line_model(right_sel, **model),
-                                                  geometry.invert(onto_left.transform), warm_start=True)
-        a = np.array(geometry.matrix_to_se2(onto_left.transform))
-        b = np.array(geometry.matrix_to_se2(geometry.invert(onto_right.transform)))
-        b[2] = a[2] + geometry.wrap_angle(b[2] - a[2])
-        return onto_left._replace(transform=geometry.se2_to_matrix(*((a + b) / 2.0)),
-                                  converged=onto_left.converged and onto_right.converged)
+        left = self.alignment_points(pose[0].points(), np.eye(4))
+        right = self.alignment_points(pose[1].points(), right_to_left)
+        return PoseClouds(left, right, lines.line_model(left, **model), lines.line_model(right, **model))
+
+    def refine(self, right_sel, left_sel, right_to_left):
+        """The fine stage on one pose's alignment points (for callers holding the points) -> FineResult."""
+        p = self.params
+        model = dict(max_gap=p.line_max_gap, tolerance=p.line_tolerance, min_points=p.line_min_points)
+        pose = PoseClouds(left_sel, right_sel, lines.line_model(left_sel, **model),
+                          lines.line_model(right_sel, **model))
+        return fine_alignment([pose], right_to_left, p.fine_correspondence_distances, p.fine_max_iterations)
+
+    def _fine(self, clouds, start):
+        p = self.params
+        try:
+            return fine_alignment(clouds, start, p.fine_correspondence_distances, p.fine_max_iterations)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+
+    def _candidates(self, clouds, current):
+        """FineResult of every start: each initial guess and the last result, through the coarse stage."""
+        left_sel, right_points = clouds[-1].left, current[1].points()
+        starts = [(g, False) for g in self.hypotheses()]
+        if self.last is not None:
+            starts.append((self.last.right_to_left, True))
+        out, tried = [], []
+        for guess, warm in starts:
+            right_sel = self.alignment_points(right_points, guess)
+            try:
+                coarse = self.coarse.align(right_sel, left_sel, guess, warm_start=warm).transform
+            except ValueError:
+                continue
+            # The coarse stage's local normals bend at corners: its result is only a start.
+            for start in ((coarse, guess) if warm else (coarse,)):
+                if any(not self._distinct_transforms(start, t, 0.001, 0.0005) for t in tried):
+                    continue  # the same start as one refined already
+                tried.append(start)
+                fine = self._fine(clouds, start)
+                if fine is not None:
+                    out.append(fine)
+        return out
+
+    @staticmethod
+    def _distinct_transforms(a, b, xy, yaw):
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(a) @ b)
+        return math.hypot(dx, dy) > xy or abs(dyaw) > yaw
+
+    def _plausible(self, fine, clouds_points):
+        p = self.params
+        violations = max(self.violations(fine.right_to_left, l, r, pose)
+                         for (l, r), pose in zip(clouds_points, self.all_poses()))
+        return self.translation_offset(fine.right_to_left) <= p.max_translation_offset, violations
+
+    def _perturbed(self, clouds, best):
+        p = self.params
+        dxy, dyaw = p.ambiguity_offset_xy, p.ambiguity_offset_yaw
+        out = []
+        for offset in ((dxy, 0, 0), (-dxy, 0, 0), (0, dxy, 0), (0, -dxy, 0), (0, 0, dyaw), (0, 0, -dyaw)):
+            fine = self._fine(clouds, geometry.se2_to_matrix(*offset) @ best.right_to_left)
+            if fine is not None:
+                out.append(fine)
+        return out
+
+    @classmethod
+    def _distinct(cls, a, b, sigma, min_distance):
+        """Two minima, not one: farther apart than min_distance [m] (or its yaw at a 0.3 m lever arm) and 3 sigma."""
+        return cls._distinct_transforms(a.right_to_left, b.right_to_left,
+                                        max(min_distance, 3.0 * math.hypot(sigma[0], sigma[1])),
+                                        max(min_distance / 0.3, 3.0 * sigma[2]))
 
     def cycle(self):
         """One calibration cycle on the scans averaged so far."""
@@ -293,12 +614,12 @@ class Calibrator:
         number = len(self.history) + 1
         left_points, right_points = self.left.points(), self.right.points()
         left_dock = int(self._near(left_points, self.left_to_base, p.reference_radius).sum())
-        left_sel = self.alignment_points(left_points, np.eye(4))
-        guesses = [self.last.right_to_left] if self.last is not None else self.hypotheses()
+        poses = self.all_poses()
+        pose_scans = tuple(int(l.scans) for l, _ in poses)
 
         def refuse(reason):
-            result = CycleResult(number, np.eye(4), math.inf, math.inf, 0, math.nan, self.left.scans,
-                                 None, None, False, reason)
+            result = CycleResult(number, np.eye(4), math.inf, math.inf, 0, math.nan, sum(pose_scans),
+                                 None, None, False, reason, poses=len(poses), pose_scans=pose_scans)
             self.history.append(result)
             return result
 
@@ -309,29 +630,65 @@ class Calibrator:
         if len(right_points) < p.min_dock_points:
             return refuse('laser_right has %d valid points (need %d)' % (len(right_points), p.min_dock_points))
 
-        best = self._best_alignment(left_sel, right_points, guesses, warm=True)
-        if best is None:
+        # One point set per pose for every candidate, so that their costs compare.
+        clouds = [self.pose_clouds(pose, self.initial_guess()) for pose in poses]
+        clouds_points = [(c.left, c.right) for c in clouds]
+        if any(len(c.left) < 3 or len(c.right) < 3 for c in clouds):
             return refuse('alignment impossible: too few points near the robot')
-        plausible = best[0][0]
-        if not plausible or best[-1] > p.max_free_space_violations:
-            # Neither the last result nor the initial guesses, refined with the
-            # short stages only, respect free space and the mounting: the guess
-            # is far off, so the long-distance stages must pull it in.
-            best = max(filter(None, (best, self._best_alignment(left_sel, right_points, self.hypotheses()))),
-                       key=lambda b: b[0])
-        _, result, right_sel, dist, overlap, violations = best
-        right_to_left = result.transform
+        candidates = self._candidates(clouds, poses[-1])
+        if not candidates:
+            return refuse('alignment impossible: too few points near the robot')
+        judged = []
+        for fine in candidates:
+            plausible, violations = self._plausible(fine, clouds_points)
+            judged.append((fine, plausible, violations))
+
+        def key(item):
+            fine, plausible, violations = item
+            return (not plausible, violations > p.max_free_space_violations, fine.cost)
+
+        best, plausible, violations = min(judged, key=key)
+        # Is there another minimum near the winner that fits about as well?
+        perturbed = self._perturbed(clouds, best)
+        rival = None
+        for fine in perturbed + [c for c, ok, v in judged if ok and v <= p.max_free_space_violations]:
+            if fine.cost < best.cost and not self._distinct(fine, best, best.sigma, p.ambiguity_distance):
+                continue
+            if self._distinct(fine, best, best.sigma, p.ambiguity_distance):
+                if fine.cost < best.cost:
+                    # A start off the winner found a better fit: take it, and the old one is the rival.
+                    ok, v = self._plausible(fine, clouds_points)
+                    if ok and v <= p.max_free_space_violations:
+                        rival, best, plausible, violations = best, fine, ok, v
+                        continue
+                if fine.cost <= p.ambiguity_cost_ratio * best.cost and (
+                        rival is None or fine.cost < rival.cost):
+                    rival = fine
+        if rival is not None and (rival.cost > p.ambiguity_cost_ratio * best.cost
+                                  or not self._distinct(rival, best, best.sigma, p.ambiguity_distance)):
+            rival = None
+
+        right_to_left = best.right_to_left
+        right_sel = self.alignment_points(right_points, right_to_left)
+        dist = nearest_distances(geometry.transform_points(right_to_left, right_sel), clouds[-1].left)
+        overlap = dist < p.overlap_distance
         overlap_points = int(overlap.sum())
         rms = float(np.sqrt(np.mean(dist[overlap] ** 2))) if overlap_points else math.inf
         right_to_base = self.left_to_base @ right_to_left
         right_dock = int(self._near(right_points, right_to_base, p.reference_radius).sum())
         offset = self.translation_offset(right_to_left)
+        sigma = best.sigma
+        weak_sigma, weak_dir = best.weakest()
+        weak_deg = math.degrees(math.atan2(weak_dir[1], weak_dir[0]) + p.left_to_base[2])
+        weak_deg = (weak_deg + 90.0) % 180.0 - 90.0   # a direction, not a heading
 
         change_xy = change_yaw = None
         if self.last is not None:
             dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(self.last.right_to_left) @ right_to_left)
             change_xy, change_yaw = math.hypot(dx, dy), abs(dyaw)
 
+        advice = ('turn the robot in place a few degrees between batches (~poses > 1), add a feature '
+                  'with an edge across that direction (a batten), or calibrate longer (~cycles)')
         reason = 'ok'
         if right_dock < p.min_dock_points:
             reason = ('laser_right sees %d points within %.2f m of the robot (need %d): '
@@ -352,6 +709,20 @@ class Calibrator:
                       % (overlap_points, p.overlap_distance * 1e3, p.min_overlap_points))
         elif rms > p.max_rms:
             reason = 'overlap RMS %.1f mm is above ~max_rms %.1f mm' % (rms * 1e3, p.max_rms * 1e3)
+        elif rival is not None:
+            dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(best.right_to_left) @ rival.right_to_left)
+            reason = ('ambiguous: another alignment %.1f mm / %.3f deg away fits almost as well (cost ratio '
+                      '%.2f, limit ~ambiguity_cost_ratio %.2f): the scene does not pin the mounting down; '
+                      % (math.hypot(dx, dy) * 1e3, math.degrees(abs(dyaw)), rival.cost / best.cost,
+                         p.ambiguity_cost_ratio)) + advice
+        elif weak_sigma > p.max_sigma_xy:
+            reason = ('uncertain: the translation along %.0f deg in base_footprint (0 = forward) has a 1-sigma '
+                      'of %.2f mm (limit ~max_sigma_xy %.2f mm): the scene constrains that direction too '
+                      'little; ' % (weak_deg, weak_sigma * 1e3, p.max_sigma_xy * 1e3)) + advice
+        elif sigma[2] > p.max_sigma_yaw:
+            reason = ('uncertain: the yaw has a 1-sigma of %.4f deg (limit ~max_sigma_yaw %.4f deg): '
+                      'the overlap of the two scanners is too small for this noise; '
+                      % (math.degrees(sigma[2]), math.degrees(p.max_sigma_yaw))) + advice
         elif change_xy is None:
             reason = 'first cycle: waiting for a second one that agrees'
         elif change_xy > p.max_cycle_change_xy or change_yaw > p.max_cycle_change_yaw:
@@ -359,10 +730,15 @@ class Calibrator:
                       % (change_xy * 1e3, math.degrees(change_yaw), p.max_cycle_change_xy * 1e3,
                          math.degrees(p.max_cycle_change_yaw)))
         accepted = reason == 'ok'
-        cycle = CycleResult(number, right_to_left, float(result.fitness_score), rms, overlap_points, violations,
-                            self.left.scans, change_xy, change_yaw, accepted, reason)
+        cycle = CycleResult(number, right_to_left, best.residual_rms ** 2, rms, overlap_points, violations,
+                            sum(pose_scans), change_xy, change_yaw, accepted, reason,
+                            covariance=best.covariance, weak_direction=(weak_sigma, weak_deg),
+                            poses=len(poses), pose_scans=pose_scans, residual_rms=best.residual_rms,
+                            pairs=best.pairs, candidates=len(candidates) + len(perturbed))
         if accepted:
-            cycle.reference = self.reference(left_points, geometry.transform_points(right_to_left, right_points))
+            first_left, first_right = poses[0]
+            cycle.reference = self.reference(first_left.points(),
+                                             geometry.transform_points(right_to_left, first_right.points()))
         # A refused cycle still seeds the next one unless it is plainly wrong.
         if (violations <= p.max_free_space_violations and overlap_points >= p.min_overlap_points
                 and offset <= p.max_translation_offset):

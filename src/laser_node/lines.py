@@ -65,8 +65,19 @@ def line_model(points, max_gap, tolerance, min_points):
     normals = np.zeros_like(p)
     for a, b in segments(p, max_gap, tolerance, min_points):
         inner = p[a + 1:b - 1] if b - a > 4 else p[a:b]
-        centre = inner.mean(axis=0)
-        normal = np.linalg.svd(inner - centre, full_matrices=False)[2][1]
+        centre, normal = _fit(inner)
+        # Points next to a corner or a batten's edge can sit within `tolerance`
+        # of the piece yet belong to the next surface; a few such points tilt
+        # the fit by more than the averaged noise allows. Refit without the
+        # points beyond 3 robust sigma of the residuals (twice).
+        for _ in range(2):
+            off = (inner - centre) @ normal
+            spread = 1.4826 * np.median(np.abs(off - np.median(off)))
+            keep = np.abs(off) <= max(3.0 * spread, 1e-4)
+            if keep.all() or keep.sum() < max(3, min_points // 2):
+                break
+            inner = inner[keep]
+            centre, normal = _fit(inner)
         if normal @ centre > 0.0:
             normal = -normal
         off = (p[a:b] - centre) @ normal
@@ -75,3 +86,9 @@ def line_model(points, max_gap, tolerance, min_points):
         model[idx] = p[idx] - off[on, None] * normal
         normals[idx] = normal
     return model, normals
+
+
+def _fit(points):
+    """(centre, unit normal) of the total least squares line through `points`."""
+    centre = points.mean(axis=0)
+    return centre, np.linalg.svd(points - centre, full_matrices=False)[2][1]

@@ -40,6 +40,10 @@ from laser_node.sim.simulation import Simulation  # noqa: E402
 from laser_node.sim.world import load_world  # noqa: E402
 
 LENGTHS = (1, 3, 10, 30, 60)   # cycles of 100 scan pairs
+# The peers' PCL settings: the calibration's former fine stage (short pairs, no filter).
+PEER_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
+             'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
+             'coarse_distances': (), 'voxel_size': 0.0, 'fitness_max_range': 0.01}
 
 
 def peers(fine_cfg):
@@ -61,9 +65,8 @@ def one_calibration(seed, lengths):
     world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
     sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
     calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
-                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])),
-                            icp.IcpAligner(**icp_settings(cal['icp_fine'])))
-    others = peers(icp_settings(cal['icp_fine']))
+                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+    others = peers(PEER_FINE)
     out = {name: {} for name in ['ours'] + list(others)}
     for cycle in range(1, max(lengths) + 1):
         left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))

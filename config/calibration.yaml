@@ -33,9 +33,31 @@ max_translation_offset: 0.1  # [m] refuse a result that puts laser_right farther
 line_max_gap: 0.03        # [m]
 line_tolerance: 0.006     # [m] several times the averaged scans' noise, well under a batten's 35 mm
 line_min_points: 8
+# The fine stage (laser_node.calibration.fine_alignment): right points onto the left line model and left
+# points onto the right one, every pose, in one Gauss-Newton fit; pairs beyond 3 robust sigma are trimmed.
+fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] windows, widest first: the coarse stage's result can
+                          # be 1-2 cm off at a corner that is not square; a 1 cm window alone has wrong minima ~8 mm apart
+fine_max_iterations: 30   # Gauss-Newton steps per window at most (each finds the pairs again)
+# Right or refused: the result's covariance (x, y, yaw) from the pairs' geometry and residuals.
+# The defaults put 3 sigma at the issue's never-exceed 3 mm / 0.1 deg. At one pose of the thesis' dock the yaw's
+# 1-sigma is ~0.028 deg after 1000 scan pairs (the default 10 cycles): shorter calibrations are refused.
+max_sigma_xy: 0.001       # [m] refuse when the 1-sigma along the least constrained translation is above this
+max_sigma_yaw: 0.000582   # [rad] (0.0333 deg) refuse when the yaw's 1-sigma is above this
+# Ambiguity: the winner is refined again from starts this far off; another minimum (farther than
+# ambiguity_distance and 3 sigma) whose cost is within ambiguity_cost_ratio of the winner's: refused.
+ambiguity_offset_xy: 0.015   # [m]
+ambiguity_offset_yaw: 0.01   # [rad] (0.57 deg)
+ambiguity_cost_ratio: 1.25   # truncated cost (sum of min(r^2, window^2) over all points) ratio
+ambiguity_distance: 0.001    # [m] (yaw: this over a 0.3 m lever arm)
+# More poses: with poses > 1, turn the robot in place a few degrees between static batches (on command or
+# by hand); each batch is averaged alone and one transform is fitted to all. The reference is the first pose's.
+poses: 1                  # static poses fitted together (1: the thesis' single pose)
+min_pose_scans: 50        # a pose averaged over fewer scans than this is dropped when the robot moves on
+report_file: ''           # '' = calibration_report.yaml next to transform_file (the node's default)
 pair_slop: 0.06           # [s] scans of the two scanners further apart are not paired
 scan_timeout: 5.0         # [s] a scanner silent this long is reported by topic name (and the run fails)
-# Stage 1: point-to-line with long correspondences pulls in a start tens of degrees off.
+# The coarse stage: point-to-line with long correspondences pulls in a start tens of degrees off; it runs
+# from every initial guess on every cycle. Its local normals bend at corners: its result is only a start.
 icp_coarse:
   metric: point_to_line
   max_iterations: 100
@@ -45,13 +67,3 @@ icp_coarse:
   coarse_distances: [0.2, 0.1]        # [m] stages run before it
   voxel_size: 0.0                     # [m] no voxel filter: every point counts
   normal_radius: 0.02                 # [m] short: the overlap is near the dock's corner and battens
-# Stage 2: point-to-line onto the other scanner's line model (both ways, averaged), from stage 1's result.
-icp_fine:
-  metric: point_to_line
-  max_iterations: 100
-  transformation_epsilon: 1.0e-12
-  euclidean_fitness_epsilon: 1.0e-14
-  max_correspondence_distance: 0.01   # [m] only the true overlap near the dock's corner pairs up
-  coarse_distances: []
-  voxel_size: 0.0                     # must stay 0: the line model belongs to the unfiltered points
-  fitness_max_range: 0.01             # [m] the logged fitness score counts the overlapping pairs only

@@ -26,3 +26,6 @@ calibration_cycles: 6     # cycles of the unattended calibration at the goal (th
 calibration_scans_per_cycle: 30  # scan pairs per cycle: 18 s of scans give the transform to ~0.05 deg,
                           # plenty for docking (reference and live cloud share the transform); the
                           # calibration's own precision is measured in test/test_docking_core.py
+calibration_max_sigma_yaw: 0.005  # [rad] (0.29 deg) the calibration's uncertainty gate for these short runs:
+                          # 180 scan pairs give a yaw 1-sigma of ~0.07 deg, above the default ~max_sigma_yaw
+                          # (0.0333 deg, for a calibration kept for good); docking does not need more

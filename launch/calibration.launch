@@ -15,6 +15,8 @@
   <arg name="reference_radius" default="0.8"/>               <!-- [m] -->
   <arg name="cycles" default="0"/>                           <!-- 0: until Ctrl-C -->
   <arg name="save_transform" default="true"/>
+  <arg name="report_file" default=""/>                       <!-- '': calibration_report.yaml next to transform_file -->
+  <arg name="poses" default="1"/>                            <!-- static poses fitted together; 1: the thesis' single pose -->
   <arg name="output" default="screen"/>
 
   <include file="$(find laser_node)/launch/drivers.launch">
@@ -36,5 +38,7 @@
     <param name="reference_radius" value="$(arg reference_radius)"/>
     <param name="cycles" value="$(arg cycles)"/>
     <param name="save_transform" value="$(arg save_transform)"/>
+    <param name="report_file" value="$(arg report_file)"/>
+    <param name="poses" value="$(arg poses)"/>
   </node>
 </launch>

@@ -8,6 +8,7 @@ import tempfile
 import unittest
 
 import numpy as np
+import yaml
 import rospkg
 import rospy
 import rostest
@@ -28,7 +29,10 @@ def calibration(*params, timeout=120):
     subprocess.check_call(['rosparam', 'load', config, '/laser_calibration'])
     # Short cycles: these cases check the contract (files, exit status, messages); the precision of
     # long averages is measured in-process (test_docking_core.py).
-    return run_captured(['rosrun', 'laser_node', 'calibration', '_scans_per_cycle:=10'] + list(params), timeout)
+    # 10-pair cycles check the contract, not the precision (measured in-process): 80 scan pairs give a yaw
+    # 1-sigma of ~0.1 deg, so the uncertainty gate is opened for them.
+    return run_captured(['rosrun', 'laser_node', 'calibration', '_scans_per_cycle:=10', '_max_sigma_yaw:=0.01',
+                         '_max_sigma_xy:=0.005'] + list(params), timeout)
 
 
 class CalibrationCheck(unittest.TestCase):
@@ -55,6 +59,14 @@ class CalibrationCheck(unittest.TestCase):
         self.assertGreater(len(points), 300)
         self.assertLess(r.max(), 0.8)
         self.assertIn('accepted', output)
+        # The report beside the files describes what was saved.
+        with open(os.path.join(os.path.dirname(transform), 'calibration_report.yaml')) as f:
+            rep = yaml.safe_load(f)
+        self.assertEqual(rep['result'], 'saved', rep)
+        np.testing.assert_allclose(rep['transform']['matrix'], m, atol=1e-9)
+        self.assertGreater(rep['uncertainty']['sigma_yaw_rad'], 0.0)
+        self.assertLess(rep['uncertainty']['sigma_yaw_rad'], 0.01)
+        self.assertIn('calibration saved', output)
 
     def test_4_reference_only_keeps_the_transform(self):
         transform, reference = self.files('good')

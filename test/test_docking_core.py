@@ -20,7 +20,7 @@ from docking_fixtures import calibrated_sim, config, dock_from, icp_settings, re
 
 @pytest.fixture(scope='module')
 def calibrated():
-    sim, calibrator, goal = calibrated_sim()
+    sim, calibrator, goal = calibrated_sim(for_docking=True)
     reference, right_to_left = reference_of(calibrator)
     return sim, goal, reference, right_to_left
 
@@ -52,7 +52,7 @@ def test_thesis_profile_docks_to_its_centimetre(calibrated):
 
 
 def test_robot_does_not_move_without_the_dock():
-    sim, calibrator, goal = calibrated_sim()
+    sim, calibrator, goal = calibrated_sim(for_docking=True)
     reference, right_to_left = reference_of(calibrator)
     from laser_node.sim.world import load_world
     from docking_fixtures import CONFIG
@@ -130,7 +130,7 @@ def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting(
     left_sel = calibrator.alignment_points(left_points, np.eye(4))
     alias = true_right_to_left() @ geometry.se2_to_matrix(-0.333, 0.428, -math.pi / 2)
     right_sel = calibrator.alignment_points(right_points, alias)
-    refined = calibrator.refine(right_sel, left_sel, alias).transform
+    refined = calibrator.refine(right_sel, left_sel, alias).right_to_left
     dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ refined)
     assert abs(abs(math.degrees(dyaw)) - 90.0) < 1.0      # it is a fit: ICP stays there
     assert calibrator.violations(refined, left_sel, right_sel) <= p.max_free_space_violations

@@ -33,12 +33,15 @@ perturbed by ~ambiguity_offset_xy / ~ambiguity_offset_yaw around the winner)
 is scored by one truncated cost over all points, and a cycle is refused as
 ambiguous when a different alignment fits about as well.
 
-Uncertainty. At the result, the point-to-line Jacobian of every pair and the
-residuals' variance give the covariance of x, y and yaw (Gauss-Newton:
-sigma^2 (J^T J)^-1 per direction). A point's noise enters once as a source and
-once more through the other direction's line model, so the two directions are
-not independent: the covariance of their joint estimate is taken as the
-conservative (C_a^-1 + C_b^-1)^-1 x 2. A cycle whose 1-sigma exceeds
+Uncertainty. At the result, every point's noise (its scanner's scatter about
+its fitted lines, from the residuals) is propagated to first order through
+the fit: a point moves its own pairs (as a source) and, through the line
+fitted to it and its neighbours, every pair of the other direction landing
+on that line. So the two directions' correlation and the lines' own fit
+errors are counted: cov = H^-1 (sum sigma^2 g g^T) H^-1, H = J^T J. Over 10
+seeds at the thesis' dock (1000 scan pairs) the reported 1-sigma was 0.094 /
+0.090 mm and 0.0282 deg against a scatter of 0.090 / 0.096 mm and 0.0278
+deg. A cycle whose 1-sigma exceeds
 ~max_sigma_xy (along the weakest direction) or ~max_sigma_yaw is refused with
 that direction named.
 
@@ -61,6 +64,7 @@ averaged scan pairs scatters by 0.82 deg / sqrt(N) (bench/bench_calibration.py:
 0.025 deg after 1000, 0.011 deg after 6000), the translation by well under
 1 mm.
 """
+import datetime
 import math
 from dataclasses import dataclass
 from typing import List, Optional
@@ -96,7 +100,7 @@ class CalibrationParams:
     fine_correspondence_distances: tuple = (0.04, 0.02, 0.01)  # [m] fine stage windows, widest first
     fine_max_iterations: int = 30           # Gauss-Newton steps per window at most
     max_sigma_xy: float = 0.001             # [m] refuse when the 1-sigma along the weakest direction is above
-    max_sigma_yaw: float = 0.00044          # [rad] (0.025 deg) refuse when the yaw's 1-sigma is above
+    max_sigma_yaw: float = 0.000582         # [rad] (0.0333 deg) refuse when the yaw's 1-sigma is above
     ambiguity_offset_xy: float = 0.015      # [m] the winner is also refined from starts this far off ...
     ambiguity_offset_yaw: float = 0.01      # [rad] ... and this far turned
     ambiguity_cost_ratio: float = 1.25      # a different minimum whose cost is within this factor: ambiguous
@@ -261,7 +265,7 @@ class PoseClouds:
     """One static pose's averaged clouds and the line models the fine stage aligns onto."""
     left: np.ndarray          # (N, 2) alignment points of laser_left, its frame
     right: np.ndarray         # (M, 2) alignment points of laser_right, its frame
-    left_model: tuple         # lines.line_model of `left`: (points, normals)
+    left_model: tuple         # lines.line_pieces of `left`: (points, normals, Pieces)
     right_model: tuple
     left_index: Optional['BearingIndex'] = None   # of left_model's points (made on first use)
     right_index: Optional['BearingIndex'] = None
@@ -274,12 +278,13 @@ class PoseClouds:
 
 
 def _pairs(pose, se2, window):
-    """Point-to-line residuals and Jacobians in (x, y, yaw) of right -> left, both directions.
+    """Point-to-line pairs in both directions: [(r, J, source index, target index)] * 2.
 
     Right points onto the left line model: r = n . (R p + t - m).
     Left points onto the right line model, written in laser_left:
-    r = (R n) . (q - R m - t). Pairs farther apart than `window` [m], or onto
-    a model point without a line, are left out.
+    r = (R n) . (q - R m - t). J: derivatives in (x, y, yaw) of right -> left.
+    Pairs farther apart than `window` [m], or onto a model point without a
+    line, are left out, and so are those beyond 3 robust sigma (_trimmed).
     """
     x, y, yaw = se2
     c, s = math.cos(yaw), math.sin(yaw)
@@ -290,29 +295,29 @@ def _pairs(pose, se2, window):
     # right -> left model
     rp = pose.right @ rot.T
     moved = rp + t
-    model, normals = pose.left_model
+    model, normals = pose.left_model[:2]
     d, k = left_index.query(moved, window)
     n = normals[k]
-    ok = (d < window) & np.any(n != 0.0, axis=1)
+    ok = np.isfinite(d) & np.any(n != 0.0, axis=1)
     r = np.sum(n[ok] * (moved[ok] - model[k[ok]]), axis=1)
     jac = np.column_stack((n[ok], np.sum(n[ok] * _perp(rp[ok]), axis=1)))
-    out.append((r, jac, d))
+    out.append(_trimmed(r, jac, np.flatnonzero(ok), k[ok]))
     # left -> right model
-    model, normals = pose.right_model
+    model, normals = pose.right_model[:2]
     back = (pose.left - t) @ rot  # R^T (q - t)
     d, k = right_index.query(back, window)
     n = normals[k]
-    ok = (d < window) & np.any(n != 0.0, axis=1)
+    ok = np.isfinite(d) & np.any(n != 0.0, axis=1)
     rn = n[ok] @ rot.T
     rm = model[k[ok]] @ rot.T
     diff = pose.left[ok] - rm - t
     r = np.sum(rn * diff, axis=1)
     jac = np.column_stack((-rn, np.sum(_perp(rn) * diff, axis=1) - np.sum(rn * _perp(rm), axis=1)))
-    out.append((r, jac, d))
-    return [_trimmed(*b) for b in out]
+    out.append(_trimmed(r, jac, np.flatnonzero(ok), k[ok]))
+    return out
 
 
-def _trimmed(r, jac, d):
+def _trimmed(r, jac, source, target):
     """The pairs within 3 robust sigma of the residuals.
 
     The averaged points' noise is a fraction of a millimetre, so a window of
@@ -322,10 +327,85 @@ def _trimmed(r, jac, d):
     residual) follows the noise, whatever the number of scans averaged.
     """
     if len(r) < 8:
-        return r, jac, d
+        return r, jac, source, target
     spread = 1.4826 * np.median(np.abs(r))
     keep = np.abs(r) <= max(3.0 * spread, 1e-5)
-    return r[keep], jac[keep], d
+    return r[keep], jac[keep], source[keep], target[keep]
+
+
+def _line_noise(points, model):
+    """[m^2] robust variance of one scanner's points about their fitted lines."""
+    pts, normals, pieces = model
+    used = pieces.piece >= 0
+    if used.sum() < 8:
+        return math.nan
+    off = np.sum((points[used] - pts[used]) * normals[used], axis=1)
+    return float((1.4826 * np.median(np.abs(off))) ** 2)
+
+
+def _gradient_noise(n_points, source_pairs, model_pairs, pieces, cosines):
+    """Sensitivity of the fit's gradient to each point's noise along its own line's normal, (n_points, 3).
+
+    A point moves its own pairs' residuals (as a source, by the cosine between
+    its own normal and its pair's, `cosines`) and, through the line fitted to
+    it and its neighbours, the residuals of every pair of the other direction
+    that lands on that line (as part of the model).
+    """
+    g = np.zeros((n_points, 3))
+    _, jac, src, _ = source_pairs
+    if len(src):
+        np.add.at(g, src, jac * cosines[:, None])
+    _, jac, _, tgt = model_pairs
+    line = pieces.line[tgt]
+    on = line >= 0
+    if on.any() and len(pieces.count):
+        a = np.zeros((len(pieces.count), 3))
+        b = np.zeros((len(pieces.count), 3))
+        np.add.at(a, line[on], jac[on])
+        np.add.at(b, line[on], jac[on] * pieces.along[tgt[on], None])
+        member = pieces.piece >= 0
+        k = pieces.piece[member]
+        g[member] -= a[k] / pieces.count[k, None] + pieces.along[member, None] * b[k] / np.maximum(
+            pieces.spread[k, None], 1e-12)
+    return g
+
+
+def _covariance(poses, blocks, se2):
+    """3x3 covariance of (x, y, yaw) by first-order propagation of every point's noise.
+
+    The estimate solves sum J^T r = 0 over both directions; each point's noise
+    (its scanner's scatter about its fitted lines) enters as a source in one
+    direction and through its line in the other, so the two directions are
+    correlated and the lines' own fit errors (shared by all the pairs on a
+    line) are counted: cov = H^-1 (sum_points sigma^2 g g^T) H^-1.
+    """
+    yaw = se2[2]
+    rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    hessian = np.zeros((3, 3))
+    middle = np.zeros((3, 3))
+    for pose, (onto_left, onto_right) in zip(poses, blocks):
+        for _, jac, _, _ in (onto_left, onto_right):
+            hessian += jac.T @ jac
+        # right points: sources onto the left model, members of the right model's lines
+        src, tgt = onto_left[2], onto_left[3]
+        cos_r = np.sum((pose.right_model[1][src] @ rot.T) * pose.left_model[1][tgt], axis=1)
+        cos_r[np.all(pose.right_model[1][src] == 0.0, axis=1)] = 1.0
+        g = _gradient_noise(len(pose.right), onto_left, onto_right, pose.right_model[2], cos_r)
+        var = _line_noise(pose.right, pose.right_model)
+        if math.isfinite(var):
+            middle += var * g.T @ g
+        # left points: sources onto the right model, members of the left model's lines
+        src, tgt = onto_right[2], onto_right[3]
+        cos_l = np.sum(pose.left_model[1][src] * (pose.right_model[1][tgt] @ rot.T), axis=1)
+        cos_l[np.all(pose.left_model[1][src] == 0.0, axis=1)] = 1.0
+        g = _gradient_noise(len(pose.left), onto_right, onto_left, pose.left_model[2], cos_l)
+        var = _line_noise(pose.left, pose.left_model)
+        if math.isfinite(var):
+            middle += var * g.T @ g
+    if np.linalg.cond(hessian) > 1e14:
+        return np.full((3, 3), np.inf)
+    inverse = np.linalg.inv(hessian)
+    return inverse @ middle @ inverse
 
 
 @dataclass
@@ -375,23 +455,14 @@ def fine_alignment(poses, right_to_left, windows, max_iterations):
                 break
     window = windows[-1]
     blocks = [_pairs(pose, se2, window) for pose in poses]
-    information = np.zeros((3, 3))
-    squares, count = 0.0, 0
-    for way in (0, 1):
-        jac = np.vstack([b[way][1] for b in blocks])
-        res = np.concatenate([b[way][0] for b in blocks])
-        if len(res) > 3:
-            variance = float(res @ res) / (len(res) - 3)
-            information += jac.T @ jac / max(variance, 1e-12)
-        squares += float(res @ res)
-        count += len(res)
-    # The two ways share the points' noise (source one way, line model the other): not independent.
-    covariance = 2.0 * np.linalg.inv(information) if np.linalg.cond(information) < 1e14 else np.full((3, 3), np.inf)
+    covariance = _covariance(poses, blocks, se2)
+    squares = sum(float(b[0] @ b[0]) for pair in blocks for b in pair)
+    count = sum(len(b[0]) for pair in blocks for b in pair)
     cost = 0.0
-    for pose, b in zip(poses, blocks):
-        for r, _, _ in b:
-            cost += float(np.sum(np.minimum(r ** 2, window ** 2)))
-        cost += window ** 2 * (len(pose.left) + len(pose.right) - len(b[0][0]) - len(b[1][0]))
+    for pose, pair in zip(poses, blocks):
+        for b in pair:
+            cost += float(np.sum(np.minimum(b[0] ** 2, window ** 2)))
+        cost += window ** 2 * (len(pose.left) + len(pose.right) - len(pair[0][0]) - len(pair[1][0]))
     return FineResult(geometry.se2_to_matrix(*se2), covariance, cost,
                       math.sqrt(squares / count) if count else math.inf, count,
                       [len(b[0][0]) for b in blocks], converged)
@@ -540,14 +611,14 @@ class Calibrator:
         model = dict(max_gap=p.line_max_gap, tolerance=p.line_tolerance, min_points=p.line_min_points)
         left = self.alignment_points(pose[0].points(), np.eye(4))
         right = self.alignment_points(pose[1].points(), right_to_left)
-        return PoseClouds(left, right, lines.line_model(left, **model), lines.line_model(right, **model))
+        return PoseClouds(left, right, lines.line_pieces(left, **model), lines.line_pieces(right, **model))
 
     def refine(self, right_sel, left_sel, right_to_left):
         """The fine stage on one pose's alignment points (for callers holding the points) -> FineResult."""
         p = self.params
         model = dict(max_gap=p.line_max_gap, tolerance=p.line_tolerance, min_points=p.line_min_points)
-        pose = PoseClouds(left_sel, right_sel, lines.line_model(left_sel, **model),
-                          lines.line_model(right_sel, **model))
+        pose = PoseClouds(left_sel, right_sel, lines.line_pieces(left_sel, **model),
+                          lines.line_pieces(right_sel, **model))
         return fine_alignment([pose], right_to_left, p.fine_correspondence_distances, p.fine_max_iterations)
 
     def _fine(self, clouds, start):
@@ -752,3 +823,74 @@ class Calibrator:
         base = geometry.transform_points(self.left_to_base, merged)
         r = np.hypot(base[:, 0], base[:, 1])
         return base[(r < self.params.reference_radius) & (r > self.params.self_filter_radius)]
+
+
+def _utc(seconds):
+    return datetime.datetime.fromtimestamp(float(seconds), datetime.timezone.utc).isoformat(timespec='seconds')
+
+
+def report(history, params, started, finished, transform_file=None, reference_file=None, saved=None):
+    """The calibration report (a dict for YAML): the saved (or last) result, its uncertainty and how it was got.
+
+    `history`: the Calibrator's CycleResults; `saved`: the CycleResult that was
+    written (None when none was); `started`, `finished`: [s] wall or ROS time.
+    """
+    last = history[-1] if history else None
+    shown = saved or last
+    out = {
+        'result': 'saved' if saved is not None else 'refused',
+        'reason': 'ok' if saved is not None else (last.reason if last else 'no cycle ran'),
+        'time': {'started_utc': _utc(started), 'finished_utc': _utc(finished),
+                 'duration_s': round(float(finished - started), 3)},
+        'files': {'transform': transform_file, 'reference': reference_file},
+        'cycles': {'run': len(history), 'accepted': sum(c.accepted for c in history),
+                   'reported_cycle': shown.cycle if shown else None,
+                   'log': [c.describe() for c in history[-20:]]},
+        'mode': {'poses': int(params.poses), 'left_to_base': [float(v) for v in params.left_to_base]},
+    }
+    if shown is None or shown.covariance is None:
+        return out
+    x, y, yaw = geometry.matrix_to_se2(shown.right_to_left)
+    sx, sy, syaw = (float(v) for v in shown.sigma)
+    weak_sigma, weak_deg = shown.weak_direction
+    out.update({
+        'transform': {'frame': 'laser_right -> laser_left', 'x_m': float(x), 'y_m': float(y),
+                      'yaw_rad': float(yaw), 'yaw_deg': float(math.degrees(yaw) % 360.0),
+                      'matrix': [[float(v) for v in row] for row in shown.right_to_left]},
+        'uncertainty': {
+            'sigma_x_m': sx, 'sigma_y_m': sy, 'sigma_yaw_rad': syaw, 'sigma_yaw_deg': math.degrees(syaw),
+            'two_sigma': {'x_mm': 2e3 * sx, 'y_mm': 2e3 * sy, 'yaw_deg': 2.0 * math.degrees(syaw)},
+            'covariance': {'order': 'x [m], y [m], yaw [rad] of laser_right in laser_left',
+                           'matrix': [[float(v) for v in row] for row in shown.covariance]},
+            'weakest_translation': {'sigma_m': float(weak_sigma),
+                                    'direction_deg_in_base_footprint': float(weak_deg)},
+            'limits': {'max_sigma_xy_m': float(params.max_sigma_xy), 'max_sigma_yaw_rad': float(params.max_sigma_yaw)}},
+        'residuals': {'point_to_line_rms_m': float(shown.residual_rms), 'pairs': int(shown.pairs),
+                      'overlap_rms_m': float(shown.rms)},
+        'overlap': {'points': int(shown.overlap_points), 'distance_m': float(params.overlap_distance)},
+        'free_space_violations': {'share': float(shown.free_space_violations),
+                                  'limit': float(params.max_free_space_violations)},
+        'poses_used': {'count': int(shown.poses), 'scans_per_pose': [int(s) for s in shown.pose_scans]},
+        'candidates_refined': int(shown.candidates),
+    })
+    return out
+
+
+def report_text(data):
+    """A few lines for the operator from a report dict."""
+    lines = ['calibration %s%s' % (data['result'], '' if data['result'] == 'saved' else ': ' + data['reason'])]
+    if 'transform' in data:
+        t, u = data['transform'], data['uncertainty']
+        lines.append('right -> left: x %.4f m, y %.4f m, yaw %.3f deg; 2-sigma: x %.2f mm, y %.2f mm, yaw %.4f deg'
+                     % (t['x_m'], t['y_m'], t['yaw_deg'], u['two_sigma']['x_mm'], u['two_sigma']['y_mm'],
+                        u['two_sigma']['yaw_deg']))
+        lines.append('weakest translation: 1-sigma %.2f mm along %.0f deg in base_footprint; residual RMS %.2f mm '
+                     'over %d pairs; %d overlapping points; %.1f %% free-space violations; %d pose(s) %s; '
+                     '%d cycles in %.0f s'
+                     % (u['weakest_translation']['sigma_m'] * 1e3,
+                        u['weakest_translation']['direction_deg_in_base_footprint'],
+                        data['residuals']['point_to_line_rms_m'] * 1e3, data['residuals']['pairs'],
+                        data['overlap']['points'], 100.0 * data['free_space_violations']['share'],
+                        data['poses_used']['count'], data['poses_used']['scans_per_pose'], data['cycles']['run'],
+                        data['time']['duration_s']))
+    return '\n'.join(lines)

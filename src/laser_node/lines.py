@@ -60,24 +60,49 @@ def line_model(points, max_gap, tolerance, min_points):
     and gets a zero normal: it constrains nothing in point-to-line ICP.
     Normals face the scanner (the frame's origin).
     """
+    model, normals, _ = line_pieces(points, max_gap, tolerance, min_points)
+    return model, normals
+
+
+class Pieces:
+    """Which fitted line each point belongs to, for the line fits' own uncertainty.
+
+    `piece[i]`: index of the piece whose fit used point i (-1: none);
+    `line[i]`: index of the piece whose line point i was moved onto (-1: none);
+    `along[i]`: its position along that line from the fit's centre [m];
+    `count[k]`, `spread[k]`: points in piece k's fit and the sum of their
+    squared positions along it [m^2]. A fitted line's offset then has the
+    variance sigma^2 / count and its angle sigma^2 / spread.
+    """
+
+    def __init__(self, n):
+        self.piece = np.full(n, -1)
+        self.line = np.full(n, -1)
+        self.along = np.zeros(n)
+        self.count, self.spread = [], []
+
+
+def line_pieces(points, max_gap, tolerance, min_points):
+    """(model points, unit normals, Pieces) of an ordered scan: line_model with the pieces it used."""
     p = np.asarray(points, dtype=float)[:, :2]
     model = p.copy()
     normals = np.zeros_like(p)
+    pieces = Pieces(len(p))
     for a, b in segments(p, max_gap, tolerance, min_points):
-        inner = p[a + 1:b - 1] if b - a > 4 else p[a:b]
-        centre, normal = _fit(inner)
+        used = np.arange(a + 1, b - 1) if b - a > 4 else np.arange(a, b)
+        centre, normal = _fit(p[used])
         # Points next to a corner or a batten's edge can sit within `tolerance`
         # of the piece yet belong to the next surface; a few such points tilt
         # the fit by more than the averaged noise allows. Refit without the
         # points beyond 3 robust sigma of the residuals (twice).
         for _ in range(2):
-            off = (inner - centre) @ normal
+            off = (p[used] - centre) @ normal
             spread = 1.4826 * np.median(np.abs(off - np.median(off)))
             keep = np.abs(off) <= max(3.0 * spread, 1e-4)
             if keep.all() or keep.sum() < max(3, min_points // 2):
                 break
-            inner = inner[keep]
-            centre, normal = _fit(inner)
+            used = used[keep]
+            centre, normal = _fit(p[used])
         if normal @ centre > 0.0:
             normal = -normal
         off = (p[a:b] - centre) @ normal
@@ -85,7 +110,15 @@ def line_model(points, max_gap, tolerance, min_points):
         idx = np.arange(a, b)[on]
         model[idx] = p[idx] - off[on, None] * normal
         normals[idx] = normal
-    return model, normals
+        tangent = np.array([-normal[1], normal[0]])
+        k = len(pieces.count)
+        pieces.piece[used] = k
+        pieces.line[idx] = k
+        pieces.along[a:b] = (p[a:b] - centre) @ tangent
+        pieces.count.append(len(used))
+        pieces.spread.append(float(np.sum(pieces.along[used] ** 2)))
+    pieces.count, pieces.spread = np.array(pieces.count, dtype=float), np.array(pieces.spread)
+    return model, normals, pieces
 
 
 def _fit(points):

@@ -2,9 +2,18 @@
 
 Stand the robot at the goal in front of the dock and run it. Each cycle
 averages ``~scans_per_cycle`` time-paired scans per scanner, aligns the right
-cloud onto the left one (warm-started from the previous cycle), logs the fit
-and, when the cycle is accepted, saves ``transform.txt`` and ``reference.pcd``
-atomically.
+cloud onto the left one (from every initial guess and the previous cycle's
+result; laser_node.calibration), logs the fit with its uncertainty and, when
+the cycle is accepted, saves ``transform.txt`` and ``reference.pcd``
+atomically, with the calibration report (YAML) next to them. A cycle is
+refused, with the reason, when the result is implausible (free space, the
+mounting), ambiguous (another alignment fits about as well) or uncertain
+(1-sigma above ~max_sigma_xy / ~max_sigma_yaw, the weak direction named).
+
+With ``~poses`` > 1, turn the robot in place a few degrees between static
+batches (on command or by hand; keep it still for at least ~min_pose_scans
+scans each time): one transform is fitted to every pose, the reference is
+the first pose's (stand the robot at the goal first).
 
 Subscribed topics
   laser_left/scan, laser_right/scan (sensor_msgs/LaserScan)  the two scanners
@@ -40,15 +49,32 @@ Parameters
   ~max_translation_offset (m, 0.1)  refuse a result that puts laser_right this far from the guess' place
   ~line_max_gap (m, 0.03), ~line_tolerance (m, 0.006), ~line_min_points (int, 8)
                                  the straight pieces of each averaged scan that the fine stage aligns onto
+  ~fine_correspondence_distances ([m], [0.04, 0.02, 0.01])  the fine stage's windows, widest first
+  ~fine_max_iterations (int, 30)  Gauss-Newton steps per window at most
+  ~max_sigma_xy (m, 0.001)       refuse when the 1-sigma of the weakest translation direction is above
+  ~max_sigma_yaw (rad, 0.000582)  refuse when the yaw's 1-sigma is above (0.0333 deg: 3 sigma = 0.1 deg)
+  ~ambiguity_offset_xy (m, 0.015), ~ambiguity_offset_yaw (rad, 0.01)
+                                 the winner is refined again from starts this far off ...
+  ~ambiguity_cost_ratio (1.25), ~ambiguity_distance (m, 0.001)
+                                 ... and a different minimum (farther than this and 3 sigma) whose cost is
+                                 within this factor makes the cycle ambiguous: refused
+  ~poses (int, 1)                static poses fitted together; 1 = the thesis' single pose
+  ~min_pose_scans (int, 50)      a pose averaged over fewer scans is dropped when the robot moves on
+  ~report_file (str, '': calibration_report.yaml next to ~transform_file)  the report of the saved calibration
+                                 (a run that saves nothing writes calibration_report.refused.yaml beside it)
   ~pair_slop (s, 0.06)           scans further apart in time are not paired
   ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
-  ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m)
-  ~icp_fine/...   (point_to_line onto the line model, 0.01 m correspondences): see config/calibration.yaml
+  ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m):
+                                 see config/calibration.yaml
 """
 import dataclasses
 import math
+import os
 import sys
 import threading
+import time
+
+import yaml
 
 import message_filters
 import rospy
@@ -56,19 +82,16 @@ from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp
-from laser_node.calibration import Calibrator, CalibrationParams, CycleResult
+from laser_node.calibration import Calibrator, CalibrationParams, CycleResult, report, report_text
 from laser_node.scan import check_scan_shape
 from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE, ParameterError,
                                    icp_params, param, path_param, run_node)
 
 
-# The two ICP stages (see laser_node.calibration); ~icp_coarse/* and ~icp_fine/* override.
+# The coarse ICP stage (see laser_node.calibration); ~icp_coarse/* override.
 CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
                       'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
                       'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
-CALIBRATION_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
-                    'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
-                    'coarse_distances': [], 'voxel_size': 0.0, 'fitness_max_range': 0.01}
 
 
 class CalibrationNode:
@@ -82,11 +105,13 @@ class CalibrationNode:
         self.reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)
         self.scan_timeout = param('scan_timeout', 5.0)
         pair_slop = param('pair_slop', 0.06)
+        # '' (config/calibration.yaml) = next to the transform file.
+        self.report_file = (path_param('report_file', '') if param('report_file', '')
+                            else os.path.join(os.path.dirname(self.transform_file), 'calibration_report.yaml'))
         coarse = icp.IcpAligner(**icp_params('icp_coarse/', CALIBRATION_COARSE))
-        fine = icp.IcpAligner(**icp_params('icp_fine/', CALIBRATION_FINE))
 
         # Faults the operator can fix are reported before any aligning starts.
-        outputs = [self.reference_file] + ([self.transform_file] if self.save_transform else [])
+        outputs = [self.reference_file, self.report_file] + ([self.transform_file] if self.save_transform else [])
         for path in outputs:
             problem = files.check_writable(path)
             if problem:
@@ -96,7 +121,9 @@ class CalibrationNode:
         if not self.save_transform:
             self.fixed_transform = files.read_transform(self.transform_file)
 
-        self.calibrator = Calibrator(self.params, coarse, fine)
+        self.calibrator = Calibrator(self.params, coarse)
+        self.saved_cycle = None
+        self.wall_started = time.time()
         latched = dict(queue_size=1, latch=True)
         self.pub_left = rospy.Publisher('calibration/left_cloud', PointCloud2, **latched)
         self.pub_right = rospy.Publisher('calibration/right_cloud', PointCloud2, **latched)
@@ -202,15 +229,39 @@ class CalibrationNode:
         if self.fixed_transform is None:
             files.write_transform(self.transform_file, result.right_to_left)
         self.saved = True
-        rospy.loginfo('laser_calibration: saved %s%s (%d reference points)', self.reference_file,
-                      '' if self.fixed_transform is not None else ' and ' + self.transform_file,
+        self.saved_cycle = result
+        self.write_report(self.report_file)
+        rospy.loginfo('laser_calibration: saved %s%s and %s (%d reference points)', self.reference_file,
+                      '' if self.fixed_transform is not None else ', ' + self.transform_file, self.report_file,
                       len(result.reference))
+
+    def report(self):
+        return report(self.calibrator.history, self.params, self.wall_started, time.time(),
+                      self.transform_file if self.fixed_transform is None else None, self.reference_file,
+                      self.saved_cycle)
+
+    def write_report(self, path):
+        data = self.report()
+
+        def write(tmp):
+            with open(tmp, 'w') as f:
+                f.write('# laser_calibration report (laser_node): units in the keys; see README "Calibration report"\n')
+                yaml.safe_dump(data, f, default_flow_style=None, sort_keys=False, width=120)
+        files.atomic_write(path, write)
+        return data
 
     def finish(self, error):
         if self.done.is_set():
             return
         self.exit_reason = error
         self.done.set()
+        try:
+            # A run that saved nothing must not overwrite the report of the files it kept.
+            root, ext = os.path.splitext(self.report_file)
+            data = self.write_report(self.report_file if self.saved else root + '.refused' + ext)
+            rospy.loginfo('laser_calibration report:\n%s', report_text(data))
+        except (OSError, ValueError) as exc:
+            rospy.logerr('laser_calibration: could not write the report: %s', exc)
         if error:
             rospy.logerr('laser_calibration: %s%s', error,
                          '' if not self.saved else ' (an earlier accepted cycle was saved)')

@@ -1,0 +1,212 @@
+#!/usr/bin/python3
+"""Calibration over a matrix of docks, mountings, clutter and noise: right, or refused?
+
+  ./run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py [--seeds 3] [--cycles 10] [--quick]
+
+Each case is one seeded calibration in the simulator core, fed cycle by cycle
+exactly as the node feeds it (config/calibration.yaml: cycles of 100 scan
+pairs, every cycle judged, the last accepted cycle is what the node would
+have saved). Errors are against the simulator's actual scanner poses
+(Simulation.scanner(...).mount), never against the nominal numbers.
+
+Matrix:
+* docks (config/worlds/): dock_80deg, thesis_dock (90 deg in a room),
+  dock_90deg_clutter, dock_100deg (the world of
+  ../shared/data/calibration_cases/asymmetric_100deg_dock.bag), dock_120deg,
+  flat_notch (a flat face with one notch);
+* mountings: mirror (the contract's, told exactly), asymmetric (the bag's:
+  70 / -64 deg, told as the operator measured it), wrong guess (asymmetric,
+  left_to_base told 2 cm and 5 deg off);
+* noise: datasheet (10 mm / 1 %), and pessimistic (30 mm / 3 %, raw error
+  codes, the right scanner's sweeps 49 ms after the left's);
+* mode: single pose (the thesis), and turns (~poses 5: the operator turns
+  the robot in place by a few degrees every 2 cycles).
+
+Reported per case: accepted or refused (and why), error of the saved
+transform, its reported 1-sigma, and whether 2-sigma covers the error (per
+component). Writes bench/results_calibration_matrix.md.
+"""
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+PACKAGE = HERE.parent
+sys.path.insert(0, str(PACKAGE / 'src'))
+sys.path.insert(0, str(PACKAGE / 'test'))
+
+from docking_fixtures import CONFIG, config, icp_settings  # noqa: E402
+from laser_node import geometry, icp  # noqa: E402
+from laser_node.calibration import CalibrationParams, Calibrator  # noqa: E402
+from laser_node.sim import loop  # noqa: E402
+from laser_node.sim.simulation import Simulation  # noqa: E402
+from laser_node.sim.world import load_world  # noqa: E402
+
+DOCKS = ['dock_80deg', 'thesis_dock', 'dock_90deg_clutter', 'dock_100deg', 'dock_120deg', 'flat_notch']
+ASYM_LEFT, ASYM_RIGHT = [0.12, 0.09, 1.22173], [0.11, -0.11, -1.117011]
+MOUNTINGS = {
+    # name: (true left, true right, told left_to_base)
+    'mirror': ([0.10, 0.10, 1.1781], [0.10, -0.10, -1.1781], [0.10, 0.10, 1.1781]),
+    'asymmetric': (ASYM_LEFT, ASYM_RIGHT, [0.118, 0.092, 1.214749]),
+    'wrong guess': (ASYM_LEFT, ASYM_RIGHT, [0.14, 0.09, 1.22173 + math.radians(5.0)]),
+}
+NOISE = {
+    'datasheet': {},
+    'pessimistic': {'noise_sigma_near': 0.03, 'noise_fraction_far': 0.03, 'error_codes': True,
+                    'laser_right_phase': 0.049},
+}
+MODES = {'single pose': 1, 'turns': 5}
+TURN_EVERY = 2                          # cycles between turns in the 'turns' mode
+TURNS = (0.0, 3.0, -3.0, 6.0, -6.0)    # [deg] robot yaw at each pose, relative to the goal
+
+
+def true_right_to_left(sim):
+    left, right = sim.scanner('laser_left').mount, sim.scanner('laser_right').mount
+    return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
+
+
+def one_calibration(dock, mounting, noise, mode, seed, cycles):
+    true_left, true_right, told = MOUNTINGS[mounting]
+    world = load_world(str(CONFIG / 'worlds' / (dock + '.yaml')))
+    cfg = {'initial_pose': list(world.goal), 'seed': seed, 'laser_left_pose': true_left,
+           'laser_right_pose': true_right}
+    cfg.update(NOISE[noise])
+    sim = Simulation(world, cfg)
+    truth = true_right_to_left(sim)
+    cal = config('calibration.yaml')
+    cal['left_to_base'] = told
+    cal['poses'] = MODES[mode]
+    calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
+                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+    started = time.process_time()
+    for cycle in range(cycles):
+        if MODES[mode] > 1 and cycle and cycle % TURN_EVERY == 0:
+            turn = TURNS[(cycle // TURN_EVERY) % len(TURNS)]
+            sim.set_pose(sim.time, *geometry.compose_se2(world.goal, (0.0, 0.0, math.radians(turn))))
+            sim.advance_to(sim.time + 0.3)  # the sweep under way when it was put down
+        left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
+        calibrator.add_scans(left, right)
+        calibrator.cycle()
+    cpu = time.process_time() - started
+    accepted = [c for c in calibrator.history if c.accepted]
+    last = calibrator.history[-1]
+    out = {'dock': dock, 'mounting': mounting, 'noise': noise, 'mode': mode, 'seed': seed, 'cpu': cpu,
+           'accepted': bool(accepted), 'reason': last.reason, 'poses': last.poses}
+    if accepted:
+        saved = accepted[-1]
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ saved.right_to_left)
+        # The error in laser_left's axes, as the covariance is.
+        err = np.array([saved.right_to_left[0, 3] - truth[0, 3], saved.right_to_left[1, 3] - truth[1, 3], dyaw])
+        out.update(err_xy=math.hypot(err[0], err[1]) * 1e3, err_yaw=math.degrees(err[2]),
+                   sigma=saved.sigma, covered=np.abs(err) <= 2.0 * saved.sigma, err=err,
+                   cycle=saved.cycle, last_accepted=last.accepted)
+    return out
+
+
+def summarise(runs, key):
+    rows = []
+    for value in sorted({r[key] for r in runs}, key=lambda v: [r[key] for r in runs].index(v)):
+        sel = [r for r in runs if r[key] == value]
+        acc = [r for r in sel if r['accepted']]
+        row = {'value': value, 'n': len(sel), 'accepted': len(acc)}
+        if acc:
+            row['max_xy'] = max(r['err_xy'] for r in acc)
+            row['max_yaw'] = max(abs(r['err_yaw']) for r in acc)
+            row['within_2mm'] = sum(r['err_xy'] <= 2.0 and abs(r['err_yaw']) <= 0.05 for r in acc)
+            row['outside_3mm'] = sum(r['err_xy'] > 3.0 or abs(r['err_yaw']) > 0.1 for r in acc)
+            cov = np.array([r['covered'] for r in acc])
+            row['coverage'] = cov.mean(axis=0)
+        rows.append(row)
+    return rows
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--seeds', type=int, default=2, help='calibrations per case (default 2)')
+    parser.add_argument('--cycles', type=int, default=10, help='cycles of 100 scan pairs (default 10, 100 s)')
+    parser.add_argument('--docks', default=','.join(DOCKS))
+    parser.add_argument('--mountings', default=','.join(MOUNTINGS))
+    parser.add_argument('--noise', default=','.join(NOISE))
+    parser.add_argument('--modes', default=','.join(MODES))
+    parser.add_argument('--results', default=str(HERE / 'results_calibration_matrix.md'))
+    args = parser.parse_args()
+    cases = [(d, m, n, mode) for d in args.docks.split(',') for m in args.mountings.split(',')
+             for n in args.noise.split(',') for mode in args.modes.split(',')]
+    started = time.time()
+    runs = []
+    for case in cases:
+        for s in range(args.seeds):
+            run = one_calibration(*case, seed=2000 + s, cycles=args.cycles)
+            runs.append(run)
+            print('%-20s %-11s %-11s %-11s seed %d: %s' % (case + (run['seed'],) + (
+                'accepted %.2f mm %.3f deg (1-sigma %.2f / %.2f mm %.4f deg) cycle %d' % (
+                    run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
+                    math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
+                'refused: ' + run['reason'][:110],)), flush=True)
+    wall = time.time() - started
+    acc = [r for r in runs if r['accepted']]
+    command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d --cycles %d' % (
+        args.seeds, args.cycles)
+    for flag, value, default in (('--docks', args.docks, DOCKS), ('--mountings', args.mountings, list(MOUNTINGS)),
+                                 ('--noise', args.noise, list(NOISE)), ('--modes', args.modes, list(MODES))):
+        if value.split(',') != list(default):
+            command += " %s '%s'" % (flag, value)
+    lines = ['# Calibration over docks, mountings, clutter and noise', '',
+             'Command: `%s`' % command,
+             'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %.0f s wall, '
+             'median %.1f s CPU per calibration (%d cycles of 100 scan pairs).' % (
+                 platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall,
+                 float(np.median([r['cpu'] for r in runs])), args.cycles), '',
+             'Errors against the simulator\'s actual scanner poses. "saved" = the last accepted cycle (what '
+             'the node would have written). Targets: saved within 2 mm / 0.05 deg, never outside 3 mm / 0.1 deg '
+             '(a false accept), 2-sigma covers the error in >= 95 %.', '',
+             '## Totals', '',
+             '- calibrations: %d, saved: %d, refused: %d' % (len(runs), len(acc), len(runs) - len(acc))]
+    if acc:
+        errs = np.array([[r['err_xy'], abs(r['err_yaw'])] for r in acc])
+        cov = np.array([r['covered'] for r in acc])
+        lines += [
+            '- saved within 2 mm and 0.05 deg: %d / %d; outside 3 mm or 0.1 deg (false accepts): %d' % (
+                int(np.sum((errs[:, 0] <= 2.0) & (errs[:, 1] <= 0.05))), len(acc),
+                int(np.sum((errs[:, 0] > 3.0) | (errs[:, 1] > 0.1)))),
+            '- largest error of a saved transform: %.2f mm, %.3f deg' % (errs[:, 0].max(), errs[:, 1].max()),
+            '- 2-sigma covers the error: x %.0f %%, y %.0f %%, yaw %.0f %%, all three %.0f %%' % (
+                100 * cov[:, 0].mean(), 100 * cov[:, 1].mean(), 100 * cov[:, 2].mean(), 100 * cov.all(axis=1).mean())]
+    reasons = Counter(r['reason'].split(':')[0] for r in runs if not r['accepted'])
+    lines += ['- refusal reasons: ' + (', '.join('%s (%d)' % kv for kv in reasons.most_common()) or 'none'), '']
+    for key in ('dock', 'mounting', 'noise', 'mode'):
+        lines += ['## By %s' % key, '', '| %s | runs | saved | within 2 mm / 0.05 deg | outside 3 mm / 0.1 deg | '
+                  'max error mm / deg | 2-sigma covers x / y / yaw |' % key, '|---|---|---|---|---|---|---|']
+        for row in summarise(runs, key):
+            if row['accepted']:
+                lines.append('| %s | %d | %d | %d | %d | %.2f / %.3f | %.0f / %.0f / %.0f %% |' % (
+                    row['value'], row['n'], row['accepted'], row['within_2mm'], row['outside_3mm'], row['max_xy'],
+                    row['max_yaw'], *(100 * row['coverage'])))
+            else:
+                lines.append('| %s | %d | 0 | | | | |' % (row['value'], row['n']))
+        lines.append('')
+    lines += ['## Every calibration', '', '| dock | mounting | noise | mode | seed | outcome | error mm / deg | '
+              '1-sigma x / y mm, yaw deg |', '|---|---|---|---|---|---|---|---|']
+    for r in runs:
+        if r['accepted']:
+            lines.append('| %s | %s | %s | %s | %d | saved (cycle %d) | %.2f / %+.3f | %.2f / %.2f, %.4f |' % (
+                r['dock'], r['mounting'], r['noise'], r['mode'], r['seed'], r['cycle'], r['err_xy'], r['err_yaw'],
+                r['sigma'][0] * 1e3, r['sigma'][1] * 1e3, math.degrees(r['sigma'][2])))
+        else:
+            lines.append('| %s | %s | %s | %s | %d | refused: %s | | |' % (
+                r['dock'], r['mounting'], r['noise'], r['mode'], r['seed'], r['reason'].replace('|', '/')))
+    text = '\n'.join(lines) + '\n'
+    print(text)
+    with open(args.results, 'w') as f:
+        f.write(text)
+
+
+if __name__ == '__main__':
+    main()

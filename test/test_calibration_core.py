@@ -1,0 +1,166 @@
+"""The calibration on docks and mountings it was not tuned for (issue 11): right, or refused with a reason.
+
+In-process (the simulator core and the same Calibrator the node runs). Errors are against the
+simulator's actual scanner poses, never the nominal numbers. The long matrices are in
+bench/bench_calibration_matrix.py.
+"""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from laser_node import geometry, icp
+from laser_node.calibration import CalibrationParams, Calibrator, report, report_text
+from laser_node.sim import loop
+from laser_node.sim.simulation import Simulation
+from laser_node.sim.world import load_world
+
+from docking_fixtures import CONFIG, config, icp_settings
+
+BAG = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'calibration_cases' / 'asymmetric_100deg_dock.bag'
+# The bag's README: true mountings, and what the operator measured.
+ASYM_LEFT, ASYM_RIGHT = [0.12, 0.09, 1.22173], [0.11, -0.11, -1.117011]
+MEASURED_LEFT = [0.118, 0.092, 1.214749]
+
+
+def true_right_to_left(sim):
+    left, right = sim.scanner('laser_left').mount, sim.scanner('laser_right').mount
+    return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
+
+
+def error_of(truth, transform):
+    """(mm, deg) of a right -> left transform against the truth."""
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ transform)
+    return math.hypot(dx, dy) * 1e3, math.degrees(dyaw)
+
+
+def make_calibrator(**overrides):
+    cal = config('calibration.yaml')
+    cal.update(overrides)
+    return Calibrator(loop.dataclass_from(CalibrationParams, cal), icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+
+
+def run(world, seed, cycles, left=ASYM_LEFT, right=ASYM_RIGHT, told=MEASURED_LEFT, turns=None, scans=100,
+        **overrides):
+    """(calibrator, truth) after `cycles` cycles of `scans` pairs; `turns`: robot yaw [deg] per cycle."""
+    w = load_world(str(CONFIG / 'worlds' / world))
+    sim = Simulation(w, {'initial_pose': list(w.goal), 'seed': seed, 'laser_left_pose': left,
+                         'laser_right_pose': right, 'laser_right_phase': 0.049})
+    calibrator = make_calibrator(left_to_base=list(told), **overrides)
+    for k in range(cycles):
+        if turns and k and turns[k] != turns[k - 1]:
+            sim.set_pose(sim.time, *geometry.compose_se2(w.goal, (0.0, 0.0, math.radians(turns[k]))))
+            sim.advance_to(sim.time + 0.3)
+        l, r = loop.scans_of(sim.advance_to(sim.time + scans * 0.1 + 0.05))
+        calibrator.add_scans(l, r)
+        calibrator.cycle()
+    return calibrator, true_right_to_left(sim)
+
+
+OPEN_GATE = {'max_sigma_xy': 0.005, 'max_sigma_yaw': 0.005}
+
+
+@pytest.mark.parametrize('seed', [1, 3])
+def test_100deg_dock_with_asymmetric_mountings_stays_in_the_right_minimum(seed):
+    """The issue's case: before the fix, cycle 2 of these seeds jumped 7.7 / 15.6 mm and later cycles were
+    accepted there. Every cycle's result (accepted or not) must now stay at the truth."""
+    calibrator, truth = run('dock_100deg.yaml', seed, cycles=4, **OPEN_GATE)
+    for cycle in calibrator.history:
+        mm, deg = error_of(truth, cycle.right_to_left)
+        assert mm < 1.0 and abs(deg) < 0.2, cycle.describe()
+    assert any(c.accepted for c in calibrator.history), calibrator.history[-1].describe()
+
+
+def test_default_gate_refuses_a_short_calibration_and_names_the_yaw():
+    """200 scan pairs: the yaw's 1-sigma (~0.07 deg) is above ~max_sigma_yaw: refused, saying what to do."""
+    calibrator, truth = run('dock_100deg.yaml', 5, cycles=2)
+    last = calibrator.history[-1]
+    assert not any(c.accepted for c in calibrator.history)
+    assert last.reason.startswith('uncertain: the yaw'), last.reason
+    assert 'turn the robot' in last.reason and '~cycles' in last.reason
+    # What it would have said is right, and the reported 3 sigma covers it.
+    mm, deg = error_of(truth, last.right_to_left)
+    assert abs(math.radians(deg)) < 3.0 * last.sigma[2], (deg, last.sigma)
+
+
+def test_flat_face_is_refused_at_one_pose_and_calibrated_when_the_robot_turns():
+    """A flat face with one notch: at one pose the translation along the face hangs on the notch's edges
+    (ambiguous or uncertain, refused). Turning the robot in place by a few degrees between batches,
+    one transform fitted to all poses, calibrates it."""
+    single, _ = run('flat_notch.yaml', 7, cycles=3, left=[0.10, 0.10, 1.1781], right=[0.10, -0.10, -1.1781],
+                    told=[0.10, 0.10, 1.1781])
+    assert not any(c.accepted for c in single.history)
+    reason = single.history[-1].reason
+    assert reason.startswith(('ambiguous', 'uncertain')), reason
+    assert 'turn the robot' in reason
+    turns = [0.0, 0.0, 4.0, 4.0, -4.0, -4.0]
+    turned, truth = run('flat_notch.yaml', 7, cycles=len(turns), left=[0.10, 0.10, 1.1781],
+                        right=[0.10, -0.10, -1.1781], told=[0.10, 0.10, 1.1781], turns=turns, poses=3)
+    last = turned.history[-1]
+    assert last.poses == 3, last.describe()
+    accepted = [c for c in turned.history if c.accepted]
+    assert accepted, last.describe()
+    mm, deg = error_of(truth, accepted[-1].right_to_left)
+    assert mm < 1.0 and abs(deg) < 0.05, accepted[-1].describe()
+    # The reference belongs to the first pose (the goal): the robot's later turns are not in it.
+    assert len(accepted[-1].reference) > 300
+
+
+def test_report_holds_what_was_saved(tmp_path):
+    calibrator, truth = run('dock_100deg.yaml', 3, cycles=3, **OPEN_GATE)
+    saved = [c for c in calibrator.history if c.accepted][-1]
+    data = report(calibrator.history, calibrator.params, 100.0, 130.0, 'transform.txt', 'reference.pcd', saved)
+    text = yaml.safe_dump(data)  # plain types only
+    back = yaml.safe_load(text)
+    assert back['result'] == 'saved' and back['cycles']['run'] == 3
+    np.testing.assert_allclose(back['transform']['matrix'], saved.right_to_left)
+    np.testing.assert_allclose(back['uncertainty']['covariance']['matrix'], saved.covariance)
+    assert back['poses_used'] == {'count': 1, 'scans_per_pose': [saved.scans]}
+    assert back['overlap']['points'] == saved.overlap_points > 60
+    assert 0.0 < back['residuals']['point_to_line_rms_m'] < 0.002
+    assert back['time']['duration_s'] == 30.0
+    assert 'calibration saved' in report_text(back)
+    refused = report(calibrator.history[:1], calibrator.params, 0.0, 1.0)
+    assert refused['result'] == 'refused' and refused['reason'] == calibrator.history[0].reason
+
+
+def read_bag_pairs(path, slop=0.06):
+    rosbag = pytest.importorskip('rosbag')
+    scans = {'/laser_left/scan': [], '/laser_right/scan': []}
+    with rosbag.Bag(str(path)) as bag:
+        for topic, msg, _ in bag.read_messages(topics=list(scans)):
+            scans[topic].append(msg)
+    left, right = scans['/laser_left/scan'], scans['/laser_right/scan']
+    stamps = np.array([m.header.stamp.to_sec() for m in right])
+    pairs = []
+    for m in left:
+        k = int(np.argmin(np.abs(stamps - m.header.stamp.to_sec())))
+        if abs(stamps[k] - m.header.stamp.to_sec()) <= slop:
+            pairs.append((m, right[k]))
+    return pairs
+
+
+@pytest.mark.skipif(not BAG.exists(), reason='needs ../shared/data/calibration_cases/asymmetric_100deg_dock.bag '
+                                             '(the shared data folder beside the repository)')
+def test_recorded_100deg_dock_bag():
+    """The recording of the issue's dock (another simulator, true mountings known), fed in cycles of 100
+    pairs as the node would: every cycle within 1 mm of the truth and its yaw within the reported 3 sigma;
+    the last (600 pairs) within 0.1 deg."""
+    pairs = read_bag_pairs(BAG)
+    assert len(pairs) > 550
+    calibrator = make_calibrator(left_to_base=MEASURED_LEFT)
+    truth = geometry.invert(geometry.se2_to_matrix(*ASYM_LEFT)) @ geometry.se2_to_matrix(*ASYM_RIGHT)
+    for start in range(0, len(pairs) - 99, 100):
+        batch = pairs[start:start + 100]
+        calibrator.add_scans([p[0] for p in batch], [p[1] for p in batch])
+        calibrator.cycle()
+    assert len(calibrator.history) == 6
+    for cycle in calibrator.history:
+        mm, deg = error_of(truth, cycle.right_to_left)
+        assert mm < 1.0 and abs(math.radians(deg)) < 3.0 * cycle.sigma[2], cycle.describe()
+    last = calibrator.history[-1]
+    assert abs(error_of(truth, last.right_to_left)[1]) < 0.1, last.describe()
+    # Accepted, or refused only for its uncertainty (600 pairs at one pose), never for anything else.
+    assert last.accepted or last.reason.startswith('uncertain'), last.describe()

@@ -23,7 +23,9 @@ max_cycle_change_xy: 0.003    # [m] a cycle is accepted when it agrees with the 
 max_cycle_change_yaw: 0.007   # [rad] (0.4 deg): the scanners overlap only near the dock's corner, and
                               # with 1 s cycles results scatter by a few tenths of a degree there
 initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] tried around initial_yaw on the first cycle
-scene_change: 0.01        # [m] median change of the beams that means the robot moved: the average restarts
+scene_change: 0.003       # [m] a beam whose mean moved by more than this and 3 sigma of its scatter has moved
+scene_change_share: 0.1   # when more than this share of the beams seen before has moved, the robot moved: the
+                          # average restarts (~poses > 1: a new pose). A 1 deg turn moves a quarter to a third.
 max_translation_offset: 0.1  # [m] refuse a result that puts laser_right farther than this from where the
                           # guess puts it: positions are measured with a ruler, and the dock turned by 90 deg
                           # about its corner fits itself, respects free space, but moves the scanner ~0.5 m

@@ -92,7 +92,8 @@ class CalibrationParams:
     max_cycle_change_xy: float = 0.003      # [m] an accepted cycle agrees with the previous one this well
     max_cycle_change_yaw: float = 0.007     # [rad] (0.4 deg)
     initial_yaw_hypotheses: tuple = (0.0, -0.35, 0.35, -0.7, 0.7)  # [rad] tried around initial_yaw on cycle 1
-    scene_change: float = 0.01              # [m] median beam change that restarts the scan average
+    scene_change: float = 0.003             # [m] a beam whose mean moved more than this (and 3 sigma) has moved
+    scene_change_share: float = 0.1         # share of moved beams that means the robot moved: a new average
     max_translation_offset: float = 0.1     # [m] the right scanner may sit this far from where the guess puts it
     line_max_gap: float = 0.03              # [m] the line model cuts an averaged scan where neighbours are farther apart
     line_tolerance: float = 0.006           # [m] ... and splits a piece where it bends more than this
@@ -113,7 +114,7 @@ class BeamAverager:
     """Running beam-wise mean of a static scanner's scans."""
 
     def __init__(self):
-        self.sum = self.count = None
+        self.sum = self.count = self.sumsq = None
         self.scans = 0
         self.geometry = None  # (angle_min, angle_increment, range_min, range_max, beams)
 
@@ -130,17 +131,33 @@ class BeamAverager:
         ranges = np.array([np.asarray(s.ranges, dtype=float) for s in scans if len(s.ranges) == shape[4]])
         return shape, ranges, valid_beams(ranges, first.range_min, first.range_max)
 
-    def changed(self, scans, scene_change):
-        """True when this batch does not belong to the average: another scan shape, or the scene moved."""
+    def changed(self, scans, scene_change, scene_change_share=0.1):
+        """True when this batch does not belong to the average: another scan shape, or the robot moved.
+
+        A beam has moved when the batch's mean differs from the average's by
+        more than `scene_change` [m] and 3 sigma of the difference (each
+        beam's scatter measured over the scans averaged); the robot moved when
+        more than `scene_change_share` of the beams seen in both have. A turn
+        of 1 deg moves a quarter to a third of the beams by several mm but
+        hardly changes the median beam (most beams change far less than the
+        oblique ones), so the median alone let turns of 4 deg blur the average.
+        """
         shape, ranges, valid = self._ranges(scans)
         if self.sum is None or not self.scans:
             return False
         if self.geometry != shape:
             return True
-        batch = np.where(valid, ranges, 0.0).sum(axis=0) / np.maximum(valid.sum(axis=0), 1)
+        n_batch = valid.sum(axis=0)
+        batch = np.where(valid, ranges, 0.0).sum(axis=0) / np.maximum(n_batch, 1)
         before = self.mean_ranges()
-        both = (valid.sum(axis=0) > 0) & np.isfinite(before)
-        return bool(both.any() and np.median(np.abs(batch[both] - before[both])) > scene_change)
+        both = (n_batch > 0) & np.isfinite(before) & (self.count >= 2)
+        if not both.any():
+            return False
+        n = self.count[both]
+        variance = np.maximum(self.sumsq[both] / n - before[both] ** 2, 0.0) * n / (n - 1)
+        sigma = np.sqrt(variance * (1.0 / n_batch[both] + 1.0 / n))
+        moved = np.abs(batch[both] - before[both]) > np.maximum(scene_change, 3.0 * sigma)
+        return bool(moved.mean() > scene_change_share)
 
     def add(self, scans, scene_change=None):
         """Add a batch of scans; restart first if the scene changed or the scan shape did.
@@ -152,7 +169,9 @@ class BeamAverager:
         if restarted or self.geometry != shape:
             restarted = restarted or self.sum is not None
             self.sum, self.count, self.scans, self.geometry = np.zeros(shape[4]), np.zeros(shape[4]), 0, shape
+            self.sumsq = np.zeros(shape[4])
         self.sum += np.where(valid, ranges, 0.0).sum(axis=0)
+        self.sumsq += np.where(valid, ranges ** 2, 0.0).sum(axis=0)
         self.count += valid.sum(axis=0)
         self.scans += len(ranges)
         return restarted
@@ -563,7 +582,8 @@ class Calibrator:
         and fitted together with the next ones.
         """
         p = self.params
-        moved = self.left.changed(left_scans, p.scene_change) or self.right.changed(right_scans, p.scene_change)
+        moved = (self.left.changed(left_scans, p.scene_change, p.scene_change_share)
+                 or self.right.changed(right_scans, p.scene_change, p.scene_change_share))
         if moved:
             if p.poses > 1 and min(self.left.scans, self.right.scans) >= p.min_pose_scans:
                 self.previous_poses = (self.previous_poses + [(self.left, self.right)])[-(p.poses - 1):]

@@ -45,7 +45,9 @@ Parameters
                                  a cycle is accepted only when it agrees this well with the previous one
   ~initial_translation ([m, m], [])  the guess' translation; [] = right scanner mirrors the left one
   ~initial_yaw_hypotheses ([rad], [0, -0.35, 0.35, -0.7, 0.7])  tried around initial_yaw on cycle 1
-  ~scene_change (m, 0.01)        median beam change that means the robot moved: the average restarts
+  ~scene_change (m, 0.003), ~scene_change_share (0.1)  a beam whose mean moved more than this and 3 sigma
+                                 has moved; when more than this share of beams have, the robot moved and the
+                                 average restarts (~poses > 1: a new pose)
   ~max_translation_offset (m, 0.1)  refuse a result that puts laser_right this far from the guess' place
   ~line_max_gap (m, 0.03), ~line_tolerance (m, 0.006), ~line_min_points (int, 8)
                                  the straight pieces of each averaged scan that the fine stage aligns onto

@@ -661,8 +661,10 @@ class Calibrator:
                 coarse = self.coarse.align(right_sel, left_sel, guess, warm_start=warm).transform
             except ValueError:
                 continue
-            # The coarse stage's local normals bend at corners: its result is only a start.
-            for start in ((coarse, guess) if warm else (coarse,)):
+            # The coarse stage's local normals bend at corners: its result is only a start, and
+            # the guess itself (measured mounting, last result) is one too: on an 80 deg dock every
+            # coarse result fell into an alias.
+            for start in (coarse, guess) if (warm or guess is starts[0][0]) else (coarse,):
                 if any(not self._distinct_transforms(start, t, 0.001, 0.0005) for t in tried):
                     continue  # the same start as one refined already
                 tried.append(start)

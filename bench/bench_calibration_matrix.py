@@ -4,9 +4,12 @@
   ./run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py [--seeds 3] [--cycles 10] [--quick]
 
 Each case is one seeded calibration in the simulator core, fed cycle by cycle
-exactly as the node feeds it (config/calibration.yaml: cycles of 100 scan
-pairs, every cycle judged, the last accepted cycle is what the node would
-have saved). Errors are against the simulator's actual scanner poses
+as the node feeds it (config/calibration.yaml: cycles of 100 scan pairs; the
+last accepted cycle is what the node would have saved). Every cycle averages
+all scans since the robot stood still and aligns from the initial guesses
+(the last result is one more start), so only the last `--judged` cycles (2)
+are run through Calibrator.cycle: the earlier ones would be refused as
+uncertain at the default gate, and judging them costs ~2 s each. Errors are against the simulator's actual scanner poses
 (Simulation.scanner(...).mount), never against the nominal numbers.
 
 Matrix:
@@ -72,7 +75,7 @@ def true_right_to_left(sim):
     return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
 
 
-def one_calibration(dock, mounting, noise, mode, seed, cycles):
+def one_calibration(dock, mounting, noise, mode, seed, cycles, judged=2):
     true_left, true_right, told = MOUNTINGS[mounting]
     world = load_world(str(CONFIG / 'worlds' / (dock + '.yaml')))
     cfg = {'initial_pose': list(world.goal), 'seed': seed, 'laser_left_pose': true_left,
@@ -93,7 +96,8 @@ def one_calibration(dock, mounting, noise, mode, seed, cycles):
             sim.advance_to(sim.time + 0.3)  # the sweep under way when it was put down
         left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
         calibrator.add_scans(left, right)
-        calibrator.cycle()
+        if cycle >= cycles - judged:
+            calibrator.cycle()
     cpu = time.process_time() - started
     accepted = [c for c in calibrator.history if c.accepted]
     last = calibrator.history[-1]
@@ -131,6 +135,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--seeds', type=int, default=2, help='calibrations per case (default 2)')
     parser.add_argument('--cycles', type=int, default=10, help='cycles of 100 scan pairs (default 10, 100 s)')
+    parser.add_argument('--judged', type=int, default=2, help='last cycles run through Calibrator.cycle (default 2)')
     parser.add_argument('--docks', default=','.join(DOCKS))
     parser.add_argument('--mountings', default=','.join(MOUNTINGS))
     parser.add_argument('--noise', default=','.join(NOISE))
@@ -143,7 +148,7 @@ def main():
     runs = []
     for case in cases:
         for s in range(args.seeds):
-            run = one_calibration(*case, seed=2000 + s, cycles=args.cycles)
+            run = one_calibration(*case, seed=2000 + s, cycles=args.cycles, judged=args.judged)
             runs.append(run)
             print('%-20s %-11s %-11s %-11s seed %d: %s' % (case + (run['seed'],) + (
                 'accepted %.2f mm %.3f deg (1-sigma %.2f / %.2f mm %.4f deg) cycle %d' % (
@@ -152,8 +157,8 @@ def main():
                 'refused: ' + run['reason'][:110],)), flush=True)
     wall = time.time() - started
     acc = [r for r in runs if r['accepted']]
-    command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d --cycles %d' % (
-        args.seeds, args.cycles)
+    command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d --cycles %d --judged %d' % (
+        args.seeds, args.cycles, args.judged)
     for flag, value, default in (('--docks', args.docks, DOCKS), ('--mountings', args.mountings, list(MOUNTINGS)),
                                  ('--noise', args.noise, list(NOISE)), ('--modes', args.modes, list(MODES))):
         if value.split(',') != list(default):
@@ -161,9 +166,9 @@ def main():
     lines = ['# Calibration over docks, mountings, clutter and noise', '',
              'Command: `%s`' % command,
              'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %.0f s wall, '
-             'median %.1f s CPU per calibration (%d cycles of 100 scan pairs).' % (
+             'median %.1f s CPU per calibration (%d cycles of 100 scan pairs, the last %d judged).' % (
                  platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall,
-                 float(np.median([r['cpu'] for r in runs])), args.cycles), '',
+                 float(np.median([r['cpu'] for r in runs])), args.cycles, args.judged), '',
              'Errors against the simulator\'s actual scanner poses. "saved" = the last accepted cycle (what '
              'the node would have written). Targets: saved within 2 mm / 0.05 deg, never outside 3 mm / 0.1 deg '
              '(a false accept), 2-sigma covers the error in >= 95 %.', '',

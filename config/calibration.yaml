@@ -37,7 +37,7 @@ line_tolerance: 0.006     # [m] several times the averaged scans' noise, well un
 line_min_points: 8
 # The fine stage (laser_node.calibration.fine_alignment): right points onto the left line model and left
 # points onto the right one, every pose, in one Gauss-Newton fit; pairs beyond 3 robust sigma are trimmed.
-fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] windows, widest first: the coarse stage's result can
+fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] three windows, widest first: the coarse result can
                           # be 1-2 cm off at a corner that is not square; a 1 cm window alone has wrong minima ~8 mm apart
 fine_max_iterations: 30   # Gauss-Newton steps per window at most (each finds the pairs again)
 # Right or refused: the result's covariance (x, y, yaw) from the pairs' geometry and residuals.

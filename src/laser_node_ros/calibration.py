@@ -62,7 +62,8 @@ Parameters
                                  within this factor makes the cycle ambiguous: refused
   ~poses (int, 1)                static poses fitted together; 1 = the thesis' single pose
   ~min_pose_scans (int, 50)      a pose averaged over fewer scans is dropped when the robot moves on
-  ~report_file (str, '': calibration_report.yaml next to ~transform_file)  the report of the saved calibration
+  ~report_file (str, '': calibration_report.yaml next to ~transform_file; with ~save_transform false,
+                                 <reference>_report.yaml)  the report of the saved calibration
                                  (a run that saves nothing writes calibration_report.refused.yaml beside it)
   ~pair_slop (s, 0.06)           scans further apart in time are not paired
   ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
@@ -107,9 +108,11 @@ class CalibrationNode:
         self.reference_file = path_param('reference_file', DEFAULT_REFERENCE_FILE)
         self.scan_timeout = param('scan_timeout', 5.0)
         pair_slop = param('pair_slop', 0.06)
-        # '' (config/calibration.yaml) = next to the transform file.
-        self.report_file = (path_param('report_file', '') if param('report_file', '')
-                            else os.path.join(os.path.dirname(self.transform_file), 'calibration_report.yaml'))
+        # '' (config/calibration.yaml) = next to the transform file; a reference-only run (which keeps the
+        # transform and its report) reports beside its reference.
+        default_report = (os.path.join(os.path.dirname(self.transform_file), 'calibration_report.yaml')
+                          if self.save_transform else os.path.splitext(self.reference_file)[0] + '_report.yaml')
+        self.report_file = path_param('report_file', '') if param('report_file', '') else default_report
         coarse = icp.IcpAligner(**icp_params('icp_coarse/', CALIBRATION_COARSE))
 
         # Faults the operator can fix are reported before any aligning starts.

@@ -110,7 +110,7 @@ def one_calibration(dock, mounting, noise, mode, seed, cycles, judged=2):
         err = np.array([saved.right_to_left[0, 3] - truth[0, 3], saved.right_to_left[1, 3] - truth[1, 3], dyaw])
         out.update(err_xy=math.hypot(err[0], err[1]) * 1e3, err_yaw=math.degrees(err[2]),
                    sigma=saved.sigma, covered=np.abs(err) <= 2.0 * saved.sigma, err=err,
-                   cycle=saved.cycle, last_accepted=last.accepted)
+                   cycle=saved.cycle + cycles - min(judged, cycles), last_accepted=last.accepted)
     return out
 
 
@@ -142,8 +142,9 @@ def main():
     parser.add_argument('--modes', default=','.join(MODES))
     parser.add_argument('--results', default=str(HERE / 'results_calibration_matrix.md'))
     args = parser.parse_args()
-    cases = [(d, m, n, mode) for d in args.docks.split(',') for m in args.mountings.split(',')
-             for n in args.noise.split(',') for mode in args.modes.split(',')]
+    # Datasheet noise first, the wrong guesses last: a cut-short run still has the main cases.
+    cases = [(d, m, n, mode) for n in args.noise.split(',') for m in args.mountings.split(',')
+             for d in args.docks.split(',') for mode in args.modes.split(',')]
     started = time.time()
     runs = []
     for case in cases:
@@ -155,6 +156,11 @@ def main():
                     run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
                     math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
                 'refused: ' + run['reason'][:110],)), flush=True)
+            write_results(args, runs, started, len(cases) * args.seeds)
+    write_results(args, runs, started, len(cases) * args.seeds, final=True)
+
+
+def write_results(args, runs, started, planned, final=False):
     wall = time.time() - started
     acc = [r for r in runs if r['accepted']]
     command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d --cycles %d --judged %d' % (
@@ -164,7 +170,8 @@ def main():
         if value.split(',') != list(default):
             command += " %s '%s'" % (flag, value)
     lines = ['# Calibration over docks, mountings, clutter and noise', '',
-             'Command: `%s`' % command,
+             'Command: `%s`' % command, '',
+             ('' if len(runs) == planned else '**Partial: %d of the %d planned calibrations so far.**' % (len(runs), planned)),
              'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %.0f s wall, '
              'median %.1f s CPU per calibration (%d cycles of 100 scan pairs, the last %d judged).' % (
                  platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall,
@@ -208,7 +215,8 @@ def main():
             lines.append('| %s | %s | %s | %s | %d | refused: %s | | |' % (
                 r['dock'], r['mounting'], r['noise'], r['mode'], r['seed'], r['reason'].replace('|', '/')))
     text = '\n'.join(lines) + '\n'
-    print(text)
+    if final:
+        print(text)
     with open(args.results, 'w') as f:
         f.write(text)
 

@@ -33,7 +33,9 @@ class DockingCheck(unittest.TestCase):
         cls.transform = os.path.join(cls.out, 'transform.txt')
         cls.reference = os.path.join(cls.out, 'reference.pcd')
         cls.h.place(GOAL)
-        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6)
+        # 6 cycles of 100 pairs give a yaw 1-sigma of ~0.036 deg, above the default gate (a calibration kept
+        # for good); docking shares the transform with its reference and does not need it.
+        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6, ['_max_sigma_yaw:=0.005'])
         cls.silence = rospy.Publisher('/simulator/laser_right_enabled', Bool, queue_size=1, latch=True)
 
     @classmethod

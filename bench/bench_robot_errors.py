@@ -39,8 +39,11 @@ GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_1m_
 
 def run_seed(seed, exact):
     families = config('experiments.yaml')['families']
-    sim, calibrator, goal = calibrated_sim(seed=seed, sim_overrides={'exact': exact},
-                                           calibration={'scans_per_cycle': 30})
+    # As the experiments calibrate (6 cycles of 30 pairs, the docking's looser uncertainty gate): the
+    # reference and the live cloud share the transform, docking does not need a long calibration.
+    experiments = config('experiments.yaml')
+    sim, calibrator, goal = calibrated_sim(seed=seed, sim_overrides={'exact': exact}, for_docking=True,
+                                           calibration={'scans_per_cycle': experiments['calibration_scans_per_cycle']})
     reference, right_to_left = reference_of(calibrator)
     rng = np.random.default_rng(seed)
     rows = []

@@ -23,9 +23,11 @@ free_space_margin: 0.05   # [m] (>= 0.0) a point this far in front of where the 
 max_free_space_violations: 0.02  # (>= 0.0 and <= 1.0) share of such points above which the alignment is wrong (refused)
 max_cycle_change_xy: 0.003    # [m] (> 0.0) a cycle is accepted when it agrees with the previous one this well
 max_cycle_change_yaw: 0.007   # [rad] (> 0.0) (0.4 deg): the scanners overlap only near the dock's corner, and
-                              # with 1 s cycles results scatter by a few tenths of a degree there
+                              # with short cycles results scatter by a few tenths of a degree there
 initial_yaw_hypotheses: [0.0, -0.35, 0.35, -0.7, 0.7]  # [rad] (numbers, each >= -pi and <= pi) tried around initial_yaw on the first cycle
-scene_change: 0.01        # [m] (> 0.0) median change of the beams that means the robot moved: the average restarts
+scene_change: 0.003       # [m] (> 0.0) a beam whose mean moved by more than this and 3 sigma of its scatter has moved
+scene_change_share: 0.1   # (> 0.0 and <= 1.0) when more than this share of the beams seen before has moved, the robot moved: the
+                          # average restarts (~poses > 1: a new pose). A 1 deg turn moves a quarter to a third.
 max_translation_offset: 0.1  # [m] (> 0.0) refuse a result that puts laser_right farther than this from where the
                           # guess puts it: positions are measured with a ruler, and the dock turned by 90 deg
                           # about its corner fits itself, respects free space, but moves the scanner ~0.5 m
@@ -34,10 +36,32 @@ max_translation_offset: 0.1  # [m] (> 0.0) refuse a result that puts laser_right
 # fitted whole. Points on no piece of at least line_min_points points constrain nothing.
 line_max_gap: 0.03        # [m] (> 0.0)
 line_tolerance: 0.006     # [m] (> 0.0) several times the averaged scans' noise, well under a batten's 35 mm
-line_min_points: 8  # (>= 2)
+line_min_points: 8        # (>= 2)
+# The fine stage (laser_node.calibration.fine_alignment): right points onto the left line model and left
+# points onto the right one, every pose, in one Gauss-Newton fit; pairs beyond 3 robust sigma are trimmed.
+fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] (numbers, each > 0.0) three windows, widest first: the coarse result can
+                          # be 1-2 cm off at a corner that is not square; a 1 cm window alone has wrong minima ~8 mm apart
+fine_max_iterations: 30   # (>= 1) Gauss-Newton steps per window at most (each finds the pairs again)
+# Right or refused: the result's covariance (x, y, yaw) from the pairs' geometry and residuals.
+# The defaults put 3 sigma at the issue's never-exceed 3 mm / 0.1 deg. At one pose of the thesis' dock the yaw's
+# 1-sigma is ~0.028 deg after 1000 scan pairs (the default 10 cycles): shorter calibrations are refused.
+max_sigma_xy: 0.001       # [m] (> 0.0) refuse when the 1-sigma along the least constrained translation is above this
+max_sigma_yaw: 0.000582   # [rad] (> 0.0) (0.0333 deg) refuse when the yaw's 1-sigma is above this
+# Ambiguity: the winner is refined again from starts this far off; another minimum (farther than
+# ambiguity_distance and 3 sigma) whose cost is within ambiguity_cost_ratio of the winner's: refused.
+ambiguity_offset_xy: 0.015   # [m] (>= 0.0)
+ambiguity_offset_yaw: 0.01   # [rad] (>= 0.0) (0.57 deg)
+ambiguity_cost_ratio: 1.25   # (>= 1.0) truncated cost (sum of min(r^2, window^2) over all points) ratio
+ambiguity_distance: 0.001    # [m] (> 0.0) (yaw: this over a 0.3 m lever arm)
+# More poses: with poses > 1, turn the robot in place a few degrees between static batches (on command or
+# by hand); each batch is averaged alone and one transform is fitted to all. The reference is the first pose's.
+poses: 1                  # (>= 1) static poses fitted together (1: the thesis' single pose)
+min_pose_scans: 50        # (>= 1) a pose averaged over fewer scans than this is dropped when the robot moves on
+report_file: ''           # '' = calibration_report.yaml next to transform_file (the node's default)
 pair_slop: 0.06           # [s] (> 0.0) scans of the two scanners further apart are not paired
 scan_timeout: 5.0         # [s] (> 0.0) a scanner silent this long is reported by topic name (and the run fails)
-# Stage 1: point-to-line with long correspondences pulls in a start tens of degrees off.
+# The coarse stage: point-to-line with long correspondences pulls in a start tens of degrees off; it runs
+# from every initial guess on every cycle. Its local normals bend at corners: its result is only a start.
 icp_coarse:
   metric: point_to_line  # (one of 'point_to_point', 'point_to_line')
   max_iterations: 100  # (>= 1)
@@ -47,13 +71,3 @@ icp_coarse:
   coarse_distances: [0.2, 0.1]        # [m] (numbers, each > 0.0) stages run before it
   voxel_size: 0.0                     # [m] (>= 0.0) no voxel filter: every point counts
   normal_radius: 0.02                 # [m] (> 0.0) short: the overlap is near the dock's corner and battens
-# Stage 2: point-to-line onto the other scanner's line model (both ways, averaged), from stage 1's result.
-icp_fine:
-  metric: point_to_line  # (one of 'point_to_point', 'point_to_line')
-  max_iterations: 100  # (>= 1)
-  transformation_epsilon: 1.0e-12  # (>= 0.0)
-  euclidean_fitness_epsilon: 1.0e-14  # (>= 0.0)
-  max_correspondence_distance: 0.01   # [m] (> 0.0) only the true overlap near the dock's corner pairs up
-  coarse_distances: []  # (numbers, each > 0.0)
-  voxel_size: 0.0                     # (>= 0.0) must stay 0: the line model belongs to the unfiltered points
-  fitness_max_range: 0.01             # [m] (> 0.0) the logged fitness score counts the overlapping pairs only

@@ -21,7 +21,7 @@ from docking_fixtures import (calibrated_sim, config, dock_from, icp_settings, p
 
 @pytest.fixture(scope='module')
 def calibrated():
-    sim, calibrator, goal = calibrated_sim()
+    sim, calibrator, goal = calibrated_sim(for_docking=True)
     reference, right_to_left = reference_of(calibrator)
     return sim, goal, reference, right_to_left
 
@@ -63,11 +63,12 @@ def told_wrong():
     """A robot told its left scanner 5 mm / 5 mm / 1 deg off, turning 7 mm from base_footprint."""
     sim, calibrator, goal = calibrated_sim(seed=21, sim_overrides={
         'laser_left_mounting_error': [0.005, 0.005, 0.01745], 'laser_right_mounting_error': [-0.004, 0.003, -0.01],
-        'turning_centre': [-0.005, 0.005], 'wheel_scale_errors': [0.01, -0.01]})
+        'turning_centre': [-0.005, 0.005], 'wheel_scale_errors': [0.01, -0.01]}, for_docking=True)
     reference, right_to_left = reference_of(calibrator)
     return sim, goal, reference, right_to_left
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('start, most_turned', [((-0.7, 0.65, -0.45), 70.0), ((-0.7, -0.65, 0.45), 70.0),
                                                  ((-0.22, 0.02, 0.05), 15.0), ((0.0, 0.015, 0.0), 30.0),
                                                  ((-0.01, -0.012, 0.2), 30.0)],
@@ -126,7 +127,7 @@ def test_thesis_profile_docks_to_its_centimetre(calibrated):
 
 @pytest.mark.slow
 def test_robot_does_not_move_without_the_dock():
-    sim, calibrator, goal = calibrated_sim()
+    sim, calibrator, goal = calibrated_sim(for_docking=True)
     reference, right_to_left = reference_of(calibrator)
     from laser_node.sim.world import load_world
     from docking_fixtures import CONFIG
@@ -153,11 +154,27 @@ def test_calibration_recovers_the_mounting():
     assert r.max() < 0.8 and r.min() > 0.2 and len(reference) > 300
 
 
-def errors_of_calibrations(seeds, cycles):
-    """(x mm, y mm, yaw deg) of each seed's last accepted cycle against the simulated mounting."""
+def errors_of_calibrations(seeds, cycles, judged=2):
+    """(x mm, y mm, yaw deg) of each seed's last accepted cycle against the simulated mounting.
+
+    Every cycle averages all scans since the robot stood still and aligns from the initial guesses, so
+    only the last `judged` cycles are run through Calibrator.cycle (the earlier ones would only be
+    refused as uncertain): the same result in a fraction of the time."""
+    from laser_node.calibration import CalibrationParams, Calibrator
+    from laser_node.sim.simulation import Simulation
+    from laser_node.sim.world import load_world
+    from docking_fixtures import CONFIG
     out = []
+    cal = config('calibration.yaml')
     for seed in seeds:
-        sim, calibrator, _ = calibrated_sim(seed=seed, cycles=cycles)
+        world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
+        sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
+        calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal), IcpAligner(**icp_settings(cal['icp_coarse'])))
+        for k in range(cycles):
+            left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
+            calibrator.add_scans(left, right)
+            if k >= cycles - judged:
+                calibrator.cycle()
         accepted = [c for c in calibrator.history if c.accepted]
         assert accepted, calibrator.history[-1].describe()
         dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ accepted[-1].right_to_left)
@@ -167,11 +184,12 @@ def errors_of_calibrations(seeds, cycles):
 
 @pytest.mark.slow
 def test_ten_calibrations_agree():
-    """The issue's 2 mm and 0.05 deg. The two scanners overlap only near the dock's corner, so the
-    yaw scatters by ~0.8 deg / sqrt(scan pairs): 0.05 deg needs ~10 minutes of still scans (60
-    cycles of the default 100 pairs). Ten such calibrations, each also within 3 mm / 0.1 deg."""
+    """The issue's 1 mm and 0.05 deg. The two scanners overlap only near the dock's corner, so the
+    yaw's 1-sigma is ~0.028 deg after the default 1000 scan pairs (ten agree within ~0.09 deg): 0.05 deg
+    needs ~10 minutes of still scans (60 cycles of the default 100 pairs, 1-sigma ~0.011 deg). Ten such
+    calibrations, each also within 3 mm / 0.1 deg."""
     errors = errors_of_calibrations(range(100, 110), cycles=60)
-    assert np.ptp(errors[:, :2], axis=0).max() < 2.0, errors
+    assert np.ptp(errors[:, :2], axis=0).max() < 1.0, errors
     assert np.ptp(errors[:, 2]) < 0.05, errors
     assert np.hypot(errors[:, 0], errors[:, 1]).max() < 3.0 and np.abs(errors[:, 2]).max() < 0.1, errors
 
@@ -209,7 +227,7 @@ def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting(
     left_sel = calibrator.alignment_points(left_points, np.eye(4))
     alias = true_right_to_left(sim) @ geometry.se2_to_matrix(-0.333, 0.428, -math.pi / 2)
     right_sel = calibrator.alignment_points(right_points, alias)
-    refined = calibrator.refine(right_sel, left_sel, alias).transform
+    refined = calibrator.refine(right_sel, left_sel, alias).right_to_left
     dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ refined)
     assert abs(abs(math.degrees(dyaw)) - 90.0) < 1.0      # it is a fit: ICP stays there
     assert calibrator.violations(refined, left_sel, right_sel) <= p.max_free_space_violations

@@ -19,8 +19,13 @@ from laser_node import geometry, icp
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rostest_util import run_captured  # noqa: E402
 
-TRUE_RIGHT_TO_LEFT = geometry.invert(geometry.se2_to_matrix(0.10, 0.10, 1.1781)) @ \
-    geometry.se2_to_matrix(0.10, -0.10, -1.1781)
+
+
+def true_right_to_left():
+    """laser_right -> laser_left as the simulator really mounts them (its ~true/... parameters)."""
+    left = rospy.get_param('/simulator/true/laser_left_pose')
+    right = rospy.get_param('/simulator/true/laser_right_pose')
+    return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
 
 
 def calibration(*params, timeout=120):
@@ -51,7 +56,7 @@ class CalibrationCheck(unittest.TestCase):
         status, output = calibration('_cycles:=8', '_transform_file:=' + transform, '_reference_file:=' + reference)
         self.assertEqual(status, 0, output[-3000:])
         m = np.loadtxt(transform)
-        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(TRUE_RIGHT_TO_LEFT) @ m)
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ m)
         self.assertLess(math.hypot(dx, dy), 0.003, output[-3000:])
         self.assertLess(abs(math.degrees(dyaw)), 0.5, output[-3000:])
         points = icp.read_pcd(reference)

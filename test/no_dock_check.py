@@ -32,6 +32,11 @@ class NoDockCheck(unittest.TestCase):
         start = h.mean_pose(0.5)
         proc = h.start_pipeline(transform, reference)
         try:
+            # Starting three nodes takes seconds on a busy machine: watch from the controller's first state.
+            deadline = time.monotonic() + 60.0
+            while not h.states and time.monotonic() < deadline and proc.poll() is None:
+                time.sleep(0.05)
+            self.assertTrue(h.states, 'the controller never said its state: see %s' % os.path.join(out, 'logs'))
             h.sleep(15.0)
             end = h.mean_pose(0.5)
         finally:

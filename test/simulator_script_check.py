@@ -76,7 +76,7 @@ def scan_noise_z(world, pose, scan):
     config/simulator.yaml (sigma 10 mm up to 1 m, 1 % beyond) z is a standard
     normal: median |z| 0.67, median z 0. A scan from a wrong pose is far off.
     """
-    sim = Simulation(world, {'range_noise': False, 'initial_pose': list(pose)})
+    sim = Simulation(world, {'range_noise': False, 'initial_pose': list(pose), 'exact': True})
     sc = sim.scanner('laser_left')
     exact = sc.measure(0.0, np.tile(np.array(pose, dtype=float), (sc.n_beams, 1)),
                        world.segments, world.one_sided).astype(float)
@@ -151,7 +151,8 @@ class ScriptedDrive(unittest.TestCase):
         world = load_world(pkg + '/config/worlds/thesis_dock.yaml')
         params = {k: rospy.get_param('/simulator/' + k) for k in
                   ('wheel_slip_sigma', 'max_linear_acceleration', 'max_angular_acceleration',
-                   'actuation_latency', 'wheel_dead_band', 'command_timeout')}
+                   'actuation_latency', 'wheel_dead_band', 'command_timeout', 'exact')}
+        self.assertTrue(params['exact'], 'simulator.test runs the ideal robot: the prediction assumes it')
         took_effect = [((stamp - t0).to_sec(), v, w) for stamp, v, w in applied if stamp >= t0]
         self.assertEqual(len(took_effect), len(sent), 'every command sent took effect once')
         expected = predicted_end_pose(world, params, took_effect, total + SETTLE)

@@ -7,4 +7,5 @@ cd "$(dirname "$0")"
 /usr/bin/python3 bench_simulator.py
 /usr/bin/python3 bench_calibration.py
 /usr/bin/python3 bench_calibration_matrix.py
+/usr/bin/python3 bench_robot_errors.py
 /usr/bin/python3 bench_docking.py "$@"

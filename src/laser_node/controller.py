@@ -435,9 +435,11 @@ class DockingController:
                 return 0.0, 0.0
             return self.start_plan(now, FINE, robot, [('turn', goal[2])])
         if distance > p.approach_tolerance * 2.0:
-            # Far from where the approach ended: the approach was wrong, start it again.
+            # Far from where the approach ended: the approach was wrong, start it again. Odometry
+            # over a whole approach drifts by millimetres: no turning-centre pair across it.
             self.state, self.fine_phase = TURNING, None
             self.use_staging = None
+            self.turning_centre.forget_last()
             return 0.0, 0.0
         if distance <= p.fine_tolerance:
             if abs(gangle) <= p.final_tolerance:

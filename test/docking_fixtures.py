@@ -81,7 +81,7 @@ def package_frame(sim, body_pose, left_to_base=(0.10, 0.10, 1.1781)):
     simulator mounts that scanner truly elsewhere (its robot errors).
     """
     left = geometry.compose_se2(body_pose, sim.scanner('laser_left').mount)
-    return geometry.compose_se2(left, geometry.relative_se2(left_to_base, (0.0, 0.0, 0.0)))
+    return geometry.compose_se2(left, geometry.invert_se2(left_to_base))
 
 
 def write_calibration(folder, seed=3):

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from laser_node.geometry import compose_se2, relative_se2, wrap_angle
+from laser_node.geometry import compose_se2, invert_se2, relative_se2, wrap_angle
 from laser_node.params import param_field
 
 SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
@@ -183,18 +183,18 @@ class TurningCentreEstimator:
     """
 
     def __init__(self, prior, prior_sigma, measurement_sigma, max_offset):
-        self.prior = np.asarray(prior, dtype=float)
         self.max_offset = max_offset
         self.information = np.eye(2) / prior_sigma ** 2
-        self.weighted = self.information @ self.prior
+        self.weighted = self.information @ np.asarray(prior, dtype=float)
         self.measurement_weight = 1.0 / (2.0 * measurement_sigma ** 2)
-        self.centre = tuple(self.prior)
+        self.centre = tuple(float(v) for v in prior)
         self.pairs = 0
         self.last = None          # (odom pose, target) of the last still measurement
-        self.refused = None       # the last estimate refused as implausible, if any
+        self.refused = None       # the last pair's estimate, when refused as implausible
 
     def add(self, odom_pose, target):
         """A still measurement: odometry pose (x, y, yaw) and the goal seen from base_footprint."""
+        self.refused = None
         if self.last is not None:
             o1, t1 = self.last
             moved_base = compose_se2(t1, invert_se2(target))   # base_footprint 2 in base_footprint 1
@@ -215,17 +215,12 @@ class TurningCentreEstimator:
         self.last = (odom_pose, target)
 
     def forget_last(self):
-        """The next measurement is not paired with the previous one (the robot was moved by hand)."""
+        """The next measurement is not paired with the previous one (odometry between them is not trusted)."""
         self.last = None
 
     def sigma(self):
         """1-sigma of the estimate [m], per axis."""
         return tuple(float(v) for v in np.sqrt(np.diag(np.linalg.inv(self.information))))
-
-
-def invert_se2(pose):
-    """Inverse of a planar pose (x, y, yaw)."""
-    return relative_se2(pose, (0.0, 0.0, 0.0))
 
 
 class DockingController:
@@ -424,8 +419,11 @@ class DockingController:
         gx, gy, gangle = relative_se2(robot, goal)
         distance = math.hypot(gx, gy)
         cx, cy = self.turning_centre.centre
-        self.detail = 'measured goal at %.1f mm, %.2f deg (turning centre [%.1f, %.1f] mm)' % (
-            distance * 1e3, math.degrees(gangle), cx * 1e3, cy * 1e3)
+        refused = self.turning_centre.refused
+        self.detail = 'measured goal at %.1f mm, %.2f deg (turning centre [%.1f, %.1f] mm%s)' % (
+            distance * 1e3, math.degrees(gangle), cx * 1e3, cy * 1e3,
+            '; an estimate at [%.1f, %.1f] mm refused as implausible' % (refused[0] * 1e3, refused[1] * 1e3)
+            if refused else '')
         if self.best is None or distance < self.best[0]:
             self.best = (distance, robot)
         if self.giving_up:

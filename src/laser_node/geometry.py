@@ -65,6 +65,11 @@ def compose_se2(a, b):
     return (ax + c * bx - s * by, ay + s * bx + c * by, wrap_angle(ath + bth))
 
 
+def invert_se2(pose):
+    """Inverse of a planar pose (x, y, yaw): the origin seen from the pose."""
+    return relative_se2(pose, (0.0, 0.0, 0.0))
+
+
 def relative_se2(a, b):
     """Pose b expressed in the frame of pose a (both in one common frame)."""
     ax, ay, ath = a

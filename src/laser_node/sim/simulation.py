@@ -13,7 +13,7 @@ import heapq
 
 import numpy as np
 
-from laser_node.geometry import compose_se2, relative_se2, wrap_angle
+from laser_node.geometry import compose_se2, invert_se2, wrap_angle
 from laser_node.sim.base import Base
 from laser_node.sim.config import make_config
 from laser_node.sim.scanner import Scanner
@@ -177,7 +177,7 @@ class Simulation(object):
 
     def world_to_odom(self):
         """Pose of the odom frame in world such that world -> odom -> base is the truth."""
-        return compose_se2(self.true_pose(), relative_se2(self.odom_pose(), (0.0, 0.0, 0.0)))
+        return compose_se2(self.true_pose(), invert_se2(self.odom_pose()))
 
     def poses_at(self, times):
         """(len(times), 3) true poses interpolated from the physics steps."""

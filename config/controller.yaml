@@ -11,6 +11,7 @@ turn_kp: 1.2              # [1/s] (> 0.0) PI on the angle
 turn_ki: 0.3              # [1/s^2] (>= 0.0)
 turn_integral_limit: 0.3  # [rad s] (>= 0.0) anti-windup
 odometry_turn_kp: 3.0     # [1/s] (> 0.0) the fine stage's turns on odometry (no laser latency to wait for)
+odometry_drive_kp: 2.0    # [1/s] (> 0.0) and its straight moves, slowing into the point (at least fine_speed / 2)
 max_angular_speed: 0.6    # [rad/s](> 0.0)
 min_angular_speed: 0.06   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller turn commands are raised to this: above the wheel dead band (5 mm/s = 0.043 rad/s)
 drive_speed: 0.07         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis)

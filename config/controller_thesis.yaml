@@ -10,6 +10,7 @@ turn_kp: 1.2              # [1/s](> 0.0)
 turn_ki: 0.3              # [1/s^2] (>= 0.0)
 turn_integral_limit: 0.3  # [rad s](>= 0.0)
 odometry_turn_kp: 1.2     # [1/s] (> 0.0) (unused by this profile)
+odometry_drive_kp: 2.0    # [1/s] (> 0.0) (unused by this profile)
 max_angular_speed: 0.6    # [rad/s](> 0.0)
 min_angular_speed: 0.12   # [rad/s](>= 0.0 and < ~max_angular_speed)
 drive_speed: 0.07         # [m/s] (> 0.0) then drive at 0.07 m/s

@@ -74,6 +74,8 @@ class ControllerParams:
     turn_integral_limit: float = param_field(0.3, 'rad s', 'anti-windup bound of the integral', low=0.0)
     odometry_turn_kp: float = param_field(3.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
                                           low=0.0, low_open=True)
+    odometry_drive_kp: float = param_field(2.0, '1/s', "gain of the fine stage's straight moves on odometry "
+                                           '(between fine_speed / 2 and the move\'s top speed)', low=0.0, low_open=True)
     max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
     min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
                                            low=0.0, below='max_angular_speed')
@@ -507,7 +509,7 @@ class DockingController:
                 remaining = abs(along) - abs(v_now) * p.stop_lead_time
                 if remaining > p.fine_tolerance * 0.25 and not (along * v_now < 0 and abs(along) < p.fine_tolerance):
                     top = p.backoff_speed if len(self.plan) > 1 or abs(along) > p.approach_tolerance else p.fine_speed
-                    speed = min(top, max(p.fine_speed * 0.5, abs(along) * 2.0))
+                    speed = min(top, max(p.fine_speed * 0.5, abs(along) * p.odometry_drive_kp))
                     return math.copysign(speed, along), 0.0
             self.plan.pop(0)
             if abs(v_now) > 1e-4 or abs(w_now) > 1e-3:

@@ -13,7 +13,7 @@
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
-  <arg name="fitness_threshold" default="$(eval 0.01 if profile == 'thesis' else 0.0001)"/>  <!-- [m^2] -->
+  <arg name="fitness_threshold" default=""/>                 <!-- [m^2] '' = the profile's (config/controller*.yaml) -->
   <arg name="output" default="screen"/>
 
   <include file="$(find laser_node)/launch/drivers.launch">

@@ -8,8 +8,9 @@
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] laser_left in base_footprint -->
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
-  <arg name="fitness_threshold" default="$(eval 0.01 if profile == 'thesis' else 0.0001)"/>  <!-- [m^2] controller's gate -->
-  <arg name="lost_fitness" default="$(eval 0.01 if profile == 'thesis' else 0.0004)"/>  <!-- [m^2] aligner loses the track -->
+  <!-- [m^2] the controller's gate and the aligner's loss of track; '' = the profile's YAML (config/) -->
+  <arg name="fitness_threshold" default=""/>
+  <arg name="lost_fitness" default=""/>
   <arg name="cmd_vel" default="/mobile_base/commands/velocity"/>
   <arg name="output" default="screen"/>
 
@@ -22,8 +23,9 @@
 
   <node pkg="laser_node" type="aligner" name="aligner" output="$(arg output)" required="true">
     <rosparam file="$(find laser_node)/config/aligner.yaml" command="load"/>
+    <rosparam file="$(find laser_node)/config/aligner_thesis.yaml" command="load" if="$(eval profile == 'thesis')"/>
     <param name="reference_file" value="$(arg reference_file)"/>
-    <param name="lost_fitness" value="$(arg lost_fitness)"/>
+    <param name="lost_fitness" value="$(arg lost_fitness)" unless="$(eval lost_fitness == '')"/>
   </node>
 
   <node pkg="laser_node" type="controller" name="controller" output="$(arg output)" required="true">
@@ -32,7 +34,7 @@
     <!-- The profile itself too: the node refuses any other than precise or thesis (a typo such as
          profile:=fast must not run the precise profile silently). -->
     <param name="profile" value="$(arg profile)"/>
-    <param name="fitness_threshold" value="$(arg fitness_threshold)"/>
+    <param name="fitness_threshold" value="$(arg fitness_threshold)" unless="$(eval fitness_threshold == '')"/>
     <remap from="cmd_vel" to="$(arg cmd_vel)"/>
   </node>
 </launch>

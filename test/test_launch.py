@@ -93,3 +93,39 @@ def test_calibration_launch_passes_the_contract_args():
     assert out['params']['/laser_calibration/cycles'] == '5'
     assert out['params']['/laser_calibration/left_to_base'] == '[0.2, 0.1, 1.0]'
     assert '/simulator simulator' in out['nodes']
+
+
+def launched_params(name, args):
+    """{param: value} as roslaunch resolves `name` with `args` (values as Python, not text)."""
+    code = textwrap.dedent('''
+        import json, roslaunch.config
+        cfg = roslaunch.config.load_config_default([(%r, %r)], 11311, verbose=False)
+        print(json.dumps({k: v.value for k, v in cfg.params.items()}))
+        ''') % (str(LAUNCH / name), list(args))
+    return in_ros(code)
+
+
+@pytest.mark.parametrize('name, args, profile', [
+    ('pipeline.launch', [], None), ('pipeline.launch', ['profile:=thesis'], 'thesis'),
+    ('docking.launch', ['sim:=true'], None), ('docking.launch', ['drivers:=false', 'profile:=thesis'], 'thesis'),
+    ('calibration.launch', ['sim:=true'], None)])
+def test_the_launch_defaults_start_every_node_with_its_table(name, args, profile):
+    """Launch arg defaults, the YAML each launch loads and laser_node.pipeline's tables say the same."""
+    import os
+    from laser_node import pipeline
+    params = launched_params(name, args)
+    started = [n for n in pipeline.NODES if any(k.startswith('/%s/' % n) for k in params)]
+    assert started, params
+    for node in started:
+        expected = pipeline.node_values(node, profile=profile)
+        for key, value in params.items():
+            if not key.startswith('/%s/' % node):
+                continue
+            param = key[len(node) + 2:]
+            want = expected[param]
+            if param.endswith('_file') and want:
+                want = os.path.expanduser(want)
+            if isinstance(want, tuple):
+                want = list(want)
+            assert value == (pytest.approx(want) if isinstance(want, (float, list)) and want else want), \
+                '%s %s: %s is %r, the table says %r' % (name, ' '.join(args), key, value, want)

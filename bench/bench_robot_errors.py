@@ -19,19 +19,16 @@ Writes bench/results_robot_errors.md.
 import argparse
 import math
 import platform
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-PACKAGE = HERE.parent
-sys.path.insert(0, str(PACKAGE / 'src'))
-sys.path.insert(0, str(PACKAGE / 'test'))
+from laser_node import geometry
+from laser_node.pipeline import read_config as config
+from laser_node.sim.scenarios import calibrated_sim, dock_from, reference_of
 
-from docking_fixtures import calibrated_sim, config, dock_from, reference_of  # noqa: E402
-from laser_node import geometry  # noqa: E402
+HERE = Path(__file__).resolve().parent
 
 FAMILIES = ('near', 'far', 'left', 'right')
 GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_1m_s': 25.0}

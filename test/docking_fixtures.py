@@ -1,15 +1,10 @@
-"""Shared set-up of the in-process docking tests: the simulator core at the goal, calibrated."""
+"""The in-process docking scenarios (laser_node.sim.scenarios) and the config files, for the tests."""
 from pathlib import Path
 
 import yaml
 
-from laser_node import geometry, icp
-from laser_node.aligner import AlignerParams
-from laser_node.calibration import CalibrationParams
-from laser_node.controller import ControllerParams
-from laser_node.sim import loop
-from laser_node.sim.simulation import Simulation
-from laser_node.sim.world import load_world
+from laser_node.sim.scenarios import (DOCKING_GATE, calibrated_sim, dock_from, package_frame,  # noqa: F401
+                                      reference_of, true_right_to_left, write_calibration)
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
@@ -22,76 +17,3 @@ def config(name):
 def icp_settings(section):
     """IcpAligner keyword arguments of a config section (lists as tuples, no 'enabled')."""
     return {k: (tuple(v) if isinstance(v, list) else v) for k, v in section.items() if k != 'enabled'}
-
-
-# Docking does not need a precise calibration (the reference and the live cloud share the transform):
-# the docking tests calibrate briefly and accept a looser uncertainty than the default gate.
-DOCKING_GATE = {'max_sigma_xy': 0.005, 'max_sigma_yaw': 0.005}
-
-
-def calibrated_sim(world='thesis_dock.yaml', seed=3, cycles=6, sim_overrides=None, calibration=None,
-                   for_docking=False):
-    """(sim, calibrator, goal) with the robot at the world's goal after an in-process calibration.
-
-    for_docking: with DOCKING_GATE (6 cycles of 100 pairs give a yaw 1-sigma of ~0.036 deg, above the
-    default 0.033 deg gate)."""
-    w = load_world(str(CONFIG / 'worlds' / world))
-    cfg = {'initial_pose': list(w.goal), 'seed': seed}
-    cfg.update(sim_overrides or {})
-    sim = Simulation(w, cfg)
-    cal_cfg = config('calibration.yaml')
-    cal_cfg.update(DOCKING_GATE if for_docking else {})
-    cal_cfg.update(calibration or {})
-    # The fine stage is the Calibrator's own (no PCL aligner): loop.calibrate's `fine` is None.
-    calibrator = loop.calibrate(sim, icp.IcpAligner(**icp_settings(cal_cfg['icp_coarse'])), None,
-                                loop.dataclass_from(CalibrationParams, cal_cfg), cycles=cycles,
-                                scans_per_cycle=cal_cfg['scans_per_cycle'])
-    return sim, calibrator, sim.true_pose()
-
-
-def reference_of(calibrator):
-    """(reference points, right_to_left) of the last accepted cycle."""
-    accepted = [c for c in calibrator.history if c.accepted]
-    assert accepted, 'calibration accepted no cycle: %s' % calibrator.history[-1].describe()
-    return accepted[-1].reference, accepted[-1].right_to_left
-
-
-def dock_from(sim, goal, start_in_goal, reference, right_to_left, profile='precise', timeout=120.0, **controller):
-    ctrl = config('controller.yaml' if profile == 'precise' else 'controller_thesis.yaml')
-    ctrl.update(controller)
-    al = config('aligner.yaml')
-    sim.set_pose(sim.time, *geometry.compose_se2(goal, start_in_goal))
-    sim.advance_to(sim.time + 0.5)
-    refine = icp_settings(al['icp_refine']) if al['icp_refine'].get('enabled') else None
-    return loop.dock(sim, reference, right_to_left, loop.dataclass_from(ControllerParams, ctrl),
-                     icp_settings(al['icp']), loop.dataclass_from(AlignerParams, al), refine, timeout=timeout)
-
-
-def true_right_to_left(sim=None):
-    """laser_right -> laser_left as `sim` really mounts them (its robot errors), or as the contract tells."""
-    left, right = ((s.mount for s in sim.scanners) if sim is not None
-                   else ((0.10, 0.10, 1.1781), (0.10, -0.10, -1.1781)))
-    return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
-
-
-def package_frame(sim, body_pose, left_to_base=(0.10, 0.10, 1.1781)):
-    """Where the package's base_footprint is, in world, when the simulated body is at `body_pose`.
-
-    The package places base_footprint by the told mounting of laser_left; the
-    simulator mounts that scanner truly elsewhere (its robot errors).
-    """
-    left = geometry.compose_se2(body_pose, sim.scanner('laser_left').mount)
-    return geometry.compose_se2(left, geometry.invert_se2(left_to_base))
-
-
-def write_calibration(folder, seed=3):
-    """Calibrate in-process at the dock world's goal; write transform.txt and reference.pcd to `folder`."""
-    import os
-    from laser_node import files
-    _, calibrator, goal = calibrated_sim(seed=seed, for_docking=True)
-    reference, right_to_left = reference_of(calibrator)
-    transform_file = os.path.join(folder, 'transform.txt')
-    reference_file = os.path.join(folder, 'reference.pcd')
-    files.write_transform(transform_file, right_to_left)
-    icp.write_pcd(reference_file, reference)
-    return transform_file, reference_file, goal

@@ -15,6 +15,7 @@ from std_msgs.msg import Header
 
 from laser_node import cloud, files, scan
 from laser_node.params import ParameterError, check_values, unknown_names
+from laser_node.pipeline import flatten
 from rostest_util import PACKAGE_ROOT, ros_env
 
 CONFIG = PACKAGE_ROOT / 'config'
@@ -97,20 +98,10 @@ def test_a_mirrored_or_absurd_transform_is_never_written(tmp_path):
 
 # ------------------------------------------------------------------ parameter tables and ranges
 def node_tables():
-    from laser_node_ros import aligner, calibration, controller, scan_combiner
-    return {'scan_combiner.yaml': scan_combiner.PARAMS, 'aligner.yaml': aligner.PARAMS,
-            'calibration.yaml': calibration.PARAMS, 'controller.yaml': controller.profile_table('precise'),
-            'controller_thesis.yaml': controller.profile_table('thesis')}
-
-
-def flatten(tree, prefix=''):
-    out = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            out.update(flatten(value, prefix + key + '/'))
-        else:
-            out[prefix + key] = value
-    return out
+    from laser_node import pipeline
+    return {'scan_combiner.yaml': pipeline.SCAN_COMBINER, 'aligner.yaml': pipeline.ALIGNER,
+            'calibration.yaml': pipeline.CALIBRATION, 'controller.yaml': pipeline.controller_table('precise'),
+            'controller_thesis.yaml': pipeline.controller_table('thesis')}
 
 
 @pytest.mark.parametrize('yaml_name', ['scan_combiner.yaml', 'aligner.yaml', 'calibration.yaml', 'controller.yaml',
@@ -147,10 +138,10 @@ def test_the_precise_yaml_and_the_core_defaults_agree():
 
 
 def test_the_thesis_profile_selects_the_thesis_values_as_defaults():
-    from laser_node_ros import controller
-    thesis = {r.name: r.default for r in controller.profile_table('thesis')}
+    from laser_node import pipeline
+    thesis = {r.name: r.default for r in pipeline.controller_table('thesis')}
     assert thesis['profile'] == 'thesis' and thesis['fitness_threshold'] == 0.01
-    assert check_values(controller.profile_table('thesis'), {})['fitness_threshold'] == 0.01
+    assert check_values(pipeline.controller_table('thesis'), {})['fitness_threshold'] == 0.01
 
 
 def refusal(rows, values):

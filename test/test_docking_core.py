@@ -7,16 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from laser_node import geometry
-from laser_node.aligner import AlignerParams, DockAligner
+from laser_node import geometry, pipeline
 from laser_node.combiner import ScanCombiner
 from laser_node.controller import ControllerParams, DockingController, Target
-from laser_node.icp import IcpAligner
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim import loop
 
-from docking_fixtures import (calibrated_sim, config, dock_from, icp_settings, package_frame, reference_of,
-                              true_right_to_left)
+from docking_fixtures import calibrated_sim, dock_from, package_frame, reference_of, true_right_to_left
 
 
 @pytest.fixture(scope='module')
@@ -160,16 +157,15 @@ def errors_of_calibrations(seeds, cycles, judged=2):
     Every cycle averages all scans since the robot stood still and aligns from the initial guesses, so
     only the last `judged` cycles are run through Calibrator.cycle (the earlier ones would only be
     refused as uncertain): the same result in a fraction of the time."""
-    from laser_node.calibration import CalibrationParams, Calibrator
     from laser_node.sim.simulation import Simulation
     from laser_node.sim.world import load_world
     from docking_fixtures import CONFIG
     out = []
-    cal = config('calibration.yaml')
+    cal = pipeline.node_values('laser_calibration')
     for seed in seeds:
         world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
         sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
-        calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal), IcpAligner(**icp_settings(cal['icp_coarse'])))
+        calibrator = pipeline.make_calibrator(cal)
         for k in range(cycles):
             left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
             calibrator.add_scans(left, right)
@@ -297,11 +293,9 @@ def test_combiner_crops_and_removes_the_robot():
 @pytest.mark.slow
 def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
     sim, goal, reference, right_to_left = calibrated
-    al = config('aligner.yaml')
-    al['max_linear_speed'] = 0.1  # [m/s] this robot's top speed: 8 cm in a frame or two is a jump
-    aligner = DockAligner(reference, IcpAligner(**icp_settings(al['icp'])),
-                          loop.dataclass_from(AlignerParams, al), IcpAligner(**icp_settings(al['icp_refine'])))
-    combiner = ScanCombiner(right_to_left, (0.10, 0.10, 1.1781))
+    # [m/s] this robot's top speed: 8 cm in a frame or two is a jump
+    aligner = pipeline.make_aligner(pipeline.node_values('aligner', {'max_linear_speed': 0.1}), reference)
+    combiner = pipeline.make_combiner(pipeline.node_values('scan_combiner'), right_to_left)
 
     def frames(pose, seconds=0.5):
         sim.set_pose(sim.time, *pose)

@@ -39,9 +39,9 @@ class AlignerParams:
     jump_margin_angular: float = param_field(0.05, 'rad', 'allowed on top of speed x time', low=0.0)
     reacquire_after: int = param_field(5, '', 'untrusted frames in a row before searching again', low=1)
     require_both_scanners: bool = param_field(True, '', 'a cloud from one scanner only is tracked but not trusted')
-    hypothesis_x: tuple = param_field((0.0, 0.6, 1.2), 'm', 'goal positions tried, robot frame')
-    hypothesis_y: tuple = param_field((-0.6, 0.0, 0.6), 'm', 'goal positions tried, robot frame')
-    hypothesis_yaw: tuple = param_field((-0.5, 0.0, 0.5), 'rad', 'goal headings tried',
+    hypothesis_x: list = param_field([0.0, 0.6, 1.2], 'm', 'goal positions tried, robot frame')
+    hypothesis_y: list = param_field([-0.6, 0.0, 0.6], 'm', 'goal positions tried, robot frame')
+    hypothesis_yaw: list = param_field([-0.5, 0.0, 0.5], 'rad', 'goal headings tried',
                                         low=-math.pi, high=math.pi)
     refine_best: int = param_field(5, '', 'best-fitting hypotheses refined to pick the winner', low=1)
 

@@ -72,6 +72,7 @@ from typing import List, Optional
 import numpy as np
 
 from laser_node import geometry, lines
+from laser_node.combiner import LEFT_TO_BASE
 from laser_node.params import param_field
 from laser_node.scan import beam_angles, valid_beams
 
@@ -82,7 +83,7 @@ class CalibrationParams:
     initial_yaw: float = param_field(3.92699, 'rad', 'ICP initial guess of the right -> left rotation')
     initial_translation: tuple = param_field((), 'm', '(x, y) of the guess in laser_left; () = mirror of '
                                              'left_to_base', lengths=(0, 2))
-    left_to_base: tuple = param_field((0.10, 0.10, 1.1781), 'm, m, rad', 'pose of laser_left in base_footprint')
+    left_to_base: tuple = param_field(LEFT_TO_BASE, 'm, m, rad', 'pose of laser_left in base_footprint')
     reference_radius: float = param_field(0.8, 'm', 'reference keeps points closer than this to the robot centre',
                                           low=0.0, low_open=True)
     self_filter_radius: float = param_field(0.2, 'm', 'points closer than this to the robot centre are the robot '
@@ -103,7 +104,7 @@ class CalibrationParams:
                                              low=0.0, low_open=True)
     max_cycle_change_yaw: float = param_field(0.007, 'rad', 'an accepted cycle agrees with the previous one this '
                                               'well (0.4 deg)', low=0.0, low_open=True)
-    initial_yaw_hypotheses: tuple = param_field((0.0, -0.35, 0.35, -0.7, 0.7), 'rad', 'tried around initial_yaw '
+    initial_yaw_hypotheses: list = param_field([0.0, -0.35, 0.35, -0.7, 0.7], 'rad', 'tried around initial_yaw '
                                                 'on cycle 1', low=-math.pi, high=math.pi)
     scene_change: float = param_field(0.003, 'm', 'a beam whose mean moved more than this (and 3 sigma) has moved',
                                       low=0.0, low_open=True)
@@ -116,7 +117,7 @@ class CalibrationParams:
     line_tolerance: float = param_field(0.006, 'm', '... and splits a piece where it bends more than this',
                                         low=0.0, low_open=True)
     line_min_points: int = param_field(8, '', 'pieces with fewer points fix no direction', low=2)
-    fine_correspondence_distances: tuple = param_field((0.04, 0.02, 0.01), 'm', 'fine stage windows, widest first',
+    fine_correspondence_distances: list = param_field([0.04, 0.02, 0.01], 'm', 'fine stage windows, widest first',
                                                        low=0.0, low_open=True)
     fine_max_iterations: int = param_field(30, '', 'Gauss-Newton steps per window at most', low=1)
     max_sigma_xy: float = param_field(0.001, 'm', 'refuse when the 1-sigma along the weakest direction is above',

@@ -6,11 +6,15 @@ import numpy as np
 from laser_node import geometry
 from laser_node.params import param_field
 
+# The TurtleBot's mountings as interface.md tells them ([x m, y m, yaw rad] in base_footprint): the
+# defaults of ~left_to_base and of the simulator's scanners. A real robot measures its own.
+LEFT_TO_BASE = (0.10, 0.10, 1.1781)
+RIGHT_TO_BASE = (0.10, -0.10, -1.1781)
 
 @dataclass
 class CombinerParams:
     # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
-    left_to_base: tuple = param_field((0.10, 0.10, 1.1781), 'm, m, rad', 'pose of laser_left in base_footprint')
+    left_to_base: tuple = param_field(LEFT_TO_BASE, 'm, m, rad', 'pose of laser_left in base_footprint')
     crop_radius: float = param_field(2.0, 'm', 'points farther from the robot centre are dropped',
                                      low=0.0, low_open=True)
     self_filter_radius: float = param_field(0.2, 'm', "points closer are the robot's own body",

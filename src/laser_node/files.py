@@ -9,6 +9,10 @@ import tempfile
 
 import numpy as np
 
+# The contract's default paths (interface.md, Files); ~ is expanded where a path is used.
+DEFAULT_DIR = os.path.join('~', '.ros', 'laser_node')
+DEFAULT_TRANSFORM_FILE = os.path.join(DEFAULT_DIR, 'transform.txt')
+DEFAULT_REFERENCE_FILE = os.path.join(DEFAULT_DIR, 'reference.pcd')
 
 class TransformFileError(ValueError):
     """transform.txt is missing or not a rigid planar 4x4 matrix."""

@@ -9,25 +9,12 @@ Published topics
                                    implausible jump)
   aligned_reference (sensor_msgs/PointCloud2, base_footprint)  the reference where it was aligned, for rviz
 
-Parameters
-  ~reference_file (str, ~/.ros/laser_node/reference.pcd)
-  ~lost_fitness (m^2, 0.0004)        a fit above this is lost (2 cm RMS): searched for again. Noise
-                                     alone (1 cm at 1 m) brings a true fit near 0.0001, the controller's
-                                     gate, which stops the robot for such frames without losing the track
-  ~min_inlier_fraction (0.6)         share of the reference that must be seen (within ~icp/fitness_max_range)
-  ~max_linear_speed (m/s, 0.3), ~max_angular_speed (rad/s, 1.5),
-  ~jump_margin_linear (m, 0.03), ~jump_margin_angular (rad, 0.05)  beyond this a result is a jump
-  ~require_both_scanners (bool, true)  a cloud whose 'scanner' field shows one scanner only gives an
-                                     untrusted Target (the robot stops while a scanner is dead)
-  ~reacquire_after (int, 5)          untrusted frames in a row before searching the hypotheses again
-  ~hypothesis_x, ~hypothesis_y ([m]), ~hypothesis_yaw ([rad])  the acquisition grid (goal in robot frame)
-  ~icp/... (see config/aligner.yaml)  metric, iterations, epsilons, correspondence distances [m],
-                                     voxel_size [m], normal_radius [m], fitness_max_range (m, 0.03)
-  ~icp_refine/enabled (bool, true), ~icp_refine/...  the point-to-point refinement run after ~icp
-Ranges: laser_node.aligner.AlignerParams and laser_node.icp.IcpParams (shares in [0, 1], distances,
-speeds and fitness > 0, counts >= 1); a value outside refuses the node at start, an unknown private
-parameter is warned about. A cloud that cannot be read (unknown datatype, a field outside the point,
-a 'scanner' field that is no integer) gets an untrusted Target and one error line per fault every 10 s.
+Parameters (laser_node.pipeline.ALIGNER; config/aligner.yaml; ~icp_refine/... is the point-to-point
+refinement run after ~icp)
+%s
+A value outside its range refuses the node at start; an unknown private parameter is warned about.
+A cloud that cannot be read (unknown datatype, a field outside the point, a 'scanner' field that is
+no integer) gets an untrusted Target and one error line per fault every 10 s.
 """
 import concurrent.futures
 import os
@@ -37,28 +24,23 @@ import rospy
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
-from laser_node import cloud, geometry, icp
-from laser_node.aligner import ACQUIRED, AlignerParams, DockAligner
+from laser_node import cloud, geometry, icp, pipeline
+from laser_node.aligner import ACQUIRED
 from laser_node.msg import Target
-from laser_node.params import Param, build, table
-from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, ParameterError, ThrottledLog, icp_rows, icp_settings,
-                                   path_value, read_params, run_node)
+from laser_node_ros.common import ParameterError, ThrottledLog, path_value, read_params, run_node
 
+__doc__ %= pipeline.parameter_doc(pipeline.ALIGNER)
 
-# The point-to-point refinement after the point-to-line alignment (config/aligner.yaml icp_refine).
-REFINE_DEFAULTS = {'metric': 'point_to_point', 'max_iterations': 30, 'transformation_epsilon': 1e-10,
-                   'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.03,
-                   'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
-
-PARAMS = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
-           Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')]
-          + table(AlignerParams) + icp_rows('icp/', {'fitness_max_range': 0.03})
-          + icp_rows('icp_refine/', REFINE_DEFAULTS))
+# A reference is the dock within 0.8 m seen by two scanners: hundreds of points. Fewer than this is a
+# calibration taken without the dock in front, which no alignment can use.
+MIN_REFERENCE_POINTS = 50
+# The hypothesis search runs beside the 10 Hz tracking: at this niceness it yields the cores to it.
+SEARCH_NICENESS = 15
 
 
 class AlignerNode:
     def __init__(self):
-        values = read_params(PARAMS)
+        values = read_params(pipeline.ALIGNER)
         reference_file = path_value(values, 'reference_file')
         if not os.path.exists(reference_file):
             raise ParameterError('reference file %s does not exist: take one with the calibration at the goal '
@@ -69,14 +51,10 @@ class AlignerNode:
         except ValueError as exc:
             raise ParameterError('reference file %s is unusable (%s): take a new one with the calibration '
                                  'at the goal (roslaunch laser_node calibration.launch)' % (reference_file, exc))
-        if len(reference) < 50:
+        if len(reference) < MIN_REFERENCE_POINTS:
             raise ParameterError('reference file %s holds only %d points: take a new one with the robot at '
                                  'the goal in front of the dock' % (reference_file, len(reference)))
-        refine = None
-        if values['icp_refine/enabled']:
-            refine = icp.IcpAligner(**icp_settings(values, 'icp_refine/'))
-        self.aligner = DockAligner(reference, icp.IcpAligner(**icp_settings(values, 'icp/')),
-                                   build(AlignerParams, values), refine)
+        self.aligner = pipeline.make_aligner(values, reference)
         self.pub_target = rospy.Publisher('target', Target, queue_size=2)
         self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
         self.last_status = None
@@ -88,8 +66,7 @@ class AlignerNode:
 
     def acquire(self, live, stamp):
         try:
-            # The search must yield the cores to the 10 Hz loop (Linux: per-thread nice).
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 15)
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), SEARCH_NICENESS)  # Linux: per thread
         except (AttributeError, OSError):
             pass
         found = self.aligner.acquire_at(live, stamp)

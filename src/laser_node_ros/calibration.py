@@ -23,57 +23,12 @@ Published topics (latched)
   calibration/right_cloud (sensor_msgs/PointCloud2, laser_left)     right scanner moved by the result
   calibration/combined_cloud (sensor_msgs/PointCloud2, base_footprint)  the reference
 
-Parameters
-  ~cycles (int, 0)               exit after this many cycles; 0 runs until shutdown. 1 is refused at
-                                 start: a cycle is accepted only when it agrees with the one before
-                                 it, so a calibration needs at least 2
-  ~scans_per_cycle (int, 100, >= 1)  scan pairs per cycle (10 s at 10 Hz); every cycle averages all scans
-                                 since the robot last moved, so the result sharpens as 1/sqrt(time)
-  ~save_transform (bool, true)   false: keep the existing transform file, take only a new reference
-  ~transform_file (str, ~/.ros/laser_node/transform.txt)
-  ~reference_file (str, ~/.ros/laser_node/reference.pcd)
-  ~left_to_base ([m, m, rad], [0.10, 0.10, 1.1781])  pose of laser_left in base_footprint
-  ~initial_yaw (rad, 3.92699)    ICP initial guess of the right -> left rotation (225 deg)
-  ~reference_radius (m, 0.8)     the reference keeps points closer than this to the robot centre
-  ~self_filter_radius (m, 0.2)   closer points are the robot itself
-  ~calibration_radius (m, 1.5)   only points this close take part in the alignment
-  ~max_rms (m, 0.01)             refuse a cycle whose overlap RMS is above this
-  ~min_overlap_points (int, 60)  refuse when fewer right points have a left partner
-  ~overlap_distance (m, 0.01)    distance that makes a right point overlap a left one
-  ~min_dock_points (int, 100)    refuse when a scanner sees fewer points within reference_radius
-  ~free_space_margin (m, 0.05), ~max_free_space_violations (share, 0.02)
-                                 refuse when more points lie where the other scanner saw through
-  ~max_cycle_change_xy (m, 0.003), ~max_cycle_change_yaw (rad, 0.007)
-                                 a cycle is accepted only when it agrees this well with the previous one
-  ~initial_translation ([m, m], [])  the guess' translation; [] = right scanner mirrors the left one
-  ~initial_yaw_hypotheses ([rad], [0, -0.35, 0.35, -0.7, 0.7])  tried around initial_yaw on cycle 1
-  ~scene_change (m, 0.003), ~scene_change_share (0.1)  a beam whose mean moved more than this and 3 sigma
-                                 has moved; when more than this share of beams have, the robot moved and the
-                                 average restarts (~poses > 1: a new pose)
-  ~max_translation_offset (m, 0.1)  refuse a result that puts laser_right this far from the guess' place
-  ~line_max_gap (m, 0.03), ~line_tolerance (m, 0.006), ~line_min_points (int, 8)
-                                 the straight pieces of each averaged scan that the fine stage aligns onto
-  ~fine_correspondence_distances ([m], [0.04, 0.02, 0.01])  the fine stage's windows, widest first
-  ~fine_max_iterations (int, 30)  Gauss-Newton steps per window at most
-  ~max_sigma_xy (m, 0.001)       refuse when the 1-sigma of the weakest translation direction is above
-  ~max_sigma_yaw (rad, 0.000582)  refuse when the yaw's 1-sigma is above (0.0333 deg: 3 sigma = 0.1 deg)
-  ~ambiguity_offset_xy (m, 0.015), ~ambiguity_offset_yaw (rad, 0.01)
-                                 the winner is refined again from starts this far off ...
-  ~ambiguity_cost_ratio (1.25), ~ambiguity_distance (m, 0.001)
-                                 ... and a different minimum (farther than this and 3 sigma) whose cost is
-                                 within this factor makes the cycle ambiguous: refused
-  ~poses (int, 1)                static poses fitted together; 1 = the thesis' single pose
-  ~min_pose_scans (int, 50)      a pose averaged over fewer scans is dropped when the robot moves on
-  ~report_file (str, '': calibration_report.yaml next to ~transform_file; with ~save_transform false,
-                                 <reference>_report.yaml)  the report of the saved calibration
-                                 (a run that saves nothing writes calibration_report.refused.yaml beside it)
-  ~pair_slop (s, 0.06)           scans further apart in time are not paired
-  ~scan_timeout (s, 5.0)         a scanner silent this long is reported by topic name
-  ~icp_coarse/... (point_to_line after point-to-point stages [0.2, 0.1] m, final 0.05 m, normal_radius 0.02 m):
-                                 see config/calibration.yaml
-Ranges: laser_node.calibration.CalibrationParams, laser_node.icp.IcpParams and PARAMS below; a value
-outside refuses the node at start, an unknown private parameter is warned about. A scan that cannot
-be used (laser_node.scan.check_scan) drops its pair, said once per topic and fault every 10 s.
+Parameters (laser_node.pipeline.CALIBRATION; config/calibration.yaml; ~icp_coarse/... is the coarse
+ICP stage before the calibration's own fine stage)
+%s
+A value outside its range refuses the node at start, an unknown private parameter is warned about.
+A scan that cannot be used (laser_node.scan.check_scan) drops its pair, said once per topic and fault
+every 10 s.
 """
 import math
 import os
@@ -88,40 +43,18 @@ import rospy
 from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
-from laser_node import cloud, files, geometry, icp
-from laser_node.calibration import Calibrator, CalibrationParams, CycleResult, report, report_text
-from laser_node.params import Param, build, table
+from laser_node import cloud, files, geometry, icp, pipeline
+from laser_node.calibration import CycleResult, report, report_text
 from laser_node.scan import check_scan
-from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE, ParameterError, ThrottledLog,
-                                   icp_rows, icp_settings, path_value, read_params, run_node)
+from laser_node_ros.common import ParameterError, ThrottledLog, path_value, read_params, run_node
 
 
-# The coarse ICP stage (see laser_node.calibration); ~icp_coarse/* override.
-CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
-                      'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
-                      'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
-
-PARAMS = ([
-    # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
-    Param('cycles', 0, '', 'exit after this many cycles (0: until shutdown); a cycle is accepted only when it '
-          'agrees with the one before it, so 1 can never succeed',
-          low=2, also=(0,)),
-    Param('scans_per_cycle', 100, '', 'scan pairs per cycle', low=1),
-    Param('save_transform', True, '', 'false: keep the transform file, take only a new reference'),
-    Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'the right -> left 4x4 written (or kept)'),
-    Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the reference written'),
-    Param('scan_timeout', 5.0, 's', 'a scanner silent this long is reported by topic name', low=0.0,
-          low_open=True),
-    Param('pair_slop', 0.06, 's', 'scans further apart in time are not paired', low=0.0, low_open=True),
-    Param('report_file', '', '', "the report of the saved calibration; '': next to ~transform_file "
-          '(with ~save_transform false, <reference>_report.yaml)'),
-] + table(CalibrationParams) + icp_rows('icp_coarse/', CALIBRATION_COARSE))
+__doc__ %= pipeline.parameter_doc(pipeline.CALIBRATION)
 
 
 class CalibrationNode:
     def __init__(self):
-        values = read_params(PARAMS)
-        self.params = build(CalibrationParams, values)
+        values = read_params(pipeline.CALIBRATION)
         self.cycles = values['cycles']
         self.scans_per_cycle = values['scans_per_cycle']
         self.save_transform = values['save_transform']
@@ -134,7 +67,6 @@ class CalibrationNode:
         default_report = (os.path.join(os.path.dirname(self.transform_file), 'calibration_report.yaml')
                           if self.save_transform else os.path.splitext(self.reference_file)[0] + '_report.yaml')
         self.report_file = path_value(values, 'report_file') if values['report_file'] else default_report
-        coarse = icp.IcpAligner(**icp_settings(values, 'icp_coarse/'))
 
         # Faults the operator can fix are reported before any aligning starts.
         outputs = [self.reference_file, self.report_file] + ([self.transform_file] if self.save_transform else [])
@@ -147,7 +79,8 @@ class CalibrationNode:
         if not self.save_transform:
             self.fixed_transform = files.read_transform(self.transform_file)
 
-        self.calibrator = Calibrator(self.params, coarse)
+        self.calibrator = pipeline.make_calibrator(values)
+        self.params = self.calibrator.params
         self.saved_cycle = None
         self.wall_started = time.time()
         latched = dict(queue_size=1, latch=True)

@@ -1,40 +1,12 @@
-"""Pieces every laser_node node shares: parameters, file paths, ICP set-up, throttled logs."""
+"""Pieces every laser_node node shares: reading its parameter table, throttled logs, a clean start."""
 import os
 import threading
 import time
 
 import rospy
 
-from laser_node.icp import IcpParams
-from laser_node.params import ParameterError, Param, check_values, table, unknown_names  # noqa: F401
-
-DEFAULT_DIR = os.path.join('~', '.ros', 'laser_node')
-DEFAULT_TRANSFORM_FILE = os.path.join(DEFAULT_DIR, 'transform.txt')
-DEFAULT_REFERENCE_FILE = os.path.join(DEFAULT_DIR, 'reference.pcd')
-
-# ICP settings shared by calibration and aligner (see config/*.yaml); each node overrides some.
-ICP_DEFAULTS = {row.name: row.default for row in table(IcpParams)}
-
-
-def icp_rows(prefix='icp/', defaults=None):
-    """The ICP rows of a node's parameter table, under `prefix`, with the node's own defaults."""
-    defaults = defaults or {}
-    return [row.renamed(prefix + row.name, defaults.get(row.name, row.default)) for row in table(IcpParams)]
-
-
-def icp_settings(values, prefix='icp/'):
-    """IcpAligner keyword arguments from a node's checked values."""
-    return {row.name: values[prefix + row.name] for row in table(IcpParams)}
-
-
-def _flatten(tree, prefix=''):
-    out = {}
-    for key, value in tree.items():
-        if isinstance(value, dict) and value:
-            out.update(_flatten(value, prefix + key + '/'))
-        else:
-            out[prefix + key] = value
-    return out
+from laser_node.params import ParameterError, check_values, unknown_names  # noqa: F401
+from laser_node.pipeline import flatten
 
 
 def read_params(rows):
@@ -52,7 +24,7 @@ def read_params(rows):
 
 def private_params():
     """{name: value} of every private parameter set for this node, nested names joined with '/'."""
-    return _flatten(rospy.get_param('~', {}) or {})
+    return flatten(rospy.get_param('~', {}) or {})
 
 
 def warn_unknown(given, known):

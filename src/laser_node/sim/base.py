@@ -15,7 +15,6 @@ odometry does not see.
 """
 import math
 
-import numpy as np
 
 _SLIP_BLOCK = 256
 

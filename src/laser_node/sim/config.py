@@ -6,6 +6,7 @@ it with comments for people, and a test fails when the two disagree.
 import math
 
 from laser_node import params
+from laser_node.combiner import LEFT_TO_BASE, RIGHT_TO_BASE
 
 # (name, default, unit, meaning)
 PARAMETERS = [
@@ -51,8 +52,8 @@ PARAMETERS = [
     ('ground_truth_sigma_xy', 0.0003, 'm', 'Vicon-like position noise of ground_truth/pose'),
     ('ground_truth_sigma_yaw', 0.0005, 'rad', 'Vicon-like heading noise of ground_truth/pose'),
     # ---- scanners (two URG-04LX-UG01 under hokuyo_node)
-    ('laser_left_pose', [0.10, 0.10, 1.1781], '[m, m, rad]', 'laser_left in base_footprint'),
-    ('laser_right_pose', [0.10, -0.10, -1.1781], '[m, m, rad]', 'laser_right in base_footprint'),
+    ('laser_left_pose', list(LEFT_TO_BASE), '[m, m, rad]', 'laser_left in base_footprint'),
+    ('laser_right_pose', list(RIGHT_TO_BASE), '[m, m, rad]', 'laser_right in base_footprint'),
     ('laser_left_frame', 'laser_left', '', 'frame_id of laser_left/scan'),
     ('laser_right_frame', 'laser_right', '', 'frame_id of laser_right/scan'),
     ('laser_left_phase', 0.0, 's', 'start of the first laser_left sweep after start-up'),

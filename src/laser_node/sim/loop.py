@@ -1,21 +1,22 @@
 """The whole docking pipeline in one process, on the simulator's clock, without ROS.
 
-The same core objects the nodes use (ScanCombiner, DockAligner,
-DockingController, Calibrator) are wired as the nodes wire them, with the
-same latencies: a scan becomes available when its sweep ends, its cloud
-carries the sweep's start stamp, the controller runs at its rate and the base
-obeys after its actuation latency. It is for fast, deterministic tests and for
-tuning; the ROS closed loop (rostest) remains the judge of the nodes.
+The core objects the nodes run are built as the nodes build them
+(laser_node.pipeline: the nodes' YAML, then a test's overrides) and wired as
+the nodes wire them, with the same latencies: a scan becomes available when
+its sweep ends, its cloud carries the sweep's start stamp, the scans are
+paired by the scan_combiner's ScanPairing (a scan alone after its
+single_timeout), the aligner sees which scanners a cloud holds, the
+controller runs at its rate and the base obeys after its actuation latency.
+It is for fast, deterministic tests and for tuning; the ROS closed loop
+(rostest) remains the judge of the nodes. One difference: the aligner's
+hypothesis search runs in line here, in a thread beside the stream in the node.
 """
 import math
 from dataclasses import dataclass, field, fields
 from typing import List
 
-from laser_node import icp
-from laser_node.aligner import AlignerParams, DockAligner
-from laser_node.calibration import CalibrationParams, Calibrator
-from laser_node.combiner import ScanCombiner
-from laser_node.controller import DOCKED, FAILED, ControllerParams, DockingController, Target
+from laser_node import pipeline
+from laser_node.controller import DOCKED, FAILED, Target
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim.messages import laser_scan
 from laser_node.sim.simulation import GroundTruthOutput, OdomOutput, ScanOutput
@@ -42,11 +43,12 @@ def scans_of(outputs):
     return left, right
 
 
-def calibrate(sim, coarse, fine, params=None, cycles=6, scans_per_cycle=10):
-    """Calibration at the robot's current pose; returns the Calibrator with its history."""
-    calibrator = Calibrator(params or CalibrationParams(), coarse, fine)
+def calibrate(sim, overrides=None, cycles=6):
+    """Calibration at the robot's current pose (laser_calibration's YAML, then `overrides`): the Calibrator."""
+    values = pipeline.node_values('laser_calibration', overrides)
+    calibrator = pipeline.make_calibrator(values)
     for _ in range(cycles):
-        left, right = scans_of(sim.advance_to(sim.time + scans_per_cycle * 0.1 + 0.05))
+        left, right = scans_of(sim.advance_to(sim.time + values['scans_per_cycle'] * 0.1 + 0.05))
         calibrator.add_scans(left, right)
         calibrator.cycle()
     return calibrator
@@ -65,48 +67,51 @@ class Run:
     moved_before_fit: bool = False
 
 
-def dock(sim, reference, right_to_left, controller_params, aligner_icp, aligner_params=None, refine_icp=None,
-         left_to_base=(0.10, 0.10, 1.1781), crop_radius=2.0, pair_slop=0.06, rate=50.0,
-         timeout=120.0, settle=1.0):
-    """Dock from where the robot stands; returns a Run."""
+def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0, settle=1.0):
+    """Dock from where the robot stands; returns a Run.
+
+    config: {node: {parameter: value}} over each node's YAML, for 'scan_combiner', 'aligner' and
+    'controller'; profile: as pipeline.launch's (None: the default, precise).
+    """
     import time as wall
-    combiner = ScanCombiner(right_to_left, left_to_base, crop_radius=crop_radius)
-    aligner = DockAligner(reference, icp.IcpAligner(**aligner_icp), aligner_params or AlignerParams(),
-                          icp.IcpAligner(**refine_icp) if refine_icp else None)
-    controller = DockingController(controller_params)
+    config = config or {}
+    combiner_values = pipeline.node_values('scan_combiner', config.get('scan_combiner'))
+    controller_values = pipeline.node_values('controller', config.get('controller'), profile)
+    pairing = pipeline.make_pairing(combiner_values)
+    combiner = pipeline.make_combiner(combiner_values, right_to_left)
+    aligner = pipeline.make_aligner(pipeline.node_values('aligner', config.get('aligner'), profile), reference)
+    controller = pipeline.make_controller(controller_values)
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
-    pending = {}
     state = None
-    dt = 1.0 / rate
+    dt = 1.0 / controller_values['rate']
     t = start
     end_at = None
     while t - start < timeout:
         t += dt
+        released = []
         for o in sim.advance_to(t):
             if isinstance(o, OdomOutput):
                 controller.add_odom(o.stamp, o.pose)
             elif isinstance(o, GroundTruthOutput):
                 run.trajectory.append((o.stamp,) + tuple(o.pose))
             elif isinstance(o, ScanOutput):
-                name = o.scanner.name
-                pending[name] = o
-                other = pending.get('laser_right' if name == 'laser_left' else 'laser_left')
-                if other is None or abs(other.stamp - o.stamp) > pair_slop:
-                    continue
-                left = pending.pop('laser_left')
-                right = pending.pop('laser_right')
-                msgs = [laser_scan(s.scanner, _stamp(s.stamp), s.ranges) for s in (left, right)]
-                points = combiner.combine(laser_scan_to_points(msgs[0]), laser_scan_to_points(msgs[1]))
-                c0 = wall.process_time()
-                stamp = max(left.stamp, right.stamp)
-                a = aligner.update(points, stamp)
-                run.frame_costs.append(wall.process_time() - c0)
-                run.statuses.append(a.status)
-                if a.good:
-                    run.seen.append(a.inlier_fraction)
-                x, y, angle = a.pose
-                controller.add_target(Target(x, y, angle, a.fitness_score if a.good else math.inf, stamp))
+                side = 'left' if o.scanner.name == 'laser_left' else 'right'
+                released += pairing.add(side, laser_scan(o.scanner, _stamp(o.stamp), o.ranges), o.stamp, t)
+        released += pairing.flush(t)
+        pairing.take_notices()
+        for r in released:
+            points, scanners = combiner.combine_labelled(
+                laser_scan_to_points(r.left) if r.left is not None else None,
+                laser_scan_to_points(r.right) if r.right is not None else None)
+            c0 = wall.process_time()
+            a = aligner.update(points, r.stamp, set(scanners.tolist()))
+            run.frame_costs.append(wall.process_time() - c0)
+            run.statuses.append(a.status)
+            if a.good:
+                run.seen.append(a.inlier_fraction)
+            x, y, angle = a.pose
+            controller.add_target(Target(x, y, angle, a.fitness_score if a.good else math.inf, r.stamp))
         v, w = controller.step(t)
         if (v or w) and controller.state == 'searching':
             run.moved_before_fit = True

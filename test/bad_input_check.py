@@ -25,7 +25,7 @@ from docking_fixtures import write_calibration  # noqa: E402
 from rostest_util import run_captured as run  # noqa: E402
 from laser_node import cloud, icp  # noqa: E402
 from laser_node.msg import Target  # noqa: E402
-from laser_node_ros.experiments import Harness, Processes  # noqa: E402
+from laser_node_ros.harness import Harness, Processes  # noqa: E402
 
 BEAMS = 682
 GOOD_RANGES = [1.0] * BEAMS  # a round room: points in both scanners, no dock

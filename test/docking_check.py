@@ -16,7 +16,7 @@ import rostest
 from std_msgs.msg import Bool
 
 from laser_node.geometry import compose_se2, relative_se2
-from laser_node_ros.experiments import Harness, Processes
+from laser_node_ros.harness import Harness, Processes
 
 GOAL = (4.73, 2.1, 0.0)
 

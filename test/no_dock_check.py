@@ -14,7 +14,7 @@ from geometry_msgs.msg import Twist
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from docking_fixtures import write_calibration  # noqa: E402
 from laser_node.geometry import relative_se2  # noqa: E402
-from laser_node_ros.experiments import Harness, Processes  # noqa: E402
+from laser_node_ros.harness import Harness, Processes  # noqa: E402
 
 
 class NoDockCheck(unittest.TestCase):

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import yaml
 
-from laser_node_ros import experiments as runner
+from laser_node_ros import harness
 from rostest_util import PACKAGE_ROOT, ros_env
 
 pytestmark = pytest.mark.ros  # conftest.py: the test tiers
@@ -91,7 +91,7 @@ def kill_leftovers(uri):
 
 
 def stop_group(proc, timeout=20.0):
-    runner.stop_group(proc, timeout)
+    harness.stop_group(proc, timeout)
 
 
 def env_for(base, uri):

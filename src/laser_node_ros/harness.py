@@ -1,0 +1,249 @@
+"""The process and ROS side of the experiments and of the rostest check nodes.
+
+Processes starts and ends child processes (roscore, roslaunch, rosrun) the
+way roslaunch wants; Harness places the simulated robot, watches the
+controller's state, reads the ground truth, calibrates and starts the
+pipeline. rospy is imported when a Harness is made, so that the runner can
+refuse bad arguments without ROS.
+
+Topics used by a Harness: simulator/set_pose (geometry_msgs/Pose2D, published),
+experiments/trial (std_msgs/String, published, latched), ground_truth/pose
+(geometry_msgs/PoseStamped), controller/state (std_msgs/String), and the
+calibration and pipeline clouds (sensor_msgs/PointCloud2) for the figures.
+"""
+import math
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+from urllib.parse import urlparse
+
+from laser_node import evaluation
+from laser_node.geometry import quaternion_yaw, relative_se2
+from laser_node_ros.trial_outcome import FINAL_WINDOW, average_pose, record_outcome
+
+
+def package_path(*parts):
+    import rospkg
+    return os.path.join(rospkg.RosPack().get_path('laser_node'), *parts)
+
+
+def master_running(uri):
+    parsed = urlparse(uri)
+    try:
+        with socket.create_connection((parsed.hostname, parsed.port or 11311), timeout=0.5):
+            return True
+    except OSError:
+        return False
+
+
+def stop_group(proc, timeout=15.0):
+    """SIGINT to a child started in its own session (roslaunch, roscore, rosbag clean up on it), then SIGKILL."""
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+class Processes:
+    """Child processes started by the run, all ended on exit (SIGINT first, as roslaunch wants)."""
+
+    def __init__(self, log_dir):
+        self.log_dir = log_dir
+        self.children = []
+
+    def start(self, name, cmd):
+        log = open(os.path.join(self.log_dir, name + '.log'), 'ab')
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True)
+        self.children.append(proc)
+        return proc
+
+    def stop(self, proc, timeout=15.0):
+        stop_group(proc, timeout)
+        if proc in self.children:
+            self.children.remove(proc)
+
+    def stop_all(self):
+        for proc in reversed(list(self.children)):
+            self.stop(proc)
+
+
+class Harness:
+    """The ROS side of a run: places the robot, watches the controller, reads ground truth."""
+
+    def __init__(self, out_dir, processes, init_node=True):
+        import rospy
+        from geometry_msgs.msg import Pose2D, PoseStamped
+        from std_msgs.msg import String
+        self.rospy, self.Pose2D, self.String = rospy, Pose2D, String
+        self.out_dir, self.processes = out_dir, processes
+        self.lock = threading.Lock()
+        self.ground_truth = None          # (t, (x, y, yaw))
+        self.trajectory = None            # list being recorded, or None
+        self.states = []                  # (t, state) of the current trial
+        if init_node:
+            rospy.init_node('experiments', disable_signals=True)
+        self.pub_pose = rospy.Publisher('simulator/set_pose', Pose2D, queue_size=1, latch=True)
+        self.pub_trial = rospy.Publisher('experiments/trial', String, queue_size=10, latch=True)
+        rospy.Subscriber('ground_truth/pose', PoseStamped, self.on_ground_truth, queue_size=50)
+        rospy.Subscriber('controller/state', String, self.on_state, queue_size=10)
+        from sensor_msgs.msg import PointCloud2
+        self.clouds = {}
+        for topic in ('calibration/left_cloud', 'calibration/right_cloud', 'calibration/combined_cloud',
+                      'combined_cloud', 'aligned_reference'):
+            rospy.Subscriber(topic, PointCloud2, self.on_cloud, topic, queue_size=1, buff_size=2 ** 22)
+        self.snapshot_goal = None
+        self.snapshots = []
+
+    def on_cloud(self, msg, topic):
+        self.clouds[topic] = msg
+        if topic == 'aligned_reference' and self.snapshot_goal is not None and self.ground_truth:
+            # far at the start, mid-way at half the distance, near within 5 cm
+            dx, dy, _ = relative_se2(self.snapshot_goal, self.ground_truth[1])
+            distance = math.hypot(dx, dy)
+            if not self.snapshots:
+                self.snapshot_start = distance
+            wanted = [('far: %.2f m from the goal', float('inf')),
+                      ('mid-way: %.2f m from the goal', 0.5 * getattr(self, 'snapshot_start', 1.0)),
+                      ('near: %.3f m from the goal', 0.05)]
+            k = len(self.snapshots)
+            live = self.clouds.get('combined_cloud')
+            if k < len(wanted) and distance <= wanted[k][1] and live is not None:
+                from laser_node.cloud import cloud_to_points
+                self.snapshots.append((wanted[k][0] % distance, cloud_to_points(live), cloud_to_points(msg)))
+
+    def snapshots_wanted(self, goal):
+        self.snapshot_goal, self.snapshots = goal, []
+
+    def save_snapshots(self, path):
+        import numpy as np
+        arrays = {'titles': np.array([s[0] for s in self.snapshots])}
+        for i, (_, live, aligned) in enumerate(self.snapshots):
+            arrays['live_%d' % i], arrays['aligned_%d' % i] = live, aligned
+        evaluation.atomic_write(path, lambda tmp: np.savez(open(tmp, 'wb'), **arrays))
+        self.snapshot_goal = None
+
+    def save_calibration_clouds(self, path):
+        import numpy as np
+        from laser_node.cloud import cloud_to_points
+        deadline = time.time() + 5.0
+        names = ('calibration/left_cloud', 'calibration/right_cloud', 'calibration/combined_cloud')
+        while not all(n in self.clouds for n in names) and time.time() < deadline:
+            time.sleep(0.05)
+        if all(n in self.clouds for n in names):
+            left, right, reference = (cloud_to_points(self.clouds[n]) for n in names)
+            evaluation.atomic_write(path, lambda tmp: np.savez(open(tmp, 'wb'), left=left, right=right,
+                                                               reference=reference))
+
+    def on_ground_truth(self, msg):
+        yaw = quaternion_yaw(msg.pose.orientation)
+        sample = (msg.header.stamp.to_sec(), (msg.pose.position.x, msg.pose.position.y, yaw))
+        with self.lock:
+            self.ground_truth = sample
+            if self.trajectory is not None:
+                self.trajectory.append((sample[0],) + sample[1])
+
+    def on_state(self, msg):
+        with self.lock:
+            self.states.append((self.rospy.get_time(), msg.data))
+
+    def now(self):
+        return self.rospy.get_time()
+
+    def sleep(self, seconds):
+        """Sleep in ROS time (sim time when the simulator runs faster than real time)."""
+        end = self.now() + seconds
+        while self.now() < end and not self.rospy.is_shutdown():
+            time.sleep(0.01)
+
+    def wait_ground_truth(self, timeout=30.0):
+        start = time.time()
+        while self.ground_truth is None:
+            if time.time() - start > timeout:
+                raise RuntimeError('no ground_truth/pose from the simulator within %.0f s: see %s'
+                                   % (timeout, os.path.join(self.out_dir, 'logs', 'simulator.log')))
+            time.sleep(0.05)
+
+    def mean_pose(self, seconds=FINAL_WINDOW):
+        samples = []
+        end = self.now() + seconds
+        last = None
+        while self.now() < end or len(samples) < 3:
+            gt = self.ground_truth
+            if gt is not None and gt is not last:
+                samples.append(gt[1])
+                last = gt
+            time.sleep(0.005)
+        return average_pose(samples)
+
+    def place(self, pose):
+        self.pub_pose.publish(self.Pose2D(x=pose[0], y=pose[1], theta=pose[2]))
+        start = time.time()
+        while True:
+            gt = self.ground_truth
+            if gt is not None:
+                dx, dy, dyaw = relative_se2(pose, gt[1])
+                if math.hypot(dx, dy) < 0.005 and abs(dyaw) < 0.01:
+                    break
+            if time.time() - start > 10.0:
+                raise RuntimeError('the simulator did not put the robot at %s' % (pose,))
+            time.sleep(0.02)
+        self.sleep(0.5)  # fresh scans from the new pose
+
+    def calibrate(self, transform_file, reference_file, cycles, extra=()):
+        """Unattended calibration at the current pose; returns the ground-truth pose it was taken at."""
+        goal = self.mean_pose(1.0)
+        # rosrun, not roslaunch: the node's exit status says whether it saved a calibration.
+        subprocess.check_call(['rosparam', 'load', package_path('config', 'calibration.yaml'), '/laser_calibration'])
+        cmd = ['rosrun', 'laser_node', 'calibration', '_cycles:=%d' % cycles,
+               '_transform_file:=' + transform_file, '_reference_file:=' + reference_file] + list(extra)
+        proc = self.processes.start('calibration', cmd)
+        while proc.poll() is None:
+            time.sleep(0.1)
+        self.processes.stop(proc)
+        if proc.returncode != 0:
+            raise RuntimeError('the calibration was refused (exit %d): see %s' % (
+                proc.returncode, os.path.join(self.out_dir, 'logs', 'calibration.log')))
+        return goal
+
+    def start_pipeline(self, transform_file, reference_file, profile='precise', extra=()):
+        cmd = ['roslaunch', 'laser_node', 'pipeline.launch', 'transform_file:=' + transform_file,
+               'reference_file:=' + reference_file, 'profile:=' + profile] + list(extra)
+        return self.processes.start('pipeline', cmd)
+
+    def dock(self, trial, goal, transform_file, reference_file, timeout):
+        """One trial: the robot is placed, the pipeline started and watched until docked."""
+        self.place((trial.start_x, trial.start_y, trial.start_yaw))
+        with self.lock:
+            self.states = []
+            self.trajectory = []
+        marker = '%s %s %d' % (trial.profile, trial.family, trial.index)
+        self.pub_trial.publish(self.String(data=marker + ' start'))
+        proc = self.start_pipeline(transform_file, reference_file, trial.profile)
+        started = self.now()
+        result = 'timeout'
+        while self.now() - started < timeout:
+            if proc.poll() is not None:
+                result = 'pipeline exited (%d)' % proc.returncode
+                break
+            final_states = [s for _, s in self.states if s in ('docked', 'failed')]
+            if final_states:
+                result = final_states[-1]
+                break
+            time.sleep(0.05)
+        ended = self.now()
+        self.sleep(1.0)  # let the base come to rest before measuring
+        final = self.mean_pose()
+        # before stopping the pipeline, which takes seconds: a replay averages the window before this marker
+        self.pub_trial.publish(self.String(data=marker + ' end ' + result))
+        self.processes.stop(proc)
+        with self.lock:
+            states, trajectory, self.trajectory = list(self.states), self.trajectory, None
+        record_outcome(trial, goal, final, states, started, ended, result)
+        return trajectory

@@ -23,6 +23,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'src'))
 
 from laser_node import evaluation  # noqa: E402
+from laser_node_ros.harness import master_running, wait_for  # noqa: E402
 
 GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_s': 25.0}  # issue 10, precise profile
 THESIS_REAL = {'mean_mm': 6.4, 'max_mm': 13.8}
@@ -120,7 +121,7 @@ def main():
                             start_new_session=True)
     started = time.time()
     try:
-        time.sleep(3.0)
+        wait_for(lambda: master_running(env['ROS_MASTER_URI']), 30.0, 'roscore on port %d' % args.port, period=0.2)
         monitor = LatencyMonitor()
         status = subprocess.call(['rosrun', 'laser_node', 'experiments', '--compare', '--trials', str(args.trials),
                                   '--out', args.out, '--speed-factor', str(args.speed_factor)]

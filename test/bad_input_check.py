@@ -25,7 +25,7 @@ from docking_fixtures import write_calibration  # noqa: E402
 from rostest_util import run_captured as run  # noqa: E402
 from laser_node import cloud, icp  # noqa: E402
 from laser_node.msg import Target  # noqa: E402
-from laser_node_ros.harness import Harness, Processes  # noqa: E402
+from laser_node_ros.harness import Harness, Processes, wait_for, wait_until  # noqa: E402
 
 BEAMS = 682
 GOOD_RANGES = [1.0] * BEAMS  # a round room: points in both scanners, no dock
@@ -54,14 +54,6 @@ BAD_SCANS = [
 # Beams without a return: valid scans (the beams are dropped), no warning.
 EMPTY_SCANS = [('nan', [math.nan] * BEAMS), ('inf', [math.inf] * BEAMS), ('error codes', [0.0] * BEAMS),
                ('mixed', [math.nan, math.inf, -1.0, 0.0, 1e9] * (BEAMS // 5) + [1.0, 1.0])]
-
-
-def wait_for(condition, timeout, what):
-    deadline = time.time() + timeout
-    while not condition():
-        if time.time() > deadline:
-            raise AssertionError('timed out after %.0f s waiting for %s' % (timeout, what))
-        time.sleep(0.05)
 
 
 def read(path):
@@ -110,7 +102,7 @@ class BadInputCheck(unittest.TestCase):
             self.odom.publish(odometry(stamp))
             for side, pub in self.scan_pubs.items():
                 pub.publish(scan('laser_' + side, ranges, stamp, **fields))
-            time.sleep(0.1)
+            time.sleep(0.1)  # the scanners' 10 Hz
 
     def assert_alive_and_quiet(self, proc, log_name):
         log = read(os.path.join(self.logs, log_name))
@@ -167,8 +159,7 @@ class BadInputCheck(unittest.TestCase):
 
         def trusted_after_good():
             stamp = send()
-            time.sleep(0.1)
-            return stamp in targets and math.isfinite(targets[stamp].fitness_score)
+            return wait_until(answered(stamp), 2.0) and math.isfinite(targets[stamp].fitness_score)
 
         def field(msg, name):
             return next(f for f in msg.fields if f.name == name)
@@ -209,7 +200,7 @@ class BadInputCheck(unittest.TestCase):
                 self.odom.publish(odometry(stamp, odom_x))
                 pub.publish(Target(header=Header(stamp=stamp, frame_id='base_footprint'), x=x, y=y, angle=angle,
                                    fitness_score=fitness))
-                time.sleep(0.05)
+                time.sleep(0.05)  # a stream at 20 Hz, not a wait
 
         wait_for(lambda: states, 60, 'the controller state')
         bad = [dict(x=math.nan), dict(y=math.inf), dict(angle=-math.inf), dict(fitness=math.nan),

@@ -15,10 +15,10 @@ import rostest
 from std_msgs.msg import Bool
 
 from laser_node import geometry, icp
+from laser_node_ros.harness import wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rostest_util import run_captured  # noqa: E402
-
 
 
 def true_right_to_left():
@@ -46,7 +46,18 @@ class CalibrationCheck(unittest.TestCase):
         rospy.init_node('calibration_check')
         cls.out = tempfile.mkdtemp(prefix='laser_node_calibration_')
         cls.silence = rospy.Publisher('/simulator/laser_left_enabled', Bool, queue_size=1, latch=True)
+        cls.right_scans_since_left = 0   # laser_right's scans since laser_left's last: is laser_left silent?
+        rospy.Subscriber('/laser_left/scan', rospy.AnyMsg, cls.on_left_scan, queue_size=5)
+        rospy.Subscriber('/laser_right/scan', rospy.AnyMsg, cls.on_right_scan, queue_size=5)
         rospy.wait_for_message('/laser_left/scan', rospy.AnyMsg, timeout=60)
+
+    @classmethod
+    def on_left_scan(cls, _):
+        cls.right_scans_since_left = 0
+
+    @classmethod
+    def on_right_scan(cls, _):
+        cls.right_scans_since_left += 1
 
     def files(self, name):
         return (os.path.join(self.out, name, 'transform.txt'), os.path.join(self.out, name, 'reference.pcd'))
@@ -93,7 +104,8 @@ class CalibrationCheck(unittest.TestCase):
             with open(path, 'w') as f:
                 f.write('made by the user\n')
         self.silence.publish(Bool(data=False))
-        rospy.sleep(1.0)
+        wait_for(lambda: self.right_scans_since_left >= 3, 20.0, 'laser_left to fall silent (3 laser_right scans '
+                 'without one of laser_left)')
         try:
             status, output = calibration('_cycles:=3', '_scan_timeout:=3.0', '_transform_file:=' + transform,
                                          '_reference_file:=' + reference)

@@ -8,7 +8,6 @@ import json
 import math
 import os
 import tempfile
-import time
 import unittest
 
 import rospy
@@ -16,7 +15,7 @@ import rostest
 from std_msgs.msg import Bool
 
 from laser_node.geometry import compose_se2, relative_se2
-from laser_node_ros.harness import Harness, Processes
+from laser_node_ros.harness import FINISHED, Harness, Processes, wait_for, wait_until
 
 GOAL = (4.73, 2.1, 0.0)
 
@@ -44,6 +43,10 @@ class CalibratedAtTheGoal(unittest.TestCase):
     def tearDownClass(cls):
         cls.processes.stop_all()
 
+    def wait_state(self, wanted, timeout):
+        """The controller's last state of those `wanted`, once it has said one within `timeout` [s ROS], or None."""
+        return wait_until(lambda: self.h.last_state(wanted), timeout, clock=self.h.now, period=0.05)
+
 
 class DockingCheck(CalibratedAtTheGoal):
     @classmethod
@@ -57,19 +60,11 @@ class DockingCheck(CalibratedAtTheGoal):
         self.h.states = []
         return start, self.h.start_pipeline(self.transform, self.reference)
 
-    def wait_state(self, wanted, timeout):
-        end = self.h.now() + timeout
-        while self.h.now() < end:
-            if any(s in wanted for _, s in self.h.states):
-                return [s for _, s in self.h.states if s in wanted][-1]
-            time.sleep(0.05)
-        return None
-
     def test_1_docks_from_half_a_metre_within_a_centimetre(self):
         _, proc = self.start_at((-0.5, 0.04, 0.12))
         try:
-            state = self.wait_state(('docked', 'failed'), 90.0)
-            self.h.sleep(1.0)
+            state = self.wait_state(FINISHED, 90.0)
+            self.h.wait_at_rest()
             final = self.h.mean_pose(0.5)
         finally:
             self.processes.stop(proc)
@@ -86,12 +81,15 @@ class DockingCheck(CalibratedAtTheGoal):
         _, proc = self.start_at((-1.0, 0.0, 0.05))
         try:
             self.assertEqual(self.wait_state(('driving',), 30.0), 'driving', self.h.states)
-            self.h.sleep(1.0)
+            # Silenced in full drive, not as it sets off: 5 cm on, it is at the drive speed.
+            driving_from = self.h.ground_truth[1]
+            wait_for(lambda: math.hypot(*relative_se2(driving_from, self.h.ground_truth[1])[:2]) > 0.05, 10.0,
+                     'the robot to drive 5 cm', clock=self.h.now)
             self.silence.publish(Bool(data=False))
-            silenced = self.h.now()
-            self.h.sleep(0.5)
+            # What is checked: where the robot is 0.5 s after the silencing, and that it stays there 1.5 s more.
+            self.h.watch(0.5)
             at_half_second = self.h.ground_truth[1]
-            self.h.sleep(1.5)
+            self.h.watch(1.5)
             later = self.h.ground_truth[1]
         finally:
             self.silence.publish(Bool(data=True))

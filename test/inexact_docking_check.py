@@ -7,13 +7,13 @@ real calibration and pipeline nodes must still dock within 2 mm at the goal
 heading, and never end turned away from it.
 """
 import math
-import time
 
 import rospy
 import rostest
 
 from docking_check import CalibratedAtTheGoal
 from laser_node.geometry import compose_se2, relative_se2
+from laser_node_ros.harness import FINISHED
 
 LEFT_BOARD_START = (-0.7, 0.65, -0.45)   # in the goal's frame [m, m, rad]
 
@@ -28,10 +28,8 @@ class InexactDockingCheck(CalibratedAtTheGoal):
         self.h.states = []
         proc = self.h.start_pipeline(self.transform, self.reference)
         try:
-            end = self.h.now() + 120.0
-            while self.h.now() < end and not any(s in ('docked', 'failed') for _, s in self.h.states):
-                time.sleep(0.05)
-            self.h.sleep(1.0)
+            self.wait_state(FINISHED, 120.0)
+            self.h.wait_at_rest()
             final = self.h.mean_pose(0.5)
         finally:
             self.processes.stop(proc)

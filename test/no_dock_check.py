@@ -4,7 +4,6 @@ import math
 import os
 import sys
 import tempfile
-import time
 import unittest
 
 import rospy
@@ -14,7 +13,7 @@ from geometry_msgs.msg import Twist
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from docking_fixtures import write_calibration  # noqa: E402
 from laser_node.geometry import relative_se2  # noqa: E402
-from laser_node_ros.harness import Harness, Processes  # noqa: E402
+from laser_node_ros.harness import Harness, Processes, wait_until  # noqa: E402
 
 
 class NoDockCheck(unittest.TestCase):
@@ -33,11 +32,9 @@ class NoDockCheck(unittest.TestCase):
         proc = h.start_pipeline(transform, reference)
         try:
             # Starting three nodes takes seconds on a busy machine: watch from the controller's first state.
-            deadline = time.monotonic() + 60.0
-            while not h.states and time.monotonic() < deadline and proc.poll() is None:
-                time.sleep(0.05)
+            wait_until(lambda: h.states or proc.poll() is not None, 60.0, period=0.05)
             self.assertTrue(h.states, 'the controller never said its state: see %s' % os.path.join(out, 'logs'))
-            h.sleep(15.0)
+            h.watch(15.0)  # what is checked: 15 s without the dock, and the robot does not move
             end = h.mean_pose(0.5)
         finally:
             processes.stop(proc)

@@ -23,6 +23,7 @@ from sensor_msgs.msg import LaserScan
 
 from laser_node.geometry import wrap_angle
 from laser_node.sim import Simulation, load_world
+from laser_node_ros.harness import wait_for
 
 START = (2.0, 2.5, 0.0)            # open floor in thesis_dock.yaml
 # (duration [s], linear.x [m/s], angular.z [rad/s]): straight, arc, turn on the spot, straight.
@@ -114,13 +115,16 @@ class ScriptedDrive(unittest.TestCase):
             lambda m: applied.append((m.header.stamp, m.twist.linear.x, m.twist.angular.z)), queue_size=100)
         cmd = rospy.Publisher('/mobile_base/commands/velocity', Twist, queue_size=10)
         place = rospy.Publisher('/simulator/set_pose', Pose2D, queue_size=1)
-        deadline = time.time() + 20.0
-        while not ('truth' in latest and cmd.get_num_connections() and place.get_num_connections()
-                   and applied_sub.get_num_connections()):
-            self.assertLess(time.time(), deadline, 'simulator not up within 20 s')
-            time.sleep(0.02)
+        wait_for(lambda: ('truth' in latest and cmd.get_num_connections() and place.get_num_connections()
+                          and applied_sub.get_num_connections()), 20.0, 'the simulator to be up')
+
+        def truth_at(pose):
+            p = latest['truth'].pose
+            return (math.hypot(p.position.x - pose[0], p.position.y - pose[1]) < 0.002
+                    and abs(wrap_angle(yaw_of(p.orientation) - pose[2])) < 0.003)
+
         place.publish(Pose2D(x=START[0], y=START[1], theta=START[2]))
-        rospy.sleep(0.5)
+        wait_for(lambda: truth_at(START), 10.0, 'the ground truth at the start %s' % (START,))
 
         commands, total = command_times()
         t0 = rospy.Time.now()
@@ -129,7 +133,7 @@ class ScriptedDrive(unittest.TestCase):
         for t, v, w in commands + [(total, 0.0, 0.0)]:
             wait = (t0 + rospy.Duration(t) - rospy.Time.now()).to_sec()
             if wait > 0.0:
-                rospy.sleep(wait)
+                rospy.sleep(wait)  # the script's own timing, on simulated time
             msg = Twist()
             msg.linear.x, msg.angular.z = v, w
             # The clock is read before publishing: read after, it may already show
@@ -138,11 +142,15 @@ class ScriptedDrive(unittest.TestCase):
             now = (rospy.Time.now() - t0).to_sec()
             cmd.publish(msg)
             sent.append((now, v, w))
+        # The script's last SETTLE s, without commands: the core is predicted to total + SETTLE too.
         rospy.sleep(SETTLE)
-        sim_elapsed = (rospy.Time.now() - t0).to_sec()
+        settled = rospy.Time.now()
+        sim_elapsed = (settled - t0).to_sec()
         achieved = sim_elapsed / (time.time() - wall0)
-        # one more full scan taken at rest
-        rospy.sleep(0.25)
+        # a full scan taken at rest: its stamp is its first beam's time
+        wait_for(lambda: 'scan' in latest and latest['scan'].header.stamp >= settled
+                 and latest['truth'].header.stamp >= settled,
+                 10.0, 'a scan taken after the drive')
         with lock:
             truth, scan = latest['truth'], latest['scan']
         pose = (truth.pose.position.x, truth.pose.position.y, yaw_of(truth.pose.orientation))

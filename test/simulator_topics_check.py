@@ -18,6 +18,7 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Bool
 
 from laser_node.geometry import wrap_angle
+from laser_node_ros.harness import wait_for
 
 SCAN_TOPICS = ('/laser_left/scan', '/laser_right/scan')
 # An open spot of the default world (thesis_dock.yaml), facing free floor.
@@ -48,14 +49,9 @@ class Recorder(object):
         with self.lock:
             return self.items[-1][1] if self.items else None
 
-
-def wait_for(predicate, timeout, what):
-    end = time.time() + timeout
-    while time.time() < end:
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError('timed out after %.1f s waiting for %s' % (timeout, what))
+    def last_time(self):
+        with self.lock:
+            return self.items[-1][0] if self.items else -math.inf
 
 
 class SimulatorTopics(unittest.TestCase):
@@ -80,7 +76,8 @@ class SimulatorTopics(unittest.TestCase):
     def put_down(self, x, y, yaw):
         self.place.publish(Pose2D(x=x, y=y, theta=yaw))
         wait_for(lambda: self.truth_distance(x, y) < 0.002, 5.0, 'the ground truth at the new pose')
-        time.sleep(0.2)
+        placed = time.time()
+        wait_for(lambda: self.odom.since(placed), 2.0, 'odometry from the new pose')
 
     def truth_pose(self):
         p = self.truth.last().pose
@@ -96,12 +93,22 @@ class SimulatorTopics(unittest.TestCase):
             msg = Twist()
             msg.linear.x, msg.angular.z = v, w
             self.cmd.publish(msg)
-            time.sleep(1.0 / rate)
+            time.sleep(1.0 / rate)  # a controller's command rate, not a wait
         self.cmd.publish(Twist())
+
+    def at_rest(self, window=0.2):
+        """Odometry (the wheels, 50 Hz) showed no motion in the last `window` [s], in 5 messages at least."""
+        msgs = self.odom.since(time.time() - window)
+        return len(msgs) >= 5 and not any(
+            m.twist.twist.linear.x or m.twist.twist.linear.y or m.twist.twist.angular.z for m in msgs)
+
+    def silent(self, topic, other, scans=3):
+        """`topic` has published nothing while `other` (at the same rate) published `scans` scans."""
+        return len(self.scans[other].since(self.scans[topic].last_time() + 1e-9)) >= scans
 
     def rate_check(self, recorder, expected, window=3.0):
         start = time.time()
-        time.sleep(window)
+        time.sleep(window)  # what is checked: the messages of `window` seconds
         msgs = recorder.since(start)
         stamps = np.array([m.header.stamp.to_sec() for m in msgs])
         self.assertGreater(len(stamps), 0.8 * expected * window, 'too few messages')
@@ -167,14 +174,14 @@ class SimulatorTopics(unittest.TestCase):
         self.put_down(*OPEN_POSE)
         odom0 = self.odom.last().pose.pose.position
         self.drive(0.2, 0.0, 1.0)
-        time.sleep(0.6)
+        wait_for(self.at_rest, 5.0, 'the base to stop after the last command')
         x, y, yaw = self.truth_pose()
         # 1 s at 0.2 m/s (commands every 50 ms, the last one rides out its 50 ms)
         self.assertAlmostEqual(x - OPEN_POSE[0], 0.2, delta=0.03)
         self.assertLess(abs(y - OPEN_POSE[1]), 0.01)
         odom1 = self.odom.last().pose.pose.position
         self.assertAlmostEqual(math.hypot(odom1.x - odom0.x, odom1.y - odom0.y), x - OPEN_POSE[0], delta=0.01)
-        # now at rest
+        # and it stays at rest: what is checked is 0.3 s more without motion
         time.sleep(0.3)
         self.assertLess(self.truth_distance(x, y), 0.002)
 
@@ -183,7 +190,7 @@ class SimulatorTopics(unittest.TestCase):
         msg = Twist()
         msg.linear.x = 0.2
         self.cmd.publish(msg)
-        time.sleep(2.0)
+        time.sleep(2.0)  # what is checked: 2 s with no further command
         x, _, _ = self.truth_pose()
         # 0.6 s timeout + ramps: 0.12 m, not the 0.4 m of 2 s of driving
         self.assertAlmostEqual(x - OPEN_POSE[0], 0.12, delta=0.02)
@@ -191,9 +198,9 @@ class SimulatorTopics(unittest.TestCase):
     def test_a_silenced_scanner_stops_publishing(self):
         try:
             self.right_enabled.publish(Bool(data=False))
-            time.sleep(0.5)
+            wait_for(lambda: self.silent('/laser_right/scan', '/laser_left/scan'), 5.0, 'laser_right to fall silent')
             start = time.time()
-            time.sleep(1.0)
+            time.sleep(1.0)  # what is checked: 1 s of it
             self.assertEqual(len(self.scans['/laser_right/scan'].since(start)), 0)
             self.assertGreaterEqual(len(self.scans['/laser_left/scan'].since(start)), 8)
         finally:

@@ -24,6 +24,7 @@ import pytest
 import yaml
 
 from laser_node_ros import harness
+from laser_node_ros.harness import master_running, wait_for, wait_until
 from rostest_util import PACKAGE_ROOT, ros_env
 
 pytestmark = pytest.mark.ros  # conftest.py: the test tiers
@@ -53,15 +54,6 @@ def free_port():
     raise RuntimeError('no free port in 11450-11499 for a private ROS master')
 
 
-def master_up(uri):
-    port = int(uri.rsplit(':', 1)[1])
-    try:
-        with socket.create_connection(('localhost', port), timeout=0.5):
-            return True
-    except OSError:
-        return False
-
-
 def processes_of(uri):
     """Pids of the processes started with ROS_MASTER_URI=uri (the runner's children inherit it)."""
     wanted = ('ROS_MASTER_URI=' + uri).encode()
@@ -85,9 +77,7 @@ def kill_leftovers(uri):
                 os.kill(pid, sig)
             except OSError:
                 pass
-        deadline = time.time() + 10.0
-        while processes_of(uri) and time.time() < deadline:
-            time.sleep(0.2)
+        wait_until(lambda: not processes_of(uri), 10.0, period=0.2)
 
 
 def stop_group(proc, timeout=20.0):
@@ -161,21 +151,17 @@ def recorded_run(tmp_path_factory):
 
     try:
         roscore = start('roscore', ['roscore', '-p', uri.rsplit(':', 1)[1]])
-        deadline = time.time() + 30
-        while not master_up(uri):
-            assert time.time() < deadline and roscore.poll() is None, 'roscore did not come up on ' + uri
-            time.sleep(0.2)
+        wait_for(lambda: master_running(uri) or roscore.poll() is not None, 30.0, 'roscore on ' + uri, period=0.2)
+        assert master_running(uri), 'roscore did not come up on %s: %s' % (uri, (base / 'roscore.log').read_text())
         recorder = start('rosbag', ['rosbag', 'record', '-O', str(bag)] + RECORDED_TOPICS)
         import rosgraph
         master = rosgraph.Master('/test_experiments', master_uri=uri)
-        deadline = time.time() + 30
-        while True:
-            subscribed = {topic for topic, _ in master.getSystemState()[1]}
-            if set(RECORDED_TOPICS) <= subscribed:
-                break
-            assert time.time() < deadline and recorder.poll() is None, \
-                'rosbag record did not subscribe: %s' % (base / 'rosbag.log').read_text()
-            time.sleep(0.2)
+
+        def recording():
+            return set(RECORDED_TOPICS) <= {topic for topic, _ in master.getSystemState()[1]}
+
+        wait_for(lambda: recording() or recorder.poll() is not None, 30.0, 'rosbag record to subscribe', period=0.2)
+        assert recording(), 'rosbag record did not subscribe: %s' % (base / 'rosbag.log').read_text()
         proc = experiments(['--trials', 1, '--families', 'near,far', '--out', out, '--speed-factor', 2], env)
         stop_group(recorder)
         stop_group(roscore)
@@ -324,7 +310,7 @@ def test_resume_adds_only_the_missing_family(recorded_run, tmp_path):
     before = (out / 'trials.csv').read_text().splitlines()
     calibration = {name: (out / name).read_bytes() for name in ('goal.yaml', 'transform.txt', 'reference.pcd')}
     uri = 'http://localhost:%d' % free_port()
-    assert not master_up(uri)
+    assert not master_running(uri)
     try:
         # no master on this port: the runner starts its own and must stop everything it started
         proc = experiments(['--resume', '--trials', 1, '--families', 'near,far,left', '--out', out,
@@ -355,4 +341,4 @@ def test_unknown_families_are_refused_naming_the_known_ones(tmp_path):
     assert proc.returncode == 2, describe(proc)
     assert 'bogus' in proc.stderr and all(f in proc.stderr for f in ('near', 'far', 'left', 'right')), proc.stderr
     assert not (tmp_path / 'out' / 'trials.csv').exists()
-    assert not master_up(uri) and not processes_of(uri)
+    assert not master_running(uri) and not processes_of(uri)

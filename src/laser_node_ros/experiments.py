@@ -16,16 +16,17 @@ Usage: rosrun laser_node experiments [--trials N] [--families near,far,left,righ
        [--profile precise|thesis] [--compare] [--out DIR] [--seed S] [--resume]
        [--speed-factor F] [--world FILE] [--demo] [--replay BAG]
 
-Topics used: simulator/set_pose (geometry_msgs/Pose2D, published), ground_truth/pose
-(geometry_msgs/PoseStamped), controller/state (std_msgs/String), experiments/trial
-(std_msgs/String, published: 'profile family index start|end' markers for a recording).
+Topics used (by laser_node_ros.harness): simulator/set_pose (geometry_msgs/Pose2D,
+published), ground_truth/pose (geometry_msgs/PoseStamped), controller/state
+(std_msgs/String), odom (nav_msgs/Odometry), laser_left/scan and laser_right/scan
+(sensor_msgs/LaserScan), experiments/trial (std_msgs/String, published:
+'profile family index start|end' markers for a recording).
 """
 import argparse
 import math
 import os
 import subprocess
 import sys
-import time
 from urllib.parse import urlparse
 
 import yaml
@@ -33,7 +34,7 @@ import yaml
 from laser_node import evaluation
 from laser_node_ros.experiments_replay import REPLAY_TOPICS, replay
 from laser_node_ros.experiments_report import save_trajectory, write_report
-from laser_node_ros.harness import Harness, Processes, master_running, package_path
+from laser_node_ros.harness import Harness, Processes, master_running, package_path, wait_until
 
 
 def parse(argv):
@@ -165,11 +166,8 @@ def run(args):
             port = urlparse(uri).port or 11311
             print('experiments: no ROS master at %s, starting one' % uri)
             processes.start('roscore', ['roscore', '-p', str(port)])
-            deadline = time.time() + 30
-            while not master_running(uri):
-                if time.time() > deadline:
-                    return refuse('could not start roscore: see %s' % os.path.join(logs, 'roscore.log'))
-                time.sleep(0.2)
+            if not wait_until(lambda: master_running(uri), 30.0, period=0.2):
+                return refuse('could not start roscore: see %s' % os.path.join(logs, 'roscore.log'))
         subprocess.check_call(['rosparam', 'set', '/use_sim_time', 'true'])
         goal_file = os.path.join(out_dir, 'goal.yaml')
         transform_file = os.path.join(out_dir, 'transform.txt')

@@ -236,16 +236,24 @@ def test_the_dock_turned_by_90_degrees_respects_free_space_but_not_the_mounting(
 
 @pytest.mark.slow
 def test_calibration_refuses_or_converges_from_40_degrees_off():
+    """Every cycle is accepted only at the true mounting, and refused for what it is: a wrong alignment by a
+    check that finds it wrong, the true one only as not yet certain (4 short cycles: the yaw gate)."""
+    finds_it_wrong = ('from where the mounting puts it', 'empty space', 'right points overlap the left cloud',
+                      'overlap RMS', 'in view of both scanners')
+    not_yet_certain = ('uncertain', 'first cycle', 'not settled')
     for off in (math.radians(40), -math.radians(40)):
         sim, calibrator, _ = calibrated_sim(cycles=4, calibration={'initial_yaw': 3.92699 + off,
                                                                    'initial_yaw_hypotheses': [0.0]})
         truth = true_right_to_left(sim)
         for cycle in calibrator.history:
+            dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ cycle.right_to_left)
+            true_mounting = math.hypot(dx, dy) < 0.005 and abs(math.degrees(dyaw)) < 0.5
             if cycle.accepted:
-                dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ cycle.right_to_left)
-                assert math.hypot(dx, dy) < 0.005 and abs(math.degrees(dyaw)) < 0.5, cycle.describe()
+                assert true_mounting, cycle.describe()
+            elif true_mounting:
+                assert cycle.reason.startswith(not_yet_certain), cycle.describe()
             else:
-                assert cycle.reason
+                assert any(words in cycle.reason for words in finds_it_wrong), cycle.describe()
 
 
 @pytest.mark.slow

@@ -5,11 +5,11 @@
     ./run.sh shell /usr/bin/python3 bench/bench_docking.py --trials 2   # a quick look
     ./run.sh shell /usr/bin/python3 bench/bench_docking.py --from DIR   # summarise an earlier run
 
-Runs `rosrun laser_node experiments --compare` (simulator with datasheet noise,
-final error on /ground_truth/pose against the pose at calibration) on a
-private ROS master, and meanwhile measures the aligner's latency from each
-/combined_cloud to its /target (wall clock, both received here). Writes
-bench/results_docking.md.
+Runs `rosrun laser_node experiments --compare` (simulator with datasheet noise
+at --speed-factor, by default the recommended 3; final error on
+/ground_truth/pose against the pose at calibration) on a private ROS master,
+and meanwhile measures the aligner's latency from each /combined_cloud to its
+/target (wall clock, both received here). Writes bench/results_docking.md.
 """
 import argparse
 import math
@@ -23,6 +23,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'src'))
 
 from laser_node import evaluation  # noqa: E402
+from laser_node.sim.clock import RECOMMENDED_SPEED_FACTOR  # noqa: E402
 from laser_node_ros.harness import master_running, wait_for  # noqa: E402
 
 GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_s': 25.0}  # issue 10, precise profile
@@ -107,7 +108,8 @@ def main():
     parser.add_argument('--trials', type=int, default=10)
     parser.add_argument('--out', default=os.path.join(HERE, 'out_docking'))
     parser.add_argument('--from', dest='from_dir')
-    parser.add_argument('--speed-factor', type=float, default=2.0)
+    parser.add_argument('--speed-factor', type=float, default=RECOMMENDED_SPEED_FACTOR,
+                        help='simulated seconds per wall second (default %(default)g, the recommended one)')
     parser.add_argument('--port', type=int, default=11460)
     parser.add_argument('--results', default=os.path.join(HERE, 'results_docking.md'), help='markdown file written')
     args = parser.parse_args()

@@ -32,6 +32,7 @@ from urllib.parse import urlparse
 import yaml
 
 from laser_node import evaluation
+from laser_node.sim.clock import RECOMMENDED_SPEED_FACTOR
 from laser_node_ros.experiments_replay import REPLAY_TOPICS, replay
 from laser_node_ros.experiments_report import save_trajectory, write_report
 from laser_node_ros.harness import Harness, Processes, master_running, package_path, wait_until
@@ -46,8 +47,9 @@ def parse(argv):
     parser.add_argument('--out', default='laser_node_experiments', help='output folder')
     parser.add_argument('--seed', type=int)
     parser.add_argument('--resume', action='store_true', help='keep the trials already in --out')
-    parser.add_argument('--speed-factor', type=float, default=2.0,
-                        help='simulated seconds per wall second (the simulator publishes /clock)')
+    parser.add_argument('--speed-factor', type=float, default=RECOMMENDED_SPEED_FACTOR,
+                        help='simulated seconds per wall second (the simulator publishes /clock; default '
+                             '%(default)g, the recommended one: laser_node.sim.clock)')
     parser.add_argument('--world', help='world YAML (default config/worlds/thesis_dock.yaml)')
     parser.add_argument('--config', help='experiment YAML (default config/experiments.yaml)')
     parser.add_argument('--demo', action='store_true', help='one docking from ~1 m, with a trajectory plot')

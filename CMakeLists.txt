@@ -14,15 +14,18 @@ find_package(catkin REQUIRED COMPONENTS
   sensor_msgs
   geometry_msgs
   nav_msgs
+  actionlib_msgs
 )
 
 # Must come before generate_messages() (catkin's rule).
 catkin_python_setup()
 
 add_message_files(FILES Target.msg)
-generate_messages(DEPENDENCIES std_msgs)
+add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv)
+add_action_files(FILES Dock.action Undock.action Teach.action)
+generate_messages(DEPENDENCIES std_msgs actionlib_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs nav_msgs)
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs nav_msgs actionlib_msgs)
 
 # ---------------------------------------------------------------- ICP binding
 # A private compiled module laser_node._icp behind the Python API in
@@ -58,4 +61,4 @@ catkin_install_python(PROGRAMS
   scripts/experiments
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(DIRECTORY launch config msg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config msg srv action DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -23,10 +23,12 @@
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>nav_msgs</depend>
+  <depend>actionlib_msgs</depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>actionlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>laser_geometry</exec_depend>

@@ -255,6 +255,9 @@ class DockingController:
         self.step_period = 0.0         # [s] since the step before
         self.use_staging = None        # this approach goes through the staging point (None: not decided yet)
         self.best = None               # precise: (distance [m], odom pose) of the best still measurement
+        # precise: ((x, y, angle) of the goal in base_footprint, 1-sigma [m] of the frames' positions) of the
+        # last still measurement: when docked, the package's own estimate of its final error.
+        self.last_still = None
 
     # ---------------------------------------------------------------- inputs
     def add_odom(self, stamp, pose):
@@ -409,6 +412,7 @@ class DockingController:
             if len(self.measurements) < p.measure_frames:
                 return 0.0, 0.0
             seen = average_poses(self.measurements)
+            self.last_still = (seen, float(np.hypot(*np.std(np.array(self.measurements)[:, :2], axis=0))))
             self.turning_centre.add(robot, seen)
             return self.plan_correction(now, robot, self.centre_goal(robot, seen))
         if self.fine_phase == 'move':

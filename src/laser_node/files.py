@@ -13,6 +13,7 @@ import numpy as np
 DEFAULT_DIR = os.path.join('~', '.ros', 'laser_node')
 DEFAULT_TRANSFORM_FILE = os.path.join(DEFAULT_DIR, 'transform.txt')
 DEFAULT_REFERENCE_FILE = os.path.join(DEFAULT_DIR, 'reference.pcd')
+DEFAULT_DOCKS_DIR = os.path.join(DEFAULT_DIR, 'docks')
 
 class TransformFileError(ValueError):
     """transform.txt is missing or not a rigid planar 4x4 matrix."""

@@ -23,7 +23,8 @@ from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import CombinerParams, ScanCombiner
 from laser_node.controller import ControllerParams, DockingController
-from laser_node.files import DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
+from laser_node.docking import DockingParams
+from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
 from laser_node.icp import IcpParams
 from laser_node.pairing import ScanPairing
 from laser_node.params import Param, ParameterError, build, check_values, table
@@ -61,7 +62,14 @@ ALIGNER = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as see
            + table(AlignerParams) + icp_rows('icp/', ALIGNER_ICP) + icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP))
 
 # ---------------------------------------------------------------- controller
-CONTROLLER_NODE = [Param('rate', 50.0, 'Hz', 'control loop rate', low=0.0, low_open=True, high=1000.0)]
+CONTROLLER_NODE = [
+    Param('rate', 50.0, 'Hz', 'control loop rate', low=0.0, low_open=True, high=1000.0),
+    Param('autostart', False, '', "dock to the default dock as soon as the pipeline runs (the thesis' "
+          'experiment); false: wait for Dock goals'),
+    Param('docks_dir', DEFAULT_DOCKS_DIR, '', 'the dock database: one folder per taught dock'),
+    Param('reference_file', DEFAULT_REFERENCE_FILE, '', "the default dock's reference (the calibration's)"),
+    Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'the calibration a dock must have been taught with'),
+] + table(DockingParams)
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}
 
@@ -183,6 +191,12 @@ def make_aligner(values, reference):
 
 def make_controller(values):
     return DockingController(build(ControllerParams, values))
+
+
+def make_docking_params(values=None):
+    """DockingParams from the controller node's values (or overrides of its defaults)."""
+    rows = table(DockingParams)
+    return build(DockingParams, check_values(rows, {r.name: (values or {}).get(r.name, r.default) for r in rows}))
 
 
 def make_calibrator(values):

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import List
 
-from laser_node import pipeline
+from laser_node import geometry, pipeline
 from laser_node.controller import DOCKED, FAILED, Target
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim.messages import laser_scan
@@ -68,19 +68,56 @@ class Run:
 
 
 def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0, settle=1.0):
-    """Dock from where the robot stands; returns a Run.
+    """Dock from where the robot stands, as the thesis does (the controller alone); returns a Run.
 
     config: {node: {parameter: value}} over each node's YAML, for 'scan_combiner', 'aligner' and
     'controller'; profile: as pipeline.launch's (None: the default, precise).
     """
+    controller = pipeline.make_controller(pipeline.node_values('controller', (config or {}).get('controller'),
+                                                               profile))
+    return run(sim, reference, right_to_left, controller, config, profile, timeout, settle)
+
+
+def dock_goal(sim, reference, right_to_left, config=None, profile=None, max_time=0.0, timeout=300.0,
+              events=None, session=None):
+    """A Dock goal from where the robot stands (laser_node.docking); returns (Run, DockOutcome).
+
+    config may hold 'docking': overrides of the docking server's parameters. events(t, sim), if
+    given, runs every step (to hide the dock, put a box down, ...). session: a DockingSession to
+    run instead of a new one (its parameters are then its own).
+    """
+    from laser_node import docking
+    config = config or {}
+    if session is None:
+        controller_values = pipeline.node_values('controller', config.get('controller'), profile)
+        session = docking.DockingSession(pipeline.make_docking_params(config.get('docking')),
+                                         pipeline.make_controller(controller_values).p, sim.time, max_time)
+    out = run(sim, reference, right_to_left, session, config, profile, timeout, 1.0, events)
+    return out, session.result
+
+
+def undock(sim, reference, right_to_left, config=None, distance=0.0, timeout=60.0):
+    """An Undock goal; returns (Run, (success, code, message, distance driven))."""
+    from laser_node import docking
+    config = config or {}
+    controller_values = pipeline.node_values('controller', config.get('controller'))
+    session = docking.UndockSession(pipeline.make_docking_params(config.get('docking')), sim.time, distance,
+                                    controller_values['fitness_threshold'])
+    return run(sim, reference, right_to_left, session, config, None, timeout, 0.5), session.result
+
+
+def run(sim, reference, right_to_left, driver, config=None, profile=None, timeout=120.0, settle=1.0, events=None):
+    """The pipeline feeding `driver` (a DockingController or a docking session) until it ends; a Run."""
     import time as wall
+    from laser_node import docking
     config = config or {}
     combiner_values = pipeline.node_values('scan_combiner', config.get('scan_combiner'))
     controller_values = pipeline.node_values('controller', config.get('controller'), profile)
     pairing = pipeline.make_pairing(combiner_values)
     combiner = pipeline.make_combiner(combiner_values, right_to_left)
     aligner = pipeline.make_aligner(pipeline.node_values('aligner', config.get('aligner'), profile), reference)
-    controller = pipeline.make_controller(controller_values)
+    is_controller = not hasattr(driver, 'done')
+    watch = getattr(driver, 'p', None) if hasattr(driver, 'set_obstruction') else None
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
     state = None
@@ -89,10 +126,12 @@ def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0
     end_at = None
     while t - start < timeout:
         t += dt
+        if events is not None:
+            events(t, sim)
         released = []
         for o in sim.advance_to(t):
             if isinstance(o, OdomOutput):
-                controller.add_odom(o.stamp, o.pose)
+                driver.add_odom(o.stamp, o.pose)
             elif isinstance(o, GroundTruthOutput):
                 run.trajectory.append((o.stamp,) + tuple(o.pose))
             elif isinstance(o, ScanOutput):
@@ -111,17 +150,30 @@ def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0
             if a.good:
                 run.seen.append(a.inlier_fraction)
             x, y, angle = a.pose
-            controller.add_target(Target(x, y, angle, a.fitness_score if a.good else math.inf, r.stamp))
-        v, w = controller.step(t)
-        if (v or w) and controller.state == 'searching':
+            target = Target(x, y, angle, a.fitness_score if a.good else math.inf, r.stamp)
+            driver.add_target(target)
+            if watch is not None and a.good:
+                seen = geometry.transform_points(a.goal_in_robot, aligner.reference)
+                driver.set_obstruction(docking.path_obstruction(points, seen, (x, y), watch.path_half_width,
+                                                                watch.obstacle_distance), t)
+        v, w = driver.step(t)
+        if (v or w) and is_controller and driver.state == 'searching':
             run.moved_before_fit = True
         sim.command(t, v, 0.0, w)
-        if controller.state != state or (run.states and controller.detail != run.states[-1][2]):
-            state = controller.state
-            run.states.append((t - start, state, controller.detail))
-        if state in (DOCKED, FAILED) and end_at is None:
+        label = driver.state
+        detail = getattr(driver, 'detail', '')
+        if label != state or (run.states and detail != run.states[-1][2]):
+            state = label
+            run.states.append((t - start, state, detail))
+        finished = driver.state in (DOCKED, FAILED) if is_controller else driver.done
+        if finished and end_at is None:
             end_at = t
-            run.result, run.time = state, t - start
+            if is_controller:
+                run.result = state
+            else:
+                ok = driver.result.success if hasattr(driver.result, 'success') else driver.result[0]
+                run.result = DOCKED if ok else FAILED
+            run.time = t - start
         if end_at is not None and t - end_at >= settle:
             break
     for o in sim.advance_to(t + 0.1):

@@ -1,0 +1,409 @@
+"""Docking as a task with an end (issue 13): Dock and Undock goals, retries, timeouts, obstacles. No ROS.
+
+A DockingSession runs one Dock goal: it drives a fresh DockingController
+(laser_node.controller) per attempt and watches it. An attempt ends docked
+(success, with the controller's last still measurement as the final error),
+or it fails: the dock never fitted (`acquire_timeout`), was lost while
+driving (`lost_timeout` without a trusted Target), a phase overran its
+timeout, or the controller gave up outside tolerance. A failed attempt backs
+off on odometry to the staging pose, `staging_distance` behind the goal on
+the dock's axis, facing the dock, and tries again, up to `max_retries`
+times; after the last the robot is left there, still, and the result says
+why. Something in the path that the reference does not explain
+(path_obstruction) stops the robot; it waits up to `obstacle_wait` and goes
+on, or fails. A goal whose robot already stands within `docked_distance` /
+`docked_angle` of the goal succeeds from a still measurement without a move.
+An UndockSession drives straight back out along the dock's axis on
+odometry, the dock still tracked, when the robot is docked.
+
+Inputs (the caller's): add_odom(stamp, (x, y, yaw)), add_target(Target),
+set_obstruction(points, now), cancel(); step(now) -> (v [m/s], w [rad/s])
+until `done`; then `result` (a DockOutcome). Zero whenever in doubt.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from laser_node.controller import (DOCKED, FAILED, FINAL_TURN, FINE, SEARCHING, DockingController, OdomHistory,
+                                   average_poses)
+from laser_node.geometry import compose_se2, relative_se2, wrap_angle
+from laser_node.params import param_field
+
+# Dock.action's feedback states and result codes (action/Dock.action holds the same numbers).
+FB_SEARCHING, FB_APPROACHING, FB_FINE, FB_FINAL_TURN, FB_BACKING_OFF, FB_RETRYING, FB_WAITING = range(7)
+(NONE, UNKNOWN_DOCK, DOCK_NOT_SEEN, LOST, CONTROL_FAILED, TIMEOUT, CANCELLED, NOT_CALIBRATED, STALE_REFERENCE,
+ OBSTRUCTED, BUSY) = range(11)
+ERROR_NAMES = {NONE: 'none', UNKNOWN_DOCK: 'unknown dock', DOCK_NOT_SEEN: 'dock not seen', LOST: 'lost',
+               CONTROL_FAILED: 'control failed', TIMEOUT: 'timeout', CANCELLED: 'cancelled',
+               NOT_CALIBRATED: 'not calibrated', STALE_REFERENCE: 'stale reference', OBSTRUCTED: 'obstructed',
+               BUSY: 'busy'}
+# Undock.action's result codes.
+UNDOCK_NONE, UNDOCK_NOT_DOCKED, UNDOCK_TIMEOUT, UNDOCK_CANCELLED, UNDOCK_BUSY = range(5)
+
+
+@dataclass
+class DockingParams:
+    # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
+    max_retries: int = param_field(3, '', 'attempts after the first, each from the staging pose', low=0)
+    acquire_timeout: float = param_field(10.0, 's', 'a trusted fit must come this soon after an attempt starts',
+                                         low=0.0, low_open=True)
+    lost_timeout: float = param_field(1.0, 's', 'no trusted Target this long while docking: the dock is lost '
+                                      '(the robot stands still until it is back)', low=0.0, low_open=True)
+    lost_wait: float = param_field(10.0, 's', 'a lost dock not back within this fails the goal (LOST); back, '
+                                   'it costs a retry', low=0.0, low_open=True)
+    approach_timeout: float = param_field(60.0, 's', 'turning and driving to the fine stage at most',
+                                          low=0.0, low_open=True)
+    fine_timeout: float = param_field(60.0, 's', 'the fine stage at most', low=0.0, low_open=True)
+    final_turn_timeout: float = param_field(20.0, 's', 'the final turn at most', low=0.0, low_open=True)
+    backoff_timeout: float = param_field(30.0, 's', 'a back-off to the staging pose at most', low=0.0, low_open=True)
+    max_docking_time: float = param_field(240.0, 's', "a Dock goal's deadline when it gives none (max_time 0)",
+                                          low=0.0, low_open=True)
+    staging_distance: float = param_field(0.5, 'm', 'retries start this far behind the goal, on the dock axis',
+                                          low=0.05, high=1.5)
+    undock_distance: float = param_field(0.5, 'm', "Undock drives this far out when the goal gives none",
+                                         low=0.05, high=1.5)
+    retreat_speed: float = param_field(0.1, 'm/s', 'backing off and undocking (backwards: slow)', low=0.0,
+                                       low_open=True, high=0.3)
+    retreat_turn_speed: float = param_field(0.5, 'rad/s', 'turns of a back-off', low=0.0, low_open=True, high=1.5)
+    retreat_kp: float = param_field(2.0, '1/s', 'gain of the back-off moves on odometry', low=0.0, low_open=True)
+    retreat_tolerance: float = param_field(0.01, 'm', 'a back-off move ends this close', low=0.0, low_open=True)
+    retreat_turn_tolerance: float = param_field(0.03, 'rad', 'a back-off turn ends this close', low=0.0,
+                                                low_open=True)
+    docked_distance: float = param_field(0.002, 'm', 'a still measurement this close to the goal is docked '
+                                         '(Dock succeeds with no motion; Undock refuses farther)', low=0.0,
+                                         low_open=True)
+    docked_angle: float = param_field(0.01, 'rad', 'and this close to its heading', low=0.0, low_open=True)
+    undock_max_distance: float = param_field(0.05, 'm', 'Undock refuses a robot farther than this from the goal',
+                                             low=0.0, low_open=True)
+    still_frames: int = param_field(10, '', 'trusted Targets averaged for the already-docked measurement', low=1)
+    obstacle_wait: float = param_field(10.0, 's', 'something in the path this long fails the goal (OBSTRUCTED)',
+                                       low=0.0)
+    path_half_width: float = param_field(0.22, 'm', "the path's half width: the TurtleBot 2's radius (0.177 m) "
+                                         'and a margin', low=0.0, low_open=True)
+    obstacle_distance: float = param_field(0.03, 'm', 'a live point farther than this from the aligned reference '
+                                           'is not the dock', low=0.0, low_open=True)
+    obstacle_points: int = param_field(3, '', 'so many such points in the path are an obstacle (fewer: noise)',
+                                       low=1)
+
+
+def path_obstruction(live, reference_in_robot, goal_xy, half_width, distance, robot_radius=0.0):
+    """Points of `live` (robot frame) in the path to the goal that the aligned reference does not explain.
+
+    The path is the band of `half_width` around the segment from the robot
+    centre to the goal position, ahead of the robot's own body
+    (`robot_radius`) and on to the goal plus half_width. A point within
+    `distance` of a reference point (both in the robot frame) is the dock.
+    """
+    live = np.asarray(live, dtype=float)[:, :2]
+    if len(live) == 0:
+        return live
+    goal = np.asarray(goal_xy, dtype=float)
+    length = float(np.hypot(*goal))
+    if length < 1e-6:
+        return live[:0]
+    axis = goal / length
+    along = live @ axis
+    across = np.abs(live @ np.array([-axis[1], axis[0]]))
+    near = live[(along > robot_radius) & (along < length + half_width) & (across < half_width)]
+    reference = np.asarray(reference_in_robot, dtype=float)[:, :2]
+    if len(near) == 0 or len(reference) == 0:
+        return near
+    d2 = ((near[:, None, :] - reference[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+    return near[d2 > distance ** 2]
+
+
+@dataclass
+class DockOutcome:
+    success: bool = False
+    error_code: int = NONE
+    error_msg: str = ''
+    num_retries: int = 0
+    final: tuple = (math.nan, math.nan, math.nan)   # the goal in the robot frame at the end [m, m, rad]
+    final_spread: float = math.nan                  # [m] 1-sigma of the final still measurement's position
+    docking_time: float = 0.0                       # [s]
+
+
+class RetreatMoves:
+    """Coarse odometry moves for backing off and undocking: turns in place and straight lines, slowly."""
+
+    def __init__(self, params, plan):
+        self.p = params
+        self.plan = list(plan)   # ('turn', yaw) or ('move', (x, y)) in odom
+
+    @property
+    def done(self):
+        return not self.plan
+
+    def step(self, robot):
+        p = self.p
+        while self.plan:
+            kind, target = self.plan[0]
+            if kind == 'turn':
+                error = wrap_angle(target - robot[2])
+                if abs(error) > p.retreat_turn_tolerance:
+                    w = max(-p.retreat_turn_speed, min(p.retreat_turn_speed, p.retreat_kp * error))
+                    return 0.0, w
+            else:
+                along = relative_se2(robot, (target[0], target[1], robot[2]))[0]
+                if abs(along) > p.retreat_tolerance:
+                    v = max(-p.retreat_speed, min(p.retreat_speed, p.retreat_kp * along))
+                    return v, 0.0
+            self.plan.pop(0)
+        return 0.0, 0.0
+
+
+def staging_plan(robot, goal, distance):
+    """Moves from `robot` to `distance` behind `goal` on its axis, facing the goal's heading (odom poses)."""
+    staging = compose_se2(goal, (-distance, 0.0, 0.0))
+    sx, sy, _ = relative_se2(robot, staging)
+    if math.hypot(sx, sy) < 1e-3:
+        return [('turn', goal[2])]
+    # Backwards when the staging point lies behind the robot: the dock, ahead, stays in view.
+    bearing = math.atan2(sy, sx)
+    facing = wrap_angle(robot[2] + bearing + (math.pi if abs(bearing) > math.pi / 2 else 0.0))
+    return [('turn', facing), ('move', staging[:2]), ('turn', goal[2])]
+
+
+class DockingSession:
+    """One Dock goal, from acceptance to result (see the module docstring)."""
+
+    def __init__(self, params, controller_params, now, max_time=0.0):
+        self.p = params
+        self.controller_params = controller_params
+        self.started = now
+        self.deadline = now + (max_time if max_time > 0 else params.max_docking_time)
+        self.odom = OdomHistory()
+        self.retries = 0
+        self.result = None
+        self.state = FB_SEARCHING
+        self.detail = 'waiting for a good fit'
+        self.last_target = None        # the last Target (any fitness)
+        self.last_good = None          # time of the last trusted Target
+        self.still = []                # trusted Targets of the already-docked check
+        self.checked_docked = False
+        self.obstructed_since = None
+        self.retreat = None
+        self._new_attempt(now)
+
+    # ---------------------------------------------------------------- inputs
+    def add_odom(self, stamp, pose):
+        self.odom.add(stamp, pose)
+        self.controller.add_odom(stamp, pose)
+
+    def add_target(self, target):
+        self.last_target = target
+        self.controller.add_target(target)
+        if self.controller.good_fit(target.fitness):
+            self.last_good = target.stamp
+            self.attempt_good += 1
+            if not self.checked_docked:
+                self.still.append((target.x, target.y, target.angle))
+
+    def set_obstruction(self, points, now):
+        """The obstacle points of the latest frame (path_obstruction), or None when none are there."""
+        blocked = points is not None and len(points) >= self.p.obstacle_points
+        if blocked and self.obstructed_since is None:
+            self.obstructed_since = now
+        elif not blocked:
+            self.obstructed_since = None
+
+    def cancel(self, now):
+        self._finish(now, False, CANCELLED, 'cancelled: the robot was stopped')
+
+    # ---------------------------------------------------------------- state
+    @property
+    def done(self):
+        return self.result is not None
+
+    @property
+    def distance(self):
+        t = self.last_target
+        return math.hypot(t.x, t.y) if t is not None and math.isfinite(t.fitness) else math.nan
+
+    @property
+    def fitness(self):
+        return self.last_target.fitness if self.last_target is not None else math.inf
+
+    def _new_attempt(self, now):
+        self.controller = DockingController(self.controller_params)
+        for stamp, pose in self.odom.poses:
+            self.controller.add_odom(stamp, pose)
+        self.attempt_started = now
+        self.phase, self.phase_since = SEARCHING, now
+        self.attempt_good = 0          # trusted Targets since this attempt began
+        self.lost_since = None         # the dock is lost since (no motion until it is back)
+
+    def _finish(self, now, success, code, message):
+        if self.result is None:
+            self.result = DockOutcome(success, code, message, self.retries, docking_time=now - self.started)
+            still = getattr(self.controller, 'last_still', None)
+            if still is not None:
+                self.result.final, self.result.final_spread = still
+
+    def _fail_attempt(self, now, code, message):
+        """The attempt failed: retry from the staging pose, or end the goal with `code`."""
+        if self.retries >= self.p.max_retries:
+            self._finish(now, False, code, '%s (after %d retries)' % (message, self.retries))
+            return
+        robot = self.odom.latest()
+        goal = self.controller.goal_odom
+        self.retries += 1
+        self.detail = 'retry %d of %d: %s' % (self.retries, self.p.max_retries, message)
+        if robot is None or goal is None:
+            self._new_attempt(now)
+            self.state = FB_RETRYING
+            return
+        self.retreat = RetreatMoves(self.p, staging_plan(robot, goal, self.p.staging_distance))
+        self.retreat_started = now
+        self.state = FB_BACKING_OFF
+
+    # ---------------------------------------------------------------- output
+    def step(self, now):
+        if self.result is not None:
+            return 0.0, 0.0
+        if now > self.deadline:
+            self._finish(now, False, TIMEOUT, 'the goal took longer than its deadline (%.0f s): the robot was '
+                         'stopped where it is' % (self.deadline - self.started))
+            return 0.0, 0.0
+        robot = self.odom.latest()
+        if self.retreat is not None:
+            if now - self.retreat_started > self.p.backoff_timeout:
+                self._finish(now, False, TIMEOUT, 'backing off to the staging pose took over %.0f s'
+                             % self.p.backoff_timeout)
+                return 0.0, 0.0
+            if robot is None:
+                return 0.0, 0.0
+            v, w = self.retreat.step(robot)
+            if self.retreat.done:
+                self.retreat = None
+                self._new_attempt(now)
+                self.state = FB_RETRYING
+                return 0.0, 0.0
+            return v, w
+        if self.obstructed_since is not None and self.controller.state not in (SEARCHING, DOCKED, FAILED):
+            self.state = FB_WAITING
+            waited = now - self.obstructed_since
+            self.detail = 'something in the path for %.1f s: waiting' % waited
+            if waited > self.p.obstacle_wait:
+                self._finish(now, False, OBSTRUCTED, 'something not in the reference stood in the path for over '
+                             '%.0f s: clear the way to the dock and send the goal again' % self.p.obstacle_wait)
+            return 0.0, 0.0
+        if not self.checked_docked:
+            if len(self.still) < self.p.still_frames:
+                if now - self.attempt_started > self.p.acquire_timeout:
+                    self.checked_docked = True
+                else:
+                    return 0.0, 0.0
+            else:
+                self.checked_docked = True
+                x, y, angle = average_poses(self.still[:self.p.still_frames])
+                if math.hypot(x, y) <= self.p.docked_distance and abs(angle) <= self.p.docked_angle:
+                    spread = float(np.hypot(*np.std(np.array(self.still[:self.p.still_frames])[:, :2], axis=0)))
+                    self._finish(now, True, NONE, 'already docked: %.1f mm, %.2f deg from the goal' % (
+                        math.hypot(x, y) * 1e3, math.degrees(angle)))
+                    self.result.final, self.result.final_spread = (x, y, angle), spread
+                    return 0.0, 0.0
+        v, w = self.controller.step(now)
+        state = self.controller.state
+        if state != self.phase:
+            self.phase, self.phase_since = state, now
+        if state == DOCKED:
+            self._finish(now, True, NONE, self.controller.detail)
+            return 0.0, 0.0
+        if state == FAILED:
+            self._fail_attempt(now, CONTROL_FAILED, self.controller.detail)
+            return 0.0, 0.0
+        if state == SEARCHING:
+            self.state = FB_SEARCHING if self.retries == 0 else FB_RETRYING
+            if self.attempt_good == 0:
+                if now - self.attempt_started > self.p.acquire_timeout:
+                    self._fail_attempt(now, DOCK_NOT_SEEN, 'the dock did not fit within %.0f s: is the robot in '
+                                       'front of it, the reference the right one?' % self.p.acquire_timeout)
+                return 0.0, 0.0
+        else:
+            self.state = {FINE: FB_FINE, FINAL_TURN: FB_FINAL_TURN}.get(state, FB_APPROACHING)
+        if self.lost_since is None and state != SEARCHING and now - self.last_good > self.p.lost_timeout:
+            self.lost_since = now
+        if self.lost_since is not None:
+            # Still while the dock is not seen; back, the attempt starts again from the staging pose.
+            if self.last_good > self.lost_since:
+                self.lost_since = None
+                self._fail_attempt(now, LOST, 'the dock was lost while docking')
+            elif now - self.lost_since > self.p.lost_wait:
+                self._finish(now, False, LOST, 'the dock was lost for over %.0f s: is something in front of it?'
+                             % self.p.lost_wait)
+            else:
+                self.state, self.detail = FB_SEARCHING, 'the dock is lost: waiting for it'
+            return 0.0, 0.0
+        timeout = {FINE: self.p.fine_timeout, FINAL_TURN: self.p.final_turn_timeout}.get(state,
+                                                                                          self.p.approach_timeout)
+        if state != SEARCHING and now - self.phase_since > timeout:
+            self._fail_attempt(now, TIMEOUT, 'the %s phase took over %.0f s' % (state, timeout))
+            return 0.0, 0.0
+        self.detail = self.controller.detail
+        return v, w
+
+
+class UndockSession:
+    """One Undock goal: straight back out along the dock axis to `distance`, on odometry."""
+
+    def __init__(self, params, now, distance=0.0, fitness_threshold=0.0001):
+        self.p = params
+        self.fitness_threshold = fitness_threshold  # [m^2] the controller's gate: a Target to trust
+        self.started = now
+        self.distance_goal = distance if distance > 0 else params.undock_distance
+        self.odom = OdomHistory()
+        self.still = []
+        self.start_pose = None
+        self.retreat = None
+        self.result = None   # (success, code, message, distance driven)
+        self.driven = 0.0
+        self.deadline = now + params.acquire_timeout
+        self.state = 'measuring'   # then 'undocking'
+        self.detail = 'measuring where the dock is'
+
+    @property
+    def done(self):
+        return self.result is not None
+
+    def add_odom(self, stamp, pose):
+        self.odom.add(stamp, pose)
+
+    def add_target(self, target):
+        if target.fitness <= self.fitness_threshold and self.retreat is None:
+            self.still.append((target.x, target.y, target.angle))
+
+    def cancel(self, now):
+        if self.result is None:
+            self.result = (False, UNDOCK_CANCELLED, 'cancelled: the robot was stopped', self.driven)
+
+    def step(self, now):
+        if self.result is not None:
+            return 0.0, 0.0
+        robot = self.odom.latest()
+        if self.retreat is None:
+            if len(self.still) < self.p.still_frames or robot is None:
+                if now > self.deadline:
+                    self.result = (False, UNDOCK_NOT_DOCKED, 'the dock did not fit within %.0f s: the robot is not '
+                                   'at a dock (nothing moved)' % self.p.acquire_timeout, 0.0)
+                return 0.0, 0.0
+            x, y, angle = average_poses(self.still[:self.p.still_frames])
+            if math.hypot(x, y) > self.p.undock_max_distance:
+                self.result = (False, UNDOCK_NOT_DOCKED, 'the robot is %.0f mm from the goal, not docked (nothing '
+                               'moved)' % (math.hypot(x, y) * 1e3), 0.0)
+                return 0.0, 0.0
+            # The dock's axis in odom: the goal seen from here, then straight back along its heading.
+            goal = compose_se2(robot, (x, y, angle))
+            self.start_pose = robot
+            self.retreat = RetreatMoves(self.p, [('move', compose_se2(goal, (-self.distance_goal, 0.0, 0.0))[:2])])
+            self.deadline = now + self.p.backoff_timeout
+            self.state, self.detail = 'undocking', 'backing out %.2f m' % self.distance_goal
+        self.driven = math.hypot(robot[0] - self.start_pose[0], robot[1] - self.start_pose[1])
+        if now > self.deadline:
+            self.result = (False, UNDOCK_TIMEOUT, 'undocking took over %.0f s' % self.p.backoff_timeout, self.driven)
+            return 0.0, 0.0
+        v, w = self.retreat.step(robot)
+        if self.retreat.done:
+            self.result = (True, UNDOCK_NONE, 'undocked %.2f m' % self.driven, self.driven)
+        return v, w

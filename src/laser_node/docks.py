@@ -1,0 +1,164 @@
+"""Named docks (issue 13): a folder per taught dock, and teaching one. No ROS.
+
+Layout (`~docks_dir`, default ~/.ros/laser_node/docks/): `<id>/reference.pcd`
+(as the calibration's, base_footprint, within the reference radius) and
+`<id>/dock.yaml`: when it was taught, the right -> left transform it was
+taught with, the scan pairs averaged, its point count and, when known, the
+goal's pose in `odom` at teaching time. A dock taught with another transform
+than the current transform.txt is stale: its reference would put the dock
+where the combined cloud no longer does, so it is refused until taught again.
+The default dock (id '') is the calibration's reference.pcd, which the
+calibration writes together with the transform.
+
+A dock is written whole or not at all: into a new folder beside it, then
+renamed over the old one, so a failed teach never leaves a reference and a
+dock.yaml that disagree, nor loses the dock it was to replace.
+"""
+import datetime
+import os
+import re
+import shutil
+import tempfile
+
+import numpy as np
+import yaml
+
+from laser_node import files, geometry, icp
+
+ID_PATTERN = re.compile(r'^[A-Za-z0-9_-]{1,64}$')
+# A transform.txt read back is the same one to print precision (files.write_transform: %.9g).
+SAME_TRANSFORM = 1e-6
+
+# Teach's and the database's answers (action/Teach.action holds the same numbers).
+TEACH_NONE, TEACH_EXISTS, TEACH_NOT_STATIC, TEACH_DOCK_NOT_SEEN, TEACH_NOT_CALIBRATED, TEACH_BAD_ID = range(6)
+
+
+class DockError(ValueError):
+    """A dock that cannot be used; `code` says which (laser_node.docking's result codes)."""
+
+    def __init__(self, code, message):
+        super().__init__(message)
+        self.code = code
+
+
+class DockDatabase:
+    def __init__(self, folder, default_reference, transform_file):
+        self.folder = os.path.abspath(os.path.expanduser(folder))
+        self.default_reference = os.path.abspath(os.path.expanduser(default_reference))
+        self.transform_file = os.path.abspath(os.path.expanduser(transform_file))
+
+    def ids(self):
+        if not os.path.isdir(self.folder):
+            return []
+        return sorted(d for d in os.listdir(self.folder)
+                      if ID_PATTERN.match(d) and os.path.isfile(os.path.join(self.folder, d, 'dock.yaml')))
+
+    def info(self, dock_id):
+        with open(os.path.join(self.folder, dock_id, 'dock.yaml')) as f:
+            return yaml.safe_load(f) or {}
+
+    def current_transform(self):
+        """transform.txt, or DockError NOT_CALIBRATED naming what to do."""
+        from laser_node.docking import NOT_CALIBRATED
+        try:
+            return files.read_transform(self.transform_file)
+        except files.TransformFileError as exc:
+            raise DockError(NOT_CALIBRATED, '%s: run the calibration at the goal first '
+                                            '(roslaunch laser_node calibration.launch)' % exc)
+
+    def stale(self, dock_id, transform=None):
+        taught = np.asarray(self.info(dock_id).get('right_to_left', np.eye(4)), dtype=float)
+        current = self.current_transform() if transform is None else transform
+        return not np.allclose(taught, current, atol=SAME_TRANSFORM)
+
+    def reference_file(self, dock_id):
+        """The reference to dock onto, or DockError with the code and what to do."""
+        from laser_node.docking import NOT_CALIBRATED, STALE_REFERENCE, UNKNOWN_DOCK
+        transform = self.current_transform()
+        if not dock_id:
+            if not os.path.isfile(self.default_reference):
+                raise DockError(NOT_CALIBRATED, 'no reference %s: run the calibration at the goal first'
+                                % self.default_reference)
+            return self.default_reference
+        if dock_id not in self.ids():
+            raise DockError(UNKNOWN_DOCK, "no dock '%s' in %s (taught: %s): teach it first with the Teach action"
+                            % (dock_id, self.folder, ', '.join(self.ids()) or 'none'))
+        if self.stale(dock_id, transform):
+            raise DockError(STALE_REFERENCE, "dock '%s' was taught with another transform than %s (the scanners "
+                            'were calibrated again since): teach it again' % (dock_id, self.transform_file))
+        return os.path.join(self.folder, dock_id, 'reference.pcd')
+
+    def save(self, dock_id, reference, right_to_left, scans, goal_odom=None, overwrite=False):
+        """Write dock `dock_id` whole; DockError TEACH_EXISTS / TEACH_BAD_ID when it may not."""
+        if not ID_PATTERN.match(dock_id or ''):
+            raise DockError(TEACH_BAD_ID, "dock id %r: use 1-64 letters, digits, '_' or '-'" % dock_id)
+        final = os.path.join(self.folder, dock_id)
+        if os.path.exists(final) and not overwrite:
+            raise DockError(TEACH_EXISTS, "dock '%s' exists: set overwrite to replace it, or choose another id"
+                            % dock_id)
+        os.makedirs(self.folder, exist_ok=True)
+        fresh = tempfile.mkdtemp(prefix='.%s.' % dock_id, dir=self.folder)
+        try:
+            icp.write_pcd(os.path.join(fresh, 'reference.pcd'), reference)
+            meta = {'dock_id': dock_id,
+                    'taught': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+                    'right_to_left': np.asarray(right_to_left, dtype=float).tolist(),
+                    'transform_file': self.transform_file, 'scans': int(scans), 'points': int(len(reference)),
+                    'goal_in_odom': [float(v) for v in goal_odom] if goal_odom is not None else None}
+            with open(os.path.join(fresh, 'dock.yaml'), 'w') as f:
+                yaml.safe_dump(meta, f, default_flow_style=None, sort_keys=False)
+            old = None
+            if os.path.exists(final):
+                old = final + '.old'
+                shutil.rmtree(old, ignore_errors=True)
+                os.rename(final, old)
+            os.rename(fresh, final)
+            if old:
+                shutil.rmtree(old, ignore_errors=True)
+        except BaseException:
+            shutil.rmtree(fresh, ignore_errors=True)
+            raise
+        return os.path.join(final, 'reference.pcd')
+
+    def remove(self, dock_id):
+        """(removed, message)."""
+        if dock_id not in self.ids():
+            return False, "no dock '%s' in %s" % (dock_id, self.folder)
+        shutil.rmtree(os.path.join(self.folder, dock_id))
+        return True, "dock '%s' removed" % dock_id
+
+
+class Teacher:
+    """Averages still scans at the goal into a reference, with the calibration's transform kept.
+
+    `calibrator`: a laser_node.calibration.Calibrator (its averaging, scene-change
+    test and reference radius); `right_to_left`: the current transform.
+    """
+
+    def __init__(self, calibrator, right_to_left):
+        self.calibrator = calibrator
+        self.right_to_left = np.asarray(right_to_left, dtype=float)
+        self.moved = False
+        self.scans = 0
+
+    def add(self, left_scans, right_scans):
+        if self.calibrator.add_scans(left_scans, right_scans):
+            self.moved = True
+        self.scans = min(self.calibrator.left.scans, self.calibrator.right.scans)
+
+    def reference(self):
+        """(reference points, None) or (None, (code, message)) once the scans are in."""
+        c, p = self.calibrator, self.calibrator.params
+        if self.moved:
+            return None, (TEACH_NOT_STATIC, 'the scene changed while averaging (the robot or something in view '
+                                            'moved): keep both still and teach again')
+        left, right = c.left.points(), c.right.points()
+        right_in_left = geometry.transform_points(self.right_to_left, right)
+        seen = [int(np.count_nonzero(c._near(pts, c.left_to_base @ to_left, p.reference_radius)))
+                for pts, to_left in ((left, np.eye(4)), (right, self.right_to_left))]
+        for name, count in zip(('laser_left', 'laser_right'), seen):
+            if count < p.min_dock_points:
+                return None, (TEACH_DOCK_NOT_SEEN, '%s sees %d points within %.2f m (need %d): stand the robot '
+                              'at the goal with the dock in front of both scanners' % (
+                                  name, count, p.reference_radius, p.min_dock_points))
+        return c.reference(left, right_in_left), None

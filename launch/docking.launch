@@ -14,6 +14,7 @@
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
   <arg name="fitness_threshold" default=""/>                 <!-- [m^2] '' = the profile's (config/controller*.yaml) -->
+  <arg name="autostart" default="false"/>                    <!-- true: dock at once (the thesis' experiment) -->
   <arg name="output" default="screen"/>
 
   <include file="$(find laser_node)/launch/drivers.launch">
@@ -32,6 +33,7 @@
     <arg name="crop_radius" value="$(arg crop_radius)"/>
     <arg name="profile" value="$(arg profile)"/>
     <arg name="fitness_threshold" value="$(arg fitness_threshold)"/>
+    <arg name="autostart" value="$(arg autostart)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
 </launch>

@@ -11,6 +11,10 @@
   <!-- [m^2] the controller's gate and the aligner's loss of track; '' = the profile's YAML (config/) -->
   <arg name="fitness_threshold" default=""/>
   <arg name="lost_fitness" default=""/>
+  <!-- true: dock onto the default dock as soon as the pipeline runs (the thesis' experiment);
+       false: the controller waits for Dock goals (its dock / undock / teach action servers) -->
+  <arg name="autostart" default="false"/>
+  <arg name="docks_dir" default="$(env HOME)/.ros/laser_node/docks"/>
   <arg name="cmd_vel" default="/mobile_base/commands/velocity"/>
   <arg name="output" default="screen"/>
 
@@ -34,6 +38,11 @@
     <!-- The profile itself too: the node refuses any other than precise or thesis (a typo such as
          profile:=fast must not run the precise profile silently). -->
     <param name="profile" value="$(arg profile)"/>
+    <param name="autostart" value="$(arg autostart)"/>
+    <param name="transform_file" value="$(arg transform_file)"/>
+    <param name="reference_file" value="$(arg reference_file)"/>
+    <param name="docks_dir" value="$(arg docks_dir)"/>
+    <rosparam param="left_to_base" subst_value="true">$(arg left_to_base)</rosparam>
     <param name="fitness_threshold" value="$(arg fitness_threshold)" unless="$(eval fitness_threshold == '')"/>
     <remap from="cmd_vel" to="$(arg cmd_vel)"/>
   </node>

@@ -123,7 +123,7 @@ def test_the_launch_defaults_start_every_node_with_its_table(name, args, profile
                 continue
             param = key[len(node) + 2:]
             want = expected[param]
-            if param.endswith('_file') and want:
+            if (param.endswith('_file') or param.endswith('_dir')) and want:
                 want = os.path.expanduser(want)
             if isinstance(want, tuple):
                 want = list(want)

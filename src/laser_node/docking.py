@@ -21,7 +21,7 @@ set_obstruction(points, now), cancel(); step(now) -> (v [m/s], w [rad/s])
 until `done`; then `result` (a DockOutcome). Zero whenever in doubt.
 """
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -30,7 +30,8 @@ ID_PATTERN = re.compile(r'^[A-Za-z0-9_-]{1,64}$')
 SAME_TRANSFORM = 1e-6
 
 # Teach's and the database's answers (action/Teach.action holds the same numbers).
-TEACH_NONE, TEACH_EXISTS, TEACH_NOT_STATIC, TEACH_DOCK_NOT_SEEN, TEACH_NOT_CALIBRATED, TEACH_BAD_ID = range(6)
+(TEACH_NONE, TEACH_EXISTS, TEACH_NOT_STATIC, TEACH_DOCK_NOT_SEEN, TEACH_NOT_CALIBRATED, TEACH_BAD_ID,
+ TEACH_CANCELLED, TEACH_BUSY, TEACH_TIMEOUT) = range(9)
 
 
 class DockError(ValueError):

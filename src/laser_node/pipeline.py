@@ -21,7 +21,7 @@ import yaml
 from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
-from laser_node.combiner import CombinerParams, ScanCombiner
+from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
 from laser_node.controller import ControllerParams, DockingController
 from laser_node.docking import DockingParams
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
@@ -69,6 +69,9 @@ CONTROLLER_NODE = [
     Param('docks_dir', DEFAULT_DOCKS_DIR, '', 'the dock database: one folder per taught dock'),
     Param('reference_file', DEFAULT_REFERENCE_FILE, '', "the default dock's reference (the calibration's)"),
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'the calibration a dock must have been taught with'),
+    Param('left_to_base', LEFT_TO_BASE, 'm, m, rad', 'pose of laser_left in base_footprint (Teach builds '
+          'references as the calibration does)'),
+    Param('teach_scans', 100, '', 'scan pairs Teach averages when its goal gives none', low=10),
 ] + table(DockingParams)
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}

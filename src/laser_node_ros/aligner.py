@@ -8,6 +8,10 @@ Published topics
                                    fitness_score is +inf when the frame is not trusted (lost, or an
                                    implausible jump)
   aligned_reference (sensor_msgs/PointCloud2, base_footprint)  the reference where it was aligned, for rviz
+                                   and the docking server's obstacle check (same stamp as the cloud)
+
+Services
+  ~set_reference (laser_node/SetReference)  track another reference (a named dock's) from now on
 
 Parameters (laser_node.pipeline.ALIGNER; config/aligner.yaml; ~icp_refine/... is the point-to-point
 refinement run after ~icp)
@@ -27,6 +31,7 @@ from std_msgs.msg import Header
 from laser_node import cloud, geometry, icp, pipeline
 from laser_node.aligner import ACQUIRED
 from laser_node.msg import Target
+from laser_node.srv import SetReference, SetReferenceResponse
 from laser_node_ros.common import ParameterError, ThrottledLog, path_value, read_params, run_node
 
 __doc__ %= pipeline.parameter_doc(pipeline.ALIGNER)
@@ -40,8 +45,22 @@ SEARCH_NICENESS = 15
 
 class AlignerNode:
     def __init__(self):
-        values = read_params(pipeline.ALIGNER)
-        reference_file = path_value(values, 'reference_file')
+        self.values = read_params(pipeline.ALIGNER)
+        reference_file = path_value(self.values, 'reference_file')
+        self.aligner = pipeline.make_aligner(self.values, self.read_reference(reference_file))
+        self.pub_target = rospy.Publisher('target', Target, queue_size=2)
+        self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
+        self.last_status = None
+        self.error = ThrottledLog()
+        self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+        self.search = None
+        rospy.Subscriber('combined_cloud', PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 22)
+        rospy.Service('~set_reference', SetReference, self.on_set_reference)
+        rospy.loginfo('aligner: reference %s (%d points)', reference_file, len(self.aligner.reference))
+
+    @staticmethod
+    def read_reference(reference_file):
+        """The reference's points, or ParameterError saying what to do."""
         if not os.path.exists(reference_file):
             raise ParameterError('reference file %s does not exist: take one with the calibration at the goal '
                                  '(roslaunch laser_node calibration.launch reference_file:=%s)'
@@ -54,22 +73,25 @@ class AlignerNode:
         if len(reference) < MIN_REFERENCE_POINTS:
             raise ParameterError('reference file %s holds only %d points: take a new one with the robot at '
                                  'the goal in front of the dock' % (reference_file, len(reference)))
-        self.aligner = pipeline.make_aligner(values, reference)
-        self.pub_target = rospy.Publisher('target', Target, queue_size=2)
-        self.pub_aligned = rospy.Publisher('aligned_reference', PointCloud2, queue_size=1)
-        self.last_status = None
-        self.error = ThrottledLog()
-        self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-        self.search = None
-        rospy.Subscriber('combined_cloud', PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 22)
-        rospy.loginfo('aligner: reference %s (%d points)', reference_file, len(reference))
+        return reference
 
-    def acquire(self, live, stamp):
+    def on_set_reference(self, request):
+        """Track another reference (a named dock's) from the next cloud on, searching for it afresh."""
+        try:
+            aligner = pipeline.make_aligner(self.values, self.read_reference(request.reference_file))
+        except ParameterError as exc:
+            return SetReferenceResponse(success=False, message=str(exc))
+        self.aligner = aligner
+        self.last_status = None
+        rospy.loginfo('aligner: now tracking %s (%d points)', request.reference_file, len(aligner.reference))
+        return SetReferenceResponse(success=True, message='tracking %s' % request.reference_file)
+
+    def acquire(self, aligner, live, stamp):
         try:
             os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), SEARCH_NICENESS)  # Linux: per thread
         except (AttributeError, OSError):
             pass
-        found = self.aligner.acquire_at(live, stamp)
+        found = aligner.acquire_at(live, stamp)
         if found is not None and found.good:
             rospy.loginfo('aligner: acquired (fitness %.3g m^2, %.0f %% of the reference seen)',
                           found.fitness_score, 100.0 * found.inlier_fraction)
@@ -84,18 +106,19 @@ class AlignerNode:
             self.pub_target.publish(Target(header=header, fitness_score=float('inf')))
             return
         stamp = msg.header.stamp.to_sec()
-        result = self.aligner.update(live, stamp, scanners, acquire=False)
-        if self.aligner.searching and (self.search is None or self.search.done()):
+        aligner = self.aligner   # one reference for the whole frame (set_reference may swap it)
+        result = aligner.update(live, stamp, scanners, acquire=False)
+        if aligner.searching and (self.search is None or self.search.done()):
             # The hypothesis search (27 starts) takes about 60 ms, more on a busy machine: in a thread, so that every
             # cloud still gets its (untrusted) Target within milliseconds.
-            self.search = self.pool.submit(self.acquire, live, stamp)
+            self.search = self.pool.submit(self.acquire, aligner, live, stamp)
 
         x, y, angle = result.pose
         self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
                                        fitness_score=result.fitness_score if result.good else float('inf')))
         if result.good:
             self.pub_aligned.publish(cloud.points_to_cloud(
-                geometry.transform_points(result.goal_in_robot, self.aligner.reference), header))
+                geometry.transform_points(result.goal_in_robot, aligner.reference), header))
         status = result.status
         if status != self.last_status:
             log = rospy.loginfo if result.good else rospy.logwarn

@@ -291,9 +291,11 @@ class Harness:
                 proc.returncode, os.path.join(self.out_dir, 'logs', 'calibration.log')))
         return goal
 
-    def start_pipeline(self, transform_file, reference_file, profile='precise', extra=()):
+    def start_pipeline(self, transform_file, reference_file, profile='precise', extra=(), autostart=True):
+        # autostart: the thesis' experiment, docking as soon as the pipeline runs (no Dock goal).
         cmd = ['roslaunch', 'laser_node', 'pipeline.launch', 'transform_file:=' + transform_file,
-               'reference_file:=' + reference_file, 'profile:=' + profile] + list(extra)
+               'reference_file:=' + reference_file, 'profile:=' + profile,
+               'autostart:=%s' % str(autostart).lower()] + list(extra)
         return self.processes.start('pipeline', cmd)
 
     def dock(self, trial, goal, transform_file, reference_file, timeout):

@@ -30,6 +30,8 @@ class CalibratedAtTheGoal(unittest.TestCase):
         cls.out = tempfile.mkdtemp(prefix='laser_node_%s_' % cls.node_name)
         os.makedirs(os.path.join(cls.out, 'logs'))
         cls.processes = Processes(os.path.join(cls.out, 'logs'))
+        # Runs even when setUpClass fails after starting processes (tearDownClass would not).
+        cls.addClassCleanup(cls.processes.stop_all)
         cls.h = Harness(cls.out, cls.processes, init_node=False)
         cls.h.wait_ground_truth(60.0)
         cls.transform = os.path.join(cls.out, 'transform.txt')
@@ -38,10 +40,6 @@ class CalibratedAtTheGoal(unittest.TestCase):
         # 6 cycles of 100 pairs give a yaw 1-sigma of ~0.036 deg, above the default gate (a calibration kept
         # for good); docking shares the transform with its reference and does not need it.
         cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6, ['_max_sigma_yaw:=0.005'])
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.processes.stop_all()
 
     def wait_state(self, wanted, timeout):
         """The controller's last state of those `wanted`, once it has said one within `timeout` [s ROS], or None."""

@@ -192,6 +192,9 @@ class DockingSession:
         self.controller.add_odom(stamp, pose)
 
     def add_target(self, target):
+        if target.stamp < self.started:
+            # From a cloud taken before the goal: perhaps aligned onto the dock the goal replaced.
+            return
         self.last_target = target
         self.controller.add_target(target)
         if self.controller.good_fit(target.fitness):
@@ -371,7 +374,7 @@ class UndockSession:
         self.odom.add(stamp, pose)
 
     def add_target(self, target):
-        if target.fitness <= self.fitness_threshold and self.retreat is None:
+        if target.fitness <= self.fitness_threshold and self.retreat is None and target.stamp >= self.started:
             self.still.append((target.x, target.y, target.angle))
 
     def cancel(self, now):

@@ -34,9 +34,12 @@
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- docking.launch's robot branch; not packaged in Debian: build them from source on the robot. -->
+  <!-- drivers.launch's robot branch (scanner_driver:=, base_driver:=); not packaged in Debian: build
+       the ones the robot uses from source on the robot. -->
   <exec_depend>hokuyo_node</exec_depend>
+  <exec_depend>urg_node</exec_depend>
   <exec_depend>turtlebot_bringup</exec_depend>
+  <exec_depend>kobuki_node</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

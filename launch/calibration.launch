@@ -2,22 +2,25 @@
 <!-- Calibration at the goal: the drivers (or the simulator with sim:=true, or
      nothing with drivers:=false), then laser_calibration. -->
 <launch>
-  <arg name="sim" default="false"/>
-  <arg name="drivers" default="true"/>
-  <arg name="rviz" default="false"/>
-  <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>
-  <arg name="left_port" default="/dev/ttyACM0"/>
-  <arg name="right_port" default="/dev/ttyACM1"/>
-  <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>
-  <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>
+  <!-- The robot side (drivers.launch says more) -->
+  <arg name="sim" default="false"/>                   <!-- true: the laser_node simulator instead of the robot -->
+  <arg name="drivers" default="true"/>                <!-- false: no drivers, no simulator (bag, outside simulator) -->
+  <arg name="rviz" default="false"/>                  <!-- true: rviz with launch/docking.rviz -->
+  <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- sim:=true: the world -->
+  <arg name="left_port" default="/dev/ttyACM0"/>      <!-- laser_left's serial device -->
+  <arg name="right_port" default="/dev/ttyACM1"/>     <!-- laser_right's serial device -->
+  <arg name="scanner_driver" default="hokuyo_node"/>  <!-- hokuyo_node or urg_node -->
+  <arg name="base_driver" default="turtlebot_bringup"/>  <!-- turtlebot_bringup or kobuki_node -->
+  <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>  <!-- right -> left 4x4 -->
+  <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the dock from the goal -->
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
   <arg name="initial_yaw" default="3.92699"/>                <!-- [rad] 225 deg -->
   <arg name="reference_radius" default="0.8"/>               <!-- [m] -->
   <arg name="cycles" default="0"/>                           <!-- 0: until Ctrl-C -->
-  <arg name="save_transform" default="true"/>
+  <arg name="save_transform" default="true"/>                 <!-- false: keep the transform, take a new reference -->
   <arg name="report_file" default=""/>                       <!-- '': calibration_report.yaml next to transform_file -->
   <arg name="poses" default="1"/>                            <!-- static poses fitted together; 1: the thesis' single pose -->
-  <arg name="output" default="screen"/>
+  <arg name="output" default="screen"/>                     <!-- the nodes' output: screen or log -->
 
   <include file="$(find laser_node)/launch/drivers.launch">
     <arg name="sim" value="$(arg sim)"/>
@@ -26,6 +29,8 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="left_port" value="$(arg left_port)"/>
     <arg name="right_port" value="$(arg right_port)"/>
+    <arg name="scanner_driver" value="$(arg scanner_driver)"/>
+    <arg name="base_driver" value="$(arg base_driver)"/>
   </include>
 
   <node pkg="laser_node" type="calibration" name="laser_calibration" output="$(arg output)"

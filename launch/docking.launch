@@ -1,20 +1,23 @@
 <?xml version="1.0"?>
-<!-- Docking: the drivers (two hokuyo_node + TurtleBot base), or the simulator
+<!-- Docking: the drivers (two scanners + the Kobuki base: drivers.launch), or the simulator
      with sim:=true, or neither with drivers:=false; then pipeline.launch. -->
 <launch>
-  <arg name="sim" default="false"/>
-  <arg name="drivers" default="true"/>
-  <arg name="rviz" default="false"/>
-  <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>
-  <arg name="left_port" default="/dev/ttyACM0"/>
-  <arg name="right_port" default="/dev/ttyACM1"/>
-  <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>
-  <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>
+  <!-- The robot side (drivers.launch says more) -->
+  <arg name="sim" default="false"/>                   <!-- true: the laser_node simulator instead of the robot -->
+  <arg name="drivers" default="true"/>                <!-- false: no drivers, no simulator (bag, outside simulator) -->
+  <arg name="rviz" default="false"/>                  <!-- true: rviz with launch/docking.rviz -->
+  <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- sim:=true: the world -->
+  <arg name="left_port" default="/dev/ttyACM0"/>      <!-- laser_left's serial device -->
+  <arg name="right_port" default="/dev/ttyACM1"/>     <!-- laser_right's serial device -->
+  <arg name="scanner_driver" default="hokuyo_node"/>  <!-- hokuyo_node or urg_node -->
+  <arg name="base_driver" default="turtlebot_bringup"/>  <!-- turtlebot_bringup or kobuki_node -->
+  <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>  <!-- right -> left 4x4 -->
+  <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the dock from the goal -->
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
   <arg name="fitness_threshold" default=""/>                 <!-- [m^2] '' = the profile's (config/controller*.yaml) -->
-  <arg name="output" default="screen"/>
+  <arg name="output" default="screen"/>                     <!-- the nodes' output: screen or log -->
 
   <include file="$(find laser_node)/launch/drivers.launch">
     <arg name="sim" value="$(arg sim)"/>
@@ -23,6 +26,8 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="left_port" value="$(arg left_port)"/>
     <arg name="right_port" value="$(arg right_port)"/>
+    <arg name="scanner_driver" value="$(arg scanner_driver)"/>
+    <arg name="base_driver" value="$(arg base_driver)"/>
   </include>
 
   <include file="$(find laser_node)/launch/pipeline.launch">

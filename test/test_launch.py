@@ -11,25 +11,39 @@ from rostest_util import PACKAGE_ROOT, ros_env
 pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 LAUNCH = PACKAGE_ROOT / 'launch'
-STAND_INS = {'hokuyo_node': 'hokuyo_node', 'turtlebot_bringup': None}
+# Packages the robot branch names but Debian does not ship: {package: executable or None}.
+STAND_INS = {'hokuyo_node': 'hokuyo_node', 'urg_node': 'urg_node', 'turtlebot_bringup': None,
+             'kobuki_node': None, 'nodelet': 'nodelet'}
+# kobuki_node's launch/minimal.launch as upstream writes it (yujinrobot/kobuki, ROS 1): the nodes and the
+# remap drivers.launch relies on (the diagnostic aggregator left out).
+KOBUKI_MINIMAL = '''<launch>
+  <node pkg="nodelet" type="nodelet" name="mobile_base_nodelet_manager" args="manager"/>
+  <node pkg="nodelet" type="nodelet" name="mobile_base" args="load kobuki_node/KobukiNodelet mobile_base_nodelet_manager">
+    <remap from="mobile_base/odom" to="odom"/>
+    <remap from="mobile_base/joint_states" to="joint_states"/>
+  </node>
+</launch>
+'''
 
 
 @pytest.fixture(scope='module')
 def driver_stand_ins(tmp_path_factory):
-    """Packages the robot branch names but Debian does not ship: empty stand-ins for the check."""
+    """Empty stand-ins of the packages in STAND_INS, for roslaunch's check (no driver runs)."""
     root = tmp_path_factory.mktemp('stand_ins')
     for name, executable in STAND_INS.items():
         (root / name / 'launch').mkdir(parents=True)
+        depends = '<exec_depend>nodelet</exec_depend>' if name == 'kobuki_node' else ''
         (root / name / 'package.xml').write_text(textwrap.dedent('''\
             <?xml version="1.0"?>
             <package format="2"><name>%s</name><version>0.0.0</version><description>stand-in</description>
             <maintainer email="stand-in@example.com">stand-in</maintainer><license>BSD</license>
-            <buildtool_depend>catkin</buildtool_depend></package>''' % name))
+            <buildtool_depend>catkin</buildtool_depend>%s</package>''' % (name, depends)))
         if executable:
             exe = root / name / executable
             exe.write_text('#!/bin/sh\nexit 1\n')
             exe.chmod(0o755)
     (root / 'turtlebot_bringup' / 'launch' / 'minimal.launch').write_text('<launch/>\n')
+    (root / 'kobuki_node' / 'launch' / 'minimal.launch').write_text(KOBUKI_MINIMAL)
     return root
 
 
@@ -70,6 +84,80 @@ def test_docking_robot_branch_starts_two_hokuyo_node_and_the_pipeline(driver_sta
     for node in ('/scan_combiner scan_combiner', '/aligner aligner', '/controller controller'):
         assert node in out['nodes']
     assert not any('simulator' in n for n in out['nodes'])
+
+
+DRIVER_COMBINATIONS = [(scanner, base) for scanner in ('hokuyo_node', 'urg_node')
+                       for base in ('turtlebot_bringup', 'kobuki_node')]
+
+
+@pytest.mark.parametrize('name', ['docking.launch', 'calibration.launch', 'drivers.launch'])
+@pytest.mark.parametrize('scanner, base', DRIVER_COMBINATIONS)
+def test_roslaunch_check_passes_for_every_driver_choice(name, scanner, base, driver_stand_ins):
+    """roslaunch's check (rostest's roslaunch_check) with the args on the command line, as roslaunch-check
+    takes them: both the loader and the dependency check read them from sys.argv."""
+    error = in_ros('import json, sys, roslaunch.rlutil as r; sys.argv[1:] = %r; '
+                   'print(json.dumps(r.check_roslaunch(%r)))'
+                   % (['scanner_driver:=' + scanner, 'base_driver:=' + base], str(LAUNCH / name)), driver_stand_ins)
+    assert error is None, error
+
+
+def driver_nodes(name, args, stand_ins):
+    """{'/ns/name': (type, args, {from: to} remaps, launch file it comes from)} and the params."""
+    code = textwrap.dedent('''
+        import json, roslaunch.config
+        cfg = roslaunch.config.load_config_default([(%r, %r)], 11311, verbose=False)
+        print(json.dumps({'nodes': {'%%s/%%s' %% (n.namespace.rstrip('/'), n.name):
+                                    [n.type, n.args, dict(n.remap_args), n.filename] for n in cfg.nodes},
+                          'params': {k: v.value for k, v in cfg.params.items()}}))
+        ''') % (str(LAUNCH / name), list(args))
+    return in_ros(code, stand_ins)
+
+
+@pytest.mark.parametrize('name', ['docking.launch', 'calibration.launch'])
+@pytest.mark.parametrize('scanner, base', DRIVER_COMBINATIONS)
+def test_each_driver_choice_starts_its_scanners_and_base_on_the_contract_names(name, scanner, base,
+                                                                               driver_stand_ins):
+    out = driver_nodes(name, ['scanner_driver:=' + scanner, 'base_driver:=' + base, 'left_port:=/dev/ttyACM3',
+                              'right_port:=/dev/ttyUSB7'], driver_stand_ins)
+    nodes, params = out['nodes'], out['params']
+    # Each driver names the same settings its own way (hokuyo_node's wiki, urg_node's urg_node_driver.cpp / URG.cfg).
+    names = {'hokuyo_node': ('port', 'min_ang', 'max_ang'), 'urg_node': ('serial_port', 'angle_min', 'angle_max')}
+    port, low, high = names[scanner]
+    for side, device in (('left', '/dev/ttyACM3'), ('right', '/dev/ttyUSB7')):
+        node = '/laser_%s/%s' % (side, scanner)
+        # Both drivers publish `scan` in their namespace: /laser_<side>/scan.
+        assert nodes[node][0] == scanner, nodes
+        assert params[node + '/' + port] == device
+        assert params[node + '/frame_id'] == 'laser_' + side
+        assert (params[node + '/' + low], params[node + '/' + high]) == (-2.08621, 2.09235)
+    other = ({'hokuyo_node', 'urg_node'} - {scanner}).pop()
+    assert not any(other in n for n in nodes), nodes
+    if base == 'kobuki_node':
+        kind, node_args, remaps, source = nodes['/mobile_base']
+        assert source.endswith('kobuki_node/launch/minimal.launch')
+        assert node_args.startswith('load kobuki_node/KobukiNodelet')
+        # The nodelet `mobile_base` subscribes mobile_base/commands/velocity (the controller's default
+        # ~cmd_vel) and publishes mobile_base/odom, remapped to /odom.
+        assert remaps['mobile_base/odom'] == 'odom'
+        assert 'mobile_base/commands/velocity' not in remaps
+    other_base = ({'turtlebot_bringup', 'kobuki_node'} - {base}).pop()
+    assert not any('/%s/launch/' % other_base in v[3] for v in nodes.values()), nodes
+    assert not any('simulator' in n for n in nodes)
+
+
+@pytest.mark.parametrize('arg, choices', [('scanner_driver:=urg', 'hokuyo_node, urg_node'),
+                                          ('base_driver:=kobuki', 'turtlebot_bringup, kobuki_node')])
+def test_an_unknown_driver_stops_the_launch_naming_the_choices(arg, choices, driver_stand_ins):
+    code = textwrap.dedent('''
+        import json, roslaunch.config, roslaunch.core
+        try:
+            roslaunch.config.load_config_default([(%r, [%r])], 11311, verbose=False)
+            print(json.dumps(None))
+        except roslaunch.core.RLException as exc:
+            print(json.dumps(str(exc)))
+        ''') % (str(LAUNCH / 'docking.launch'), arg)
+    error = in_ros(code, driver_stand_ins)
+    assert error and arg in error and choices in error, error
 
 
 def test_docking_sim_branch_starts_the_simulator_instead():

@@ -9,6 +9,14 @@ scans_per_cycle: 100      # (>= 1) scan pairs per cycle (10 s at 10 Hz). All sca
                           # 60 cycles (10 min) 0.011 deg (README, "Calibration precision")
 save_transform: true      # false: keep transform.txt, take only a new reference (a new goal)
 left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] measured mounting of laser_left in base_footprint
+use_tf: false             # true: left_to_base is read once at start from TF (base_footprint -> laser_left), where the
+                          # robot's URDF (robot_state_publisher) publishes the scanners' mountings
+tf_timeout: 5.0           # [s] (> 0.0) use_tf: how long to wait for that transform before refusing to start
+publish_tf: false         # true: a saved calibration is published on /tf_static (base_footprint -> laser_right, and
+                          # base_footprint -> laser_left unless use_tf) so rviz shows the calibrated mounting. Off by
+                          # default: a URDF that has these joints publishes them already, and two publishers of one
+                          # frame make TF flip between them. Either way a saved calibration writes the mounting as a
+                          # URDF joint and a static_transform_publisher line beside transform_file.
 initial_yaw: 3.92699      # [rad] ICP initial guess of the right -> left rotation (225 deg, thesis)
 initial_translation: []   # [m] (0 or 2 numbers) [x, y] of the guess in laser_left; [] = the right scanner mounted as the
                           # mirror image of the left one (with the thesis' mounting, exactly 225 deg)

@@ -14,6 +14,11 @@
   <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>  <!-- right -> left 4x4 -->
   <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the dock from the goal -->
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
+  <!-- true: laser_left's mounting from TF (base_footprint -> laser_left: the robot's URDF), not left_to_base -->
+  <arg name="use_tf" default="false"/>
+  <!-- true: the saved mounting on /tf_static (base_footprint -> laser_right, and -> laser_left unless
+       use_tf); leave false where the robot's URDF publishes those joints already -->
+  <arg name="publish_tf" default="false"/>
   <arg name="initial_yaw" default="3.92699"/>                <!-- [rad] 225 deg -->
   <arg name="reference_radius" default="0.8"/>               <!-- [m] -->
   <arg name="cycles" default="0"/>                           <!-- 0: until Ctrl-C -->
@@ -39,6 +44,8 @@
     <param name="transform_file" value="$(arg transform_file)"/>
     <param name="reference_file" value="$(arg reference_file)"/>
     <rosparam param="left_to_base" subst_value="true">$(arg left_to_base)</rosparam>
+    <param name="use_tf" value="$(arg use_tf)"/>
+    <param name="publish_tf" value="$(arg publish_tf)"/>
     <param name="initial_yaw" value="$(arg initial_yaw)"/>
     <param name="reference_radius" value="$(arg reference_radius)"/>
     <param name="cycles" value="$(arg cycles)"/>

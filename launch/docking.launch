@@ -14,6 +14,8 @@
   <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>  <!-- right -> left 4x4 -->
   <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the dock from the goal -->
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
+  <!-- true: laser_left's mounting from TF (base_footprint -> laser_left: the robot's URDF), not left_to_base -->
+  <arg name="use_tf" default="false"/>
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
   <arg name="fitness_threshold" default=""/>                 <!-- [m^2] '' = the profile's (config/controller*.yaml) -->
@@ -34,6 +36,7 @@
     <arg name="transform_file" value="$(arg transform_file)"/>
     <arg name="reference_file" value="$(arg reference_file)"/>
     <arg name="left_to_base" value="$(arg left_to_base)"/>
+    <arg name="use_tf" value="$(arg use_tf)"/>
     <arg name="crop_radius" value="$(arg crop_radius)"/>
     <arg name="profile" value="$(arg profile)"/>
     <arg name="fitness_threshold" value="$(arg fitness_threshold)"/>

@@ -6,6 +6,7 @@
   <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>
   <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] laser_left in base_footprint -->
+  <arg name="use_tf" default="false"/>                       <!-- true: laser_left's mounting from TF instead -->
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
   <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
   <!-- [m^2] the controller's gate and the aligner's loss of track; '' = the profile's YAML (config/) -->
@@ -18,6 +19,7 @@
     <rosparam file="$(find laser_node)/config/scan_combiner.yaml" command="load"/>
     <param name="transform_file" value="$(arg transform_file)"/>
     <rosparam param="left_to_base" subst_value="true">$(arg left_to_base)</rosparam>
+    <param name="use_tf" value="$(arg use_tf)"/>
     <param name="crop_radius" value="$(arg crop_radius)"/>
   </node>
 

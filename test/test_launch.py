@@ -176,6 +176,13 @@ def test_drivers_false_starts_only_the_pipeline_and_thesis_profile_switches_gate
     assert out['params']['/aligner/lost_fitness'] == '0.01'
 
 
+def test_use_tf_and_publish_tf_reach_the_nodes():
+    docking = nodes('docking.launch', ['sim:=true', 'use_tf:=true'])['params']
+    assert docking['/scan_combiner/use_tf'] == 'True'
+    calibration = nodes('calibration.launch', ['sim:=true', 'use_tf:=true', 'publish_tf:=true'])['params']
+    assert (calibration['/laser_calibration/use_tf'], calibration['/laser_calibration/publish_tf']) == ('True', 'True')
+
+
 def test_calibration_launch_passes_the_contract_args():
     out = nodes('calibration.launch', ['sim:=true', 'cycles:=5', 'left_to_base:=[0.2, 0.1, 1.0]'])
     assert out['params']['/laser_calibration/cycles'] == '5'

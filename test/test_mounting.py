@@ -54,6 +54,12 @@ def test_rpy_inverts_the_urdf_convention_and_the_quaternion_agrees():
         assert mounting.rpy(rotation_rpy(*angles)) == pytest.approx(angles, abs=1e-12)
     # A quaternion of a yaw alone and the yaw's rotation are one matrix.
     assert mounting.quaternion_matrix(*quaternion_of_yaw(0.7)) == pytest.approx(rotation_rpy(0, 0, 0.7), abs=1e-12)
+    # And back, the quaternion published on /tf_static, through every branch (half turns included).
+    for angles in [(0.1, -0.2, 2.5), (math.pi, 0.0, 0.0), (0.0, math.pi, 0.3), (0.0, 0.0, math.pi), (0, 0, -1.1781)]:
+        r = rotation_rpy(*angles)
+        q = mounting.rotation_quaternion(r)
+        assert q[3] >= 0.0 and math.isclose(sum(v * v for v in q), 1.0)
+        assert mounting.quaternion_matrix(*q) == pytest.approx(r, abs=1e-12)
 
 
 def contract_right_to_left():

@@ -44,6 +44,23 @@ def quaternion_matrix(x, y, z, w):
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+def rotation_quaternion(rotation):
+    """(x, y, z, w) of a 3x3 rotation, w >= 0 (Shepperd's method: exact near every angle)."""
+    r = np.asarray(rotation, dtype=float)
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
+    else:
+        i = int(np.argmax([r[0, 0], r[1, 1], r[2, 2]]))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        q = [0.0] * 4
+        q[i], q[j], q[k], q[3] = 0.25 * s, (r[j, i] + r[i, j]) / s, (r[k, i] + r[i, k]) / s, (r[k, j] - r[j, k]) / s
+    q = np.array(q)
+    return tuple(float(v) for v in (q if q[3] >= 0.0 else -q))
+
+
 def pose_matrix(translation, quaternion):
     """4x4 of a translation (x, y, z) [m] and a quaternion (x, y, z, w), as a TF transform gives them."""
     m = np.eye(4)

@@ -41,7 +41,10 @@ def icp_settings(values, prefix):
 
 
 # ---------------------------------------------------------------- scan_combiner
-SCAN_COMBINER = [
+# laser_left's mounting from the robot's URDF (robot_state_publisher) instead of ~left_to_base.
+TF_ROWS = [Param('use_tf', False, '', 'read ~left_to_base once at start from TF (base_footprint -> laser_left)'),
+           Param('tf_timeout', 5.0, 's', 'with ~use_tf: how long to wait for that transform', low=0.0, low_open=True)]
+SCAN_COMBINER = TF_ROWS + [
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'right -> left 4x4 from calibration'),
     Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
     Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner is published alone',
@@ -83,7 +86,9 @@ CALIBRATION = ([
     Param('pair_slop', 0.06, 's', 'scans further apart in time are not paired', low=0.0, low_open=True),
     Param('report_file', '', '', "the report of the saved calibration; '': next to ~transform_file "
           '(with ~save_transform false, <reference>_report.yaml)'),
-] + table(CalibrationParams) + icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
+    Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
+          '-> laser_left unless ~use_tf); false where a URDF already publishes them'),
+] + TF_ROWS + table(CalibrationParams) + icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
 
 # The YAML each node's launch loads (config/), the controller's by profile.
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',

@@ -15,6 +15,16 @@ batches (on command or by hand; keep it still for at least ~min_pose_scans
 scans each time): one transform is fitted to every pose, the reference is
 the first pose's (stand the robot at the goal first).
 
+The mounting on TF: with ``~use_tf`` laser_left's mounting is read once at
+start from TF (base_footprint -> laser_left, the robot's URDF through
+robot_state_publisher) instead of ``~left_to_base``. A saved transform is
+also written as laser_right's mounting in base_footprint, beside the
+transform file: ``<transform>_laser_right_joint.urdf`` (a URDF joint) and
+``<transform>_laser_right_static_tf.txt`` (a static_transform_publisher line
+and launch node), to paste into the robot's description; the report names
+them. With ``~publish_tf`` the saved mounting is published on /tf_static too
+(off by default: a URDF that has the joint publishes it already).
+
 Subscribed topics
   laser_left/scan, laser_right/scan (sensor_msgs/LaserScan)  the two scanners
 
@@ -22,6 +32,8 @@ Published topics (latched)
   calibration/left_cloud (sensor_msgs/PointCloud2, laser_left)      left scanner, averaged
   calibration/right_cloud (sensor_msgs/PointCloud2, laser_left)     right scanner moved by the result
   calibration/combined_cloud (sensor_msgs/PointCloud2, base_footprint)  the reference
+  /tf_static (tf2_msgs/TFMessage)  with ~publish_tf: base_footprint -> laser_right (and -> laser_left
+      unless ~use_tf), from the saved calibration
 
 Parameters (laser_node.pipeline.CALIBRATION; config/calibration.yaml; ~icp_coarse/... is the coarse
 ICP stage before the calibration's own fine stage)
@@ -43,10 +55,10 @@ import rospy
 from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
-from laser_node import cloud, files, geometry, icp, pipeline
+from laser_node import cloud, files, geometry, icp, mounting, pipeline
 from laser_node.calibration import CycleResult, report, report_text
 from laser_node.scan import check_scan
-from laser_node_ros.common import ParameterError, ThrottledLog, path_value, read_params, run_node
+from laser_node_ros.common import ParameterError, ThrottledLog, left_mounting, path_value, read_params, run_node
 
 
 __doc__ %= pipeline.parameter_doc(pipeline.CALIBRATION)
@@ -69,7 +81,8 @@ class CalibrationNode:
         self.report_file = path_value(values, 'report_file') if values['report_file'] else default_report
 
         # Faults the operator can fix are reported before any aligning starts.
-        outputs = [self.reference_file, self.report_file] + ([self.transform_file] if self.save_transform else [])
+        outputs = [self.reference_file, self.report_file] + (
+            [self.transform_file] + list(mounting.mounting_files(self.transform_file)) if self.save_transform else [])
         for path in outputs:
             problem = files.check_writable(path)
             if problem:
@@ -78,6 +91,13 @@ class CalibrationNode:
         self.fixed_transform = None
         if not self.save_transform:
             self.fixed_transform = files.read_transform(self.transform_file)
+        self.use_tf = values['use_tf']
+        self.left_to_base_matrix = left_mounting(values)  # ~use_tf: values['left_to_base'] from TF
+        self.saved_mounting = None  # what save() wrote and published of laser_right's mounting, for the report
+        self.tf_broadcaster = None
+        if values['publish_tf']:
+            import tf2_ros
+            self.tf_broadcaster = tf2_ros.StaticTransformBroadcaster()
 
         self.calibrator = pipeline.make_calibrator(values)
         self.params = self.calibrator.params
@@ -186,12 +206,38 @@ class CalibrationNode:
         icp.write_pcd(self.reference_file, result.reference)
         if self.fixed_transform is None:
             files.write_transform(self.transform_file, result.right_to_left)
+        self.save_mounting(result.right_to_left)
         self.saved = True
         self.saved_cycle = result
         self.write_report(self.report_file)
         rospy.loginfo('laser_calibration: saved %s%s and %s (%d reference points)', self.reference_file,
                       '' if self.fixed_transform is not None else ', ' + self.transform_file, self.report_file,
                       len(result.reference))
+        if 'urdf_file' in self.saved_mounting:
+            rospy.loginfo('laser_calibration: laser_right\'s mounting for the robot\'s description: %s, %s%s',
+                          self.saved_mounting['urdf_file'], self.saved_mounting['static_transform_publisher_file'],
+                          ' (and on /tf_static)' if self.saved_mounting['published_on_tf_static'] else '')
+
+    def save_mounting(self, right_to_left):
+        """laser_right in base_footprint: as URDF and TF snippets with a new transform, on /tf_static if asked."""
+        right = mounting.right_mounting(self.left_to_base_matrix, right_to_left)
+        xyz, rpy = [float(v) for v in right[:3, 3]], [float(v) for v in mounting.rpy(right[:3, :3])]
+        left_from = 'TF' if self.use_tf else '~left_to_base'
+        self.saved_mounting = {'frames': '%s -> %s' % (mounting.BASE_FRAME, mounting.RIGHT_FRAME), 'xyz_m': xyz,
+                               'rpy_rad': rpy, 'laser_left_from': left_from, 'published_on_tf_static': False}
+        if self.fixed_transform is None:
+            note = ('laser_right mounted in base_footprint, from laser_node\'s calibration of %s UTC (%s; laser_left '
+                    'from %s; z, roll and pitch are laser_left\'s: the calibration is planar)'
+                    % (time.strftime('%Y-%m-%d %H:%M', time.gmtime()), self.transform_file, left_from))
+            urdf, static_tf = mounting.write_mounting(self.transform_file, right, note=note)
+            self.saved_mounting.update(urdf_file=urdf, static_transform_publisher_file=static_tf)
+        if self.tf_broadcaster is not None:
+            mountings = [(mounting.RIGHT_FRAME, right)]
+            if not self.use_tf:  # with ~use_tf laser_left is on TF already, from the robot's description
+                mountings.append((mounting.LEFT_FRAME, self.left_to_base_matrix))
+            # One message: a latched /tf_static publisher keeps only its last one.
+            self.tf_broadcaster.sendTransform([transform_stamped(child, m) for child, m in mountings])
+            self.saved_mounting['published_on_tf_static'] = True
 
     def report(self):
         return report(self.calibrator.history, self.params, self.wall_started, time.time(),
@@ -200,6 +246,8 @@ class CalibrationNode:
 
     def write_report(self, path):
         data = self.report()
+        if self.saved_mounting is not None and self.saved:
+            data['laser_right_mounting'] = dict(self.saved_mounting)
 
         def write(tmp):
             with open(tmp, 'w') as f:
@@ -224,6 +272,18 @@ class CalibrationNode:
             rospy.logerr('laser_calibration: %s%s', error,
                          '' if not self.saved else ' (an earlier accepted cycle was saved)')
         rospy.signal_shutdown('calibration finished')
+
+
+def transform_stamped(child, matrix):
+    """geometry_msgs/TransformStamped of `child` mounted in base_footprint at the 4x4 `matrix`."""
+    from geometry_msgs.msg import TransformStamped
+    t = TransformStamped()
+    t.header.stamp = rospy.Time.now()
+    t.header.frame_id, t.child_frame_id = mounting.BASE_FRAME, child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (float(v) for v in matrix[:3, 3])
+    (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+     t.transform.rotation.w) = mounting.rotation_quaternion(matrix[:3, :3])
+    return t
 
 
 def main():

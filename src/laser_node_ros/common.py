@@ -1,10 +1,11 @@
-"""Pieces every laser_node node shares: reading its parameter table, throttled logs, a clean start."""
+"""Pieces every laser_node node shares: reading its parameter table, throttled logs, a clean start, TF."""
 import os
 import threading
 import time
 
 import rospy
 
+from laser_node import mounting
 from laser_node.params import ParameterError, check_values, unknown_names  # noqa: F401
 from laser_node.pipeline import flatten
 
@@ -33,6 +34,48 @@ def warn_unknown(given, known):
     if unknown:
         rospy.logwarn('%s: ignoring unknown private parameters: %s', rospy.get_name(), ', '.join(
             '~%s%s' % (name, ' (did you mean ~%s?)' % guess if guess else '') for name, guess in unknown))
+
+
+def left_mounting(values):
+    """4x4 of laser_left in base_footprint; with ~use_tf read once from TF and put in values['left_to_base'].
+
+    Without ~use_tf it is ~left_to_base on the floor (height 0: laser_node is
+    planar). With it the transform must be on TF within ~tf_timeout [s] (wall
+    clock, so a simulated clock that has not started cannot hang the start):
+    otherwise ParameterError naming the frames and what to do (run_node: one
+    fatal line, exit 1). A scanner leaning from the floor plane is refused
+    (laser_node.mounting.planar_mounting).
+    """
+    if not values['use_tf']:
+        return mounting.left_matrix(values['left_to_base'])
+    parent, child = mounting.BASE_FRAME, mounting.LEFT_FRAME
+    import tf2_ros
+    buffer = tf2_ros.Buffer()
+    listener = tf2_ros.TransformListener(buffer)
+    deadline = time.monotonic() + values['tf_timeout']
+    try:
+        while True:
+            found, why = buffer.can_transform_core(parent, child, rospy.Time(0))[:2]
+            if found or time.monotonic() >= deadline or rospy.is_shutdown():
+                break
+            time.sleep(0.05)
+        if not found:
+            raise ParameterError(
+                'no transform %s -> %s on TF within %.1f s (~use_tf is true; tf2: %s). Publish the scanners\' '
+                'mountings (the robot\'s URDF through robot_state_publisher, or `rosrun tf2_ros '
+                'static_transform_publisher x y z yaw pitch roll %s %s`), raise ~tf_timeout if they come late, or '
+                'set ~use_tf false and ~left_to_base to the measured mounting'
+                % (parent, child, values['tf_timeout'], why.strip() or 'not found', parent, child))
+        t = buffer.lookup_transform(parent, child, rospy.Time(0)).transform
+    finally:
+        listener.unregister()  # read once: the mounting is fixed while the node runs
+    matrix = mounting.pose_matrix((t.translation.x, t.translation.y, t.translation.z),
+                                  (t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w))
+    given, values['left_to_base'] = values['left_to_base'], mounting.planar_mounting(matrix, parent, child)
+    rospy.loginfo('%s: laser_left mounting from TF (%s -> %s): x %.4f m, y %.4f m, yaw %.4f rad '
+                  '(~left_to_base %s not used)', rospy.get_name(), parent, child, *values['left_to_base'],
+                  list(given))
+    return matrix
 
 
 def path_value(values, name):

@@ -2,7 +2,9 @@
 
 Pairs the two scanners by time (laser_node.pairing: the nearest partner
 within ~pair_slop), moves the right scan into the left frame with
-transform.txt, the result to the robot centre with ~left_to_base, and drops
+transform.txt, the result to the robot centre with ~left_to_base (with
+~use_tf: laser_left's mounting read once from TF, where the robot's URDF
+publishes it; the node does not start without it), and drops
 the robot itself and everything beyond ~crop_radius. When one scanner is
 late or silent the other one's scans are published alone (said once, not
 every frame), so the aligner keeps seeing the dock.
@@ -29,7 +31,7 @@ from std_msgs.msg import Header
 
 from laser_node import cloud, files, pipeline
 from laser_node.scan import laser_scan_to_points
-from laser_node_ros.common import ThrottledLog, path_value, read_params, run_node
+from laser_node_ros.common import ThrottledLog, left_mounting, path_value, read_params, run_node
 
 __doc__ %= pipeline.parameter_doc(pipeline.SCAN_COMBINER)
 
@@ -38,7 +40,9 @@ class ScanCombinerNode:
     def __init__(self):
         values = read_params(pipeline.SCAN_COMBINER)
         transform_file = path_value(values, 'transform_file')
-        self.combiner = pipeline.make_combiner(values, files.read_transform(transform_file))
+        right_to_left = files.read_transform(transform_file)  # a missing file is said before any wait on TF
+        left_mounting(values)
+        self.combiner = pipeline.make_combiner(values, right_to_left)
         self.pairing = pipeline.make_pairing(values)
         self.pub = rospy.Publisher('combined_cloud', PointCloud2, queue_size=2)
         self.lock = threading.Lock()

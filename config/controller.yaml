@@ -6,6 +6,7 @@ profile: precise  # (one of 'precise', 'thesis')
 fitness_threshold: 0.0001 # [m^2] (> 0.0) no motion while the Target's fitness is above it (1 cm RMS)
 stale_timeout: 0.35       # [s] (> 0.0) a Target older than this stops the robot (zero Twist)
 rate: 50.0                # [Hz] (> 0.0 and <= 1000.0) control loop
+marker_rate: 2.0          # [Hz] (> 0.0 and <= 30.0) ~markers for rviz: goal, staging pose, dock outline, state
 turn_tolerance: 0.02      # [rad] (> 0.0) bearing error that ends the turn to the goal
 turn_kp: 1.2              # [1/s] (> 0.0) PI on the angle
 turn_ki: 0.3              # [1/s^2] (>= 0.0)

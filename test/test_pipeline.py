@@ -121,7 +121,7 @@ def test_the_node_docstring_lists_its_table_and_names_nothing_else(node):
         assert repr(list(row.default) if isinstance(row.default, tuple) else row.default) in line, line
     # Hand-written text names parameters the table knows (a renamed one leaves no stale name behind).
     known = {r.name for r in pipeline.node_table(node)} | {'state', 'set_reference', 'dock', 'undock', 'teach',
-                                                          'list_docks', 'remove_dock'}  # topics, services, actions
+                                                          'list_docks', 'remove_dock', 'markers'}  # topics, services, actions
     for name in re.findall(r'~([a-z_]+(?:/[a-z_]+)?)', source_docstring(node)):
         assert name in known or name.rstrip('/') + '/' in {k[:len(name) + 1] for k in known}, \
             '%s docstring names ~%s, which is no parameter of it' % (node, name)

@@ -72,6 +72,8 @@ CONTROLLER_NODE = [
     Param('left_to_base', LEFT_TO_BASE, 'm, m, rad', 'pose of laser_left in base_footprint (Teach builds '
           'references as the calibration does)'),
     Param('teach_scans', 100, '', 'scan pairs Teach averages when its goal gives none', low=10),
+    Param('marker_rate', 2.0, 'Hz', "~markers for rviz (goal, staging pose, dock outline, state)", low=0.0,
+          low_open=True, high=30.0),
 ] + table(DockingParams)
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}

@@ -28,6 +28,8 @@ Published topics
                                    zero whenever in doubt (no fresh good Target), silent between goals
   ~state (std_msgs/String, latched) searching, turning, driving, fine, final_turn, docked, failed,
                                    waiting, backing_off, undocking, teaching, idle
+  ~markers (visualization_msgs/MarkerArray)  for rviz at ~marker_rate: goal, staging pose, dock outline, state
+                                   (laser_node_ros.markers)
 
 Services used
   aligner/set_reference (laser_node/SetReference)  to dock onto a named dock
@@ -61,6 +63,7 @@ from laser_node.msg import (DockAction, DockFeedback, DockResult, TeachAction, T
 from laser_node.msg import Target as TargetMsg
 from laser_node.srv import ListDocks, ListDocksResponse, RemoveDock, RemoveDockResponse, SetReference
 from laser_node_ros.common import ThrottledLog, path_value, read_params, run_node
+from laser_node_ros.markers import DockingMarkers
 
 __doc__ %= pipeline.parameter_doc(pipeline.controller_table('precise'))
 
@@ -108,6 +111,7 @@ class ControllerNode:
         rospy.Service('~list_docks', ListDocks, self.on_list_docks)
         rospy.Service('~remove_dock', RemoveDock, self.on_remove_dock)
         self.timer = rospy.Timer(rospy.Duration(1.0 / values['rate']), self.on_timer)
+        self.markers = DockingMarkers(self, values['marker_rate'])   # rviz's view of all this, on a timer of its own
         rospy.loginfo('controller: profile %s, fitness threshold %.3g m^2, %.0f Hz, %s', values['profile'],
                       values['fitness_threshold'], values['rate'],
                       'docking now (autostart)' if values['autostart'] else 'waiting for Dock goals')

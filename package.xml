@@ -36,10 +36,14 @@
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rviz</exec_depend>
   <!-- docking.launch's robot branch; not packaged in Debian: build them from source on the robot. -->
   <exec_depend>hokuyo_node</exec_depend>
   <exec_depend>turtlebot_bringup</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- the rviz test: a real X server and a screenshot of it -->
+  <test_depend>xvfb</test_depend>
+  <test_depend>python3-pil</test_depend>
 </package>

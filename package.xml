@@ -27,6 +27,7 @@
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>rviz</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -36,7 +37,6 @@
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>rviz</exec_depend>
   <!-- docking.launch's robot branch; not packaged in Debian: build them from source on the robot. -->
   <exec_depend>hokuyo_node</exec_depend>
   <exec_depend>turtlebot_bringup</exec_depend>

@@ -27,6 +27,7 @@
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>rviz</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -45,4 +46,7 @@
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- the rviz test: a real X server and a screenshot of it -->
+  <test_depend>xvfb</test_depend>
+  <test_depend>python3-pil</test_depend>
 </package>

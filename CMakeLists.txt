@@ -35,9 +35,14 @@ find_package(pybind11 REQUIRED)
 # Header-only; the k-d tree behind the ICP's correspondence search.
 find_package(nanoflann REQUIRED)
 
+# One translation unit per job: the binding, the staged aligner, the
+# correspondence search, the point-to-line estimator, PCD files.
 pybind11_add_module(_icp MODULE
   src/icp_module.cpp
   src/icp_aligner.cpp
+  src/nanoflann_search.cpp
+  src/point_to_line.cpp
+  src/pcd_io.cpp
 )
 target_include_directories(_icp PRIVATE include ${PCL_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
 target_compile_definitions(_icp PRIVATE ${PCL_DEFINITIONS})

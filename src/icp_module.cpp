@@ -7,6 +7,7 @@
 #include <pcl/console/print.h>
 
 #include "laser_node/icp_aligner.h"
+#include "laser_node/pcd_io.h"
 
 namespace py = pybind11;
 using namespace laser_node;

@@ -10,9 +10,9 @@
 #include <limits>
 #include <memory>
 #include <mutex>
-#include <stdexcept>
-#include <string>
 #include <vector>
+
+#include "laser_node/points.h"
 
 namespace laser_node {
 
@@ -44,16 +44,6 @@ struct IcpResult {
   bool converged;             // a convergence criterion was met before max_iterations
   int iterations;             // summed over the stages
   double inlier_fraction;     // share of the fitness points with a partner within fitness_max_range
-};
-
-// Read as numpy hands them over: (N, 2) or (N, 3), row-major.
-using RowPoints = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using PointsRef = Eigen::Ref<const RowPoints>;
-using Points3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
-class PcdError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
 };
 
 // Configure once, align many times. Bad input throws std::invalid_argument.
@@ -107,9 +97,5 @@ class IcpAligner {
 
 // Nearest rotation about z plus x/y translation.
 Eigen::Matrix4d projectToPlanar(const Eigen::Matrix4d& transform);
-
-// PCD v0.7 through pcl::io, fields x y z (float32). Errors throw PcdError.
-Points3 readPcd(const std::string& path);
-void writePcd(const std::string& path, const PointsRef& points, bool binary);
 
 }  // namespace laser_node

@@ -15,8 +15,9 @@ offset (random direction and sign):
 (a) previous frame 3 cm / 1 deg, (b) 0.2 m / 5 deg, (c) 0.5 m / 15 deg,
 (d) 1 m / 30 deg.
 
-Ours run with the defaults of laser_node.icp.IcpAligner (CONFIG below spells
-them out) plus 1 cm voxels; `--normal-radius` overrides one of them.
+Ours run with CONFIG below, the settings the results in bench/README.md were
+measured with (the aligner node's own are in config/aligner.yaml);
+`--normal-radius` overrides its normal_radius.
 
 Every method gets the same clouds, 1 cm voxels, the same coarse-to-fine
 correspondence distances and iteration cap per stage, and the closest

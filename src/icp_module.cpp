@@ -85,7 +85,7 @@ PYBIND11_MODULE(_icp, m) {
                        const std::string& metric, double normal_radius, double voxel_size,
                        std::vector<double> coarse_distances, int coarse_max_iterations,
                        double fitness_max_range) {
-             IcpConfig c;
+             IcpConfig c{};  // every field set below, from laser_node.icp.IcpParams
              c.max_iterations = max_iterations;
              c.transformation_epsilon = transformation_epsilon;
              c.euclidean_fitness_epsilon = euclidean_fitness_epsilon;
@@ -119,7 +119,7 @@ PYBIND11_MODULE(_icp, m) {
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] { return self.align(view(s), view(t), g, warm); });
            },
-           py::arg("source"), py::arg("target"), py::arg("guess"), py::arg("warm_start") = false)
+           py::arg("source"), py::arg("target"), py::arg("guess"), py::arg("warm_start"))
       .def("align_with_normals",
            [](const IcpAligner& self, const py::object& source, const py::object& target,
               const py::object& normals, const py::object& guess, bool warm) {
@@ -133,7 +133,7 @@ PYBIND11_MODULE(_icp, m) {
              });
            },
            py::arg("source"), py::arg("target"), py::arg("target_normals"), py::arg("guess"),
-           py::arg("warm_start") = false)
+           py::arg("warm_start"))
       .def("align_to_target",
            [](const IcpAligner& self, const py::object& source, const py::object& guess,
               bool warm) {
@@ -141,7 +141,7 @@ PYBIND11_MODULE(_icp, m) {
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] { return self.alignToTarget(view(s), g, warm); });
            },
-           py::arg("source"), py::arg("guess"), py::arg("warm_start") = false)
+           py::arg("source"), py::arg("guess"), py::arg("warm_start"))
       .def("align_reference_onto",
            [](const IcpAligner& self, const py::object& live, const py::object& guess,
               bool warm) {
@@ -149,7 +149,7 @@ PYBIND11_MODULE(_icp, m) {
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] { return self.alignReferenceOnto(view(s), g, warm); });
            },
-           py::arg("live"), py::arg("guess"), py::arg("warm_start") = false);
+           py::arg("live"), py::arg("guess"), py::arg("warm_start"));
 
   m.def("read_pcd", [](const std::string& path) {
     py::gil_scoped_release release;
@@ -162,6 +162,6 @@ PYBIND11_MODULE(_icp, m) {
         py::gil_scoped_release release;
         writePcd(path, view(a), binary);
       },
-      py::arg("path"), py::arg("points"), py::arg("binary") = true);
+      py::arg("path"), py::arg("points"), py::arg("binary"));
   m.def("project_to_planar", [](const py::object& t) { return Matrix4(projectToPlanar(asGuess(t))); });
 }

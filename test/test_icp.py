@@ -14,6 +14,18 @@ BAG = REAL_SCANS / 'ccny_laser_scan_matcher_demo_urg04lx.bag'
 
 
 # ------------------------------------------------------------------ helpers
+# The settings these cases were written for: single clouds aligned from afar, no voxel filter
+# (laser_node.icp.IcpParams' defaults are the docking node's). Pinned here so that the cases
+# keep testing what they always did.
+SETTINGS = dict(max_iterations=30, transformation_epsilon=1e-8, euclidean_fitness_epsilon=1e-6,
+                max_correspondence_distance=0.1, metric='point_to_line', normal_radius=0.04, voxel_size=0.0,
+                coarse_distances=(2.0, 1.0, 0.6), coarse_max_iterations=10, fitness_max_range=float('inf'))
+
+
+def icp_aligner(**settings):
+    return icp.IcpAligner(**dict(SETTINGS, **settings))
+
+
 def se2(x, y, yaw_deg):
     return icp.planar_transform(x, y, np.radians(yaw_deg))
 
@@ -102,7 +114,7 @@ def test_recovers_offsets_on_clean_synthetic_dock(offset):
     target = dock_cloud()
     truth = se2(*offset)                      # source -> target
     source = apply(np.linalg.inv(truth), dock_cloud(spacing=0.0093))  # other samples
-    r = icp.IcpAligner().align(source, target)
+    r = icp_aligner().align(source, target)
     err_m, err_deg = pose_error(r.transform, truth)
     assert err_m < 1e-3 and err_deg < 0.05, (err_m, err_deg)
     assert r.converged and r.iterations > 0
@@ -117,7 +129,7 @@ def test_recovers_offsets_on_noisy_synthetic_dock():
         target = dock_cloud(rng, noise=0.01)
         truth = se2(*offset)
         source = apply(np.linalg.inv(truth), dock_cloud(rng, noise=0.01))
-        r = icp.IcpAligner(voxel_size=0.01).align(source, target)
+        r = icp_aligner(voxel_size=0.01).align(source, target)
         err_m, err_deg = pose_error(r.transform, truth)
         # ~3 sigma of the pose for 1 cm noise on both of these ~330-point clouds
         assert err_m < 5e-3 and err_deg < 0.5, (offset, err_m, err_deg)
@@ -128,7 +140,7 @@ def test_point_to_point_recovers_small_offsets():
     for offset in [(0.03, 0.01, 1.0), (-0.05, 0.02, -3.0)]:
         truth = se2(*offset)
         source = apply(np.linalg.inv(truth), dock_cloud(spacing=0.0093))
-        r = icp.IcpAligner(metric='point_to_point', max_iterations=100).align(source, target)
+        r = icp_aligner(metric='point_to_point', max_iterations=100).align(source, target)
         err_m, err_deg = pose_error(r.transform, truth)
         assert err_m < 5e-3 and err_deg < 0.3, (offset, err_m, err_deg)
         assert_planar(r.transform)
@@ -142,7 +154,7 @@ REAL_OFFSETS = [(0.3, 0.0, 20.0), (-0.2, 0.2, -15.0), (0.1, -0.25, 10.0), (0.0, 
 def test_recovers_known_transform_of_real_urg04lx_scans(real_scans, offset):
     truth = se2(*offset)
     for scan in real_scans:
-        r = icp.IcpAligner().align(apply(np.linalg.inv(truth), scan), scan)
+        r = icp_aligner().align(apply(np.linalg.inv(truth), scan), scan)
         err_m, err_deg = pose_error(r.transform, truth)
         assert err_m < 1e-3 and err_deg < 0.05, (offset, err_m, err_deg)
         assert_planar(r.transform)
@@ -152,7 +164,7 @@ def test_real_scan_interleaved_beams(real_scans):
     """Source and target from different beams of one scan: no exact pairs."""
     truth = se2(0.2, -0.15, 12.0)
     for scan in real_scans:
-        r = icp.IcpAligner().align(apply(np.linalg.inv(truth), scan[1::2]), scan[0::2])
+        r = icp_aligner().align(apply(np.linalg.inv(truth), scan[1::2]), scan[0::2])
         err_m, err_deg = pose_error(r.transform, truth)
         assert err_m < 3e-3 and err_deg < 0.05, (err_m, err_deg)
 
@@ -161,7 +173,7 @@ def test_real_scan_interleaved_beams(real_scans):
 def test_fixed_target_reused_and_reference_pattern():
     rng = np.random.default_rng(3)
     reference = dock_cloud(rng, noise=0.005)
-    aligner = icp.IcpAligner(voxel_size=0.01)
+    aligner = icp_aligner(voxel_size=0.01)
     assert not aligner.has_target
     aligner.set_target(reference)
     assert aligner.has_target
@@ -186,7 +198,7 @@ def test_fixed_target_reused_and_reference_pattern():
     # Reference-side fitness ignores the clutter; PCL's source-side one does not.
     assert onto.fitness_score < 1e-4 < fwd.fitness_score
     # One-shot align builds the same target: same answer.
-    once = icp.IcpAligner(voxel_size=0.01).align(live, reference)
+    once = icp_aligner(voxel_size=0.01).align(live, reference)
     np.testing.assert_allclose(once.transform, fwd.transform, atol=1e-6)
 
     # Warm start (previous frame's result): fewer iterations, same pose.
@@ -202,7 +214,7 @@ def test_fixed_target_reused_and_reference_pattern():
 
 def test_concurrent_alignments_on_one_aligner_agree():
     rng = np.random.default_rng(11)
-    aligner = icp.IcpAligner(voxel_size=0.01)
+    aligner = icp_aligner(voxel_size=0.01)
     aligner.set_target(dock_cloud(rng, noise=0.005))
     live = apply(se2(0.1, 0.05, 4.0), dock_cloud(rng, noise=0.005))
     expected = aligner.align_reference_onto(live).transform
@@ -230,15 +242,15 @@ def test_result_is_planar_whatever_the_input():
     roll[2, 3] = 0.4
     for metric in icp.METRICS:
         for guess in (None, roll, se2(0.1, 0.1, 10.0) @ roll):
-            r = icp.IcpAligner(metric=metric).align(source.astype(np.float32), target, guess)
+            r = icp_aligner(metric=metric).align(source.astype(np.float32), target, guess)
             assert_planar(r.transform)
 
 
 def test_float32_and_3_columns_match_float64_2_columns():
     target = dock_cloud()
     source = apply(se2(0.04, -0.02, 2.0), dock_cloud(spacing=0.011))
-    a = icp.IcpAligner().align(source, target)
-    b = icp.IcpAligner().align(np.column_stack([source, np.ones(len(source))]).astype(np.float32),
+    a = icp_aligner().align(source, target)
+    b = icp_aligner().align(np.column_stack([source, np.ones(len(source))]).astype(np.float32),
                                target.astype(np.float32))
     np.testing.assert_allclose(a.transform, b.transform, atol=1e-5)
 
@@ -253,7 +265,7 @@ GOOD = dock_cloud()
     np.array([['a', 'b']] * 10), np.array([[1, 2]] * 10, dtype=object), None,
     np.ones((10, 2), dtype=complex), np.ones((10, 2), dtype=bool)])
 def test_bad_clouds_raise_value_error(bad):
-    aligner = icp.IcpAligner()
+    aligner = icp_aligner()
     with pytest.raises(ValueError):
         aligner.align(bad, GOOD)
     with pytest.raises(ValueError):
@@ -271,24 +283,24 @@ def test_nan_point_among_good_ones_is_rejected():
     cloud = GOOD.copy()
     cloud[17, 1] = np.nan
     with pytest.raises(ValueError, match='NaN'):
-        icp.IcpAligner().align(cloud, GOOD)
+        icp_aligner().align(cloud, GOOD)
 
 
 @pytest.mark.parametrize('guess', [np.eye(3), np.eye(4)[:3], np.zeros(16), [1.0, 2.0],
                                    np.full((4, 4), np.nan), 'identity'])
 def test_bad_initial_guess_raises_value_error(guess):
     with pytest.raises(ValueError):
-        icp.IcpAligner().align(GOOD, GOOD, guess)
+        icp_aligner().align(GOOD, GOOD, guess)
 
 
 def test_too_few_points_after_voxel_filter_and_no_target():
     tight = np.random.default_rng(0).normal(0.025, 1e-3, (50, 2))   # all in one 5 cm voxel
     with pytest.raises(ValueError, match='at least 3'):
-        icp.IcpAligner(voxel_size=0.05).align(tight, GOOD)
+        icp_aligner(voxel_size=0.05).align(tight, GOOD)
     with pytest.raises(ValueError, match='set_target'):
-        icp.IcpAligner().align_to_target(GOOD)
+        icp_aligner().align_to_target(GOOD)
     with pytest.raises(ValueError):
-        icp.IcpAligner().target_points()
+        icp_aligner().target_points()
 
 
 @pytest.mark.parametrize('kwargs', [dict(metric='point_to_plane'), dict(max_iterations=0),
@@ -300,12 +312,21 @@ def test_too_few_points_after_voxel_filter_and_no_target():
                                     dict(transformation_epsilon=-1.0)])
 def test_bad_parameters_raise_value_error(kwargs):
     with pytest.raises(ValueError):
-        icp.IcpAligner(**kwargs)
+        icp_aligner(**kwargs)
+
+
+def test_defaults_are_icp_params_alone():
+    """The binding has no defaults of its own: every value comes from IcpParams."""
+    assert icp.IcpAligner().params == icp.IcpParams()
+    with pytest.raises(TypeError):
+        icp._icp.Aligner()
+    with pytest.raises(TypeError):
+        icp.IcpAligner(max_iteration=5)   # a misspelt keyword is not ignored
 
 
 def test_no_correspondences_is_a_result_not_an_error():
     far = GOOD + [50.0, 0.0]
-    r = icp.IcpAligner(coarse_distances=()).align(far, GOOD)
+    r = icp_aligner(coarse_distances=()).align(far, GOOD)
     assert not r.converged
     np.testing.assert_allclose(r.transform, np.eye(4))
 
@@ -410,7 +431,7 @@ def test_align_with_normals_onto_a_line_model():
     target = scan_ordered(dock_cloud(rng, noise=0.002, spacing=0.004))
     source = apply(np.linalg.inv(truth), scan_ordered(dock_cloud(rng, noise=0.002, spacing=0.004)))
     model, normals = lines.line_model(target, max_gap=0.03, tolerance=0.006, min_points=8)
-    aligner = icp.IcpAligner(metric='point_to_line', max_correspondence_distance=0.05, coarse_distances=(),
+    aligner = icp_aligner(metric='point_to_line', max_correspondence_distance=0.05, coarse_distances=(),
                              max_iterations=100, transformation_epsilon=1e-12)
     result = aligner.align_with_normals(source, model, normals, se2(0.0, 0.0, 0.0))
     assert result.converged
@@ -429,4 +450,4 @@ def test_align_with_normals_onto_a_line_model():
 def test_align_with_normals_rejects_bad_normals(settings, normals, message):
     target = np.column_stack([np.linspace(0.0, 1.0, 10), np.zeros(10)])
     with pytest.raises(ValueError, match=message):
-        icp.IcpAligner(**settings).align_with_normals(target, target, normals)
+        icp_aligner(**settings).align_with_normals(target, target, normals)

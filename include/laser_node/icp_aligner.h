@@ -7,7 +7,6 @@
 
 #include <Eigen/Core>
 
-#include <limits>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -18,23 +17,25 @@ namespace laser_node {
 
 enum class IcpMetric { PointToPoint, PointToLine };
 
+// No defaults here: the binding sets every field from laser_node.icp.IcpParams,
+// the one place they are declared (with units and ranges).
 struct IcpConfig {
-  int max_iterations = 30;                  // of the final stage (and a cap on the coarse ones)
-  double transformation_epsilon = 1e-8;     // PCL's: squared translation step [m^2]
-  double euclidean_fitness_epsilon = 1e-6;  // PCL's: relative change of the MSE
-  double max_correspondence_distance = 0.1; // [m] of the final stage
+  int max_iterations;                  // of the final stage (and a cap on the coarse ones)
+  double transformation_epsilon;       // PCL's: squared translation step [m^2]
+  double euclidean_fitness_epsilon;    // PCL's: relative change of the MSE
+  double max_correspondence_distance;  // [m] of the final stage
   // [m] point-to-point stages run before the final one: long pairs pull in a
   // far start, the final short ones ignore clutter. Point-to-point because
   // its basin on the right-angle dock is wider: point-to-line pairs slide
   // along boards and walls into 45/90 deg aliases from 1 m / 30 deg.
-  std::vector<double> coarse_distances{2.0, 1.0, 0.6};
-  int coarse_max_iterations = 10;  // per coarse stage; they need not converge
-  IcpMetric metric = IcpMetric::PointToLine;
-  double normal_radius = 0.04;  // [m] neighbourhood of the 2D line fit
-  double voxel_size = 0.0;      // [m] VoxelGrid leaf, 0 = no filter
+  std::vector<double> coarse_distances;
+  int coarse_max_iterations;  // per coarse stage; they need not converge
+  IcpMetric metric;
+  double normal_radius;  // [m] neighbourhood of the 2D line fit
+  double voxel_size;     // [m] VoxelGrid leaf, 0 = no filter
   // [m] PCL's getFitnessScore(max_range): only points with a partner this
-  // close count. Infinite (the default) is PCL's getFitnessScore().
-  double fitness_max_range = std::numeric_limits<double>::infinity();
+  // close count. Infinite is PCL's getFitnessScore().
+  double fitness_max_range;
 };
 
 struct IcpResult {
@@ -64,16 +65,16 @@ class IcpAligner {
   // warm_start: the guess is already close (the previous frame's result):
   // skip the coarse stages.
   IcpResult align(const PointsRef& source, const PointsRef& target,
-                  const Eigen::Matrix4d& guess, bool warm_start = false) const;
+                  const Eigen::Matrix4d& guess, bool warm_start) const;
   // Point-to-line with the caller's line model of the target: each target
   // point's unit normal (a zero row constrains nothing), used as given
   // instead of the local fits within normal_radius; the target points are
   // used as given too. Needs metric PointToLine and no voxel filter.
   IcpResult alignWithNormals(const PointsRef& source, const PointsRef& target,
                              const PointsRef& target_normals, const Eigen::Matrix4d& guess,
-                             bool warm_start = false) const;
+                             bool warm_start) const;
   IcpResult alignToTarget(const PointsRef& source, const Eigen::Matrix4d& guess,
-                          bool warm_start = false) const;
+                          bool warm_start) const;
 
   // The docking pattern: aligns `live` onto the fixed target (cheap, the tree
   // is built) and returns the inverse, i.e. the pose of the target in the
@@ -82,7 +83,7 @@ class IcpAligner {
   // the live cloud), so clutter in the live cloud outside the target does not
   // count against it.
   IcpResult alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,
-                               bool warm_start = false) const;
+                               bool warm_start) const;
 
  private:
   struct Target;

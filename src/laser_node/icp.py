@@ -50,7 +50,7 @@ Stages (``coarse_distances=``, ``warm_start=``)
 -----------------------------------------------
 Before the final stage (``max_correspondence_distance``, the chosen metric,
 up to ``max_iterations``), point-to-point stages run with each distance in
-``coarse_distances`` (default 2.0, 1.0, 0.6 m), up to
+``coarse_distances``, up to
 ``coarse_max_iterations`` each, each starting where the previous ended. Long
 pairs pull in a far start; point-to-point because its basin on the
 right-angle dock is wider: point-to-line pairs slide along boards and walls
@@ -188,7 +188,8 @@ def _result(t):
 class IcpAligner:
     """Planar PCL ICP, configured once and run many times.
 
-    Parameters (keyword only; see the module docstring):
+    Parameters (keyword only, the fields of IcpParams: their defaults, units
+    and ranges are there; see also the module docstring):
       max_iterations: iteration cap of the final stage.
       transformation_epsilon: PCL's: stop when an iteration moves less than
           sqrt(this) metres and rotates less than acos(1 - this).
@@ -209,24 +210,19 @@ class IcpAligner:
     threads at once; set_target swaps the target atomically.
     """
 
-    def __init__(self, *, max_iterations=30, transformation_epsilon=1e-8,
-                 euclidean_fitness_epsilon=1e-6, max_correspondence_distance=0.1,
-                 metric='point_to_line', normal_radius=0.04, voxel_size=0.0,
-                 coarse_distances=(2.0, 1.0, 0.6), coarse_max_iterations=10,
-                 fitness_max_range=float('inf')):
-        if metric not in METRICS:
-            raise ValueError('metric must be one of %s, got %r' % (METRICS, metric))
-        self.metric = metric
-        self.voxel_size = float(voxel_size)
+    def __init__(self, **settings):
+        # IcpParams holds the one set of defaults (the binding has none); an
+        # unknown keyword is a TypeError, as for any function.
+        self.params = p = IcpParams(**settings)
         self._impl = _icp.Aligner(
-            max_iterations=int(max_iterations),
-            transformation_epsilon=float(transformation_epsilon),
-            euclidean_fitness_epsilon=float(euclidean_fitness_epsilon),
-            max_correspondence_distance=float(max_correspondence_distance),
-            metric=metric, normal_radius=float(normal_radius), voxel_size=self.voxel_size,
-            coarse_distances=[float(d) for d in coarse_distances],
-            coarse_max_iterations=int(coarse_max_iterations),
-            fitness_max_range=float(fitness_max_range))
+            max_iterations=int(p.max_iterations),
+            transformation_epsilon=float(p.transformation_epsilon),
+            euclidean_fitness_epsilon=float(p.euclidean_fitness_epsilon),
+            max_correspondence_distance=float(p.max_correspondence_distance),
+            metric=p.metric, normal_radius=float(p.normal_radius), voxel_size=float(p.voxel_size),
+            coarse_distances=[float(d) for d in p.coarse_distances],
+            coarse_max_iterations=int(p.coarse_max_iterations),
+            fitness_max_range=float(p.fitness_max_range))
 
     def align(self, source, target, initial_guess=None, warm_start=False):
         """Align `source` onto `target` (both prepared for this call) -> IcpResult.

@@ -72,6 +72,18 @@ void requireEnough(const Cloud& cloud, const char* what) {
                                 " point(s) after filtering; ICP needs at least 3");
 }
 
+// Nearest rotation about z plus x/y translation.
+Eigen::Matrix4d projectToPlanar(const Eigen::Matrix4d& transform) {
+  const double yaw = std::atan2(transform(1, 0) - transform(0, 1), transform(0, 0) + transform(1, 1));
+  Eigen::Matrix4d out = Eigen::Matrix4d::Identity();
+  out(0, 0) = out(1, 1) = std::cos(yaw);
+  out(1, 0) = std::sin(yaw);
+  out(0, 1) = -out(1, 0);
+  out(0, 3) = transform(0, 3);
+  out(1, 3) = transform(1, 3);
+  return out;
+}
+
 Eigen::Matrix4d checkedGuess(const Eigen::Matrix4d& guess) {
   if (!guess.allFinite()) throw std::invalid_argument("initial_guess contains NaN or inf");
   return projectToPlanar(guess);
@@ -325,17 +337,6 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
   }
   const double fitness = seen ? sum / double(seen) : std::numeric_limits<double>::infinity();
   return toResult(run, fitness, double(seen) / double(ref->cloud->size()));
-}
-
-Eigen::Matrix4d projectToPlanar(const Eigen::Matrix4d& transform) {
-  const double yaw = std::atan2(transform(1, 0) - transform(0, 1), transform(0, 0) + transform(1, 1));
-  Eigen::Matrix4d out = Eigen::Matrix4d::Identity();
-  out(0, 0) = out(1, 1) = std::cos(yaw);
-  out(1, 0) = std::sin(yaw);
-  out(0, 1) = -out(1, 0);
-  out(0, 3) = transform(0, 3);
-  out(1, 3) = transform(1, 3);
-  return out;
 }
 
 }  // namespace laser_node

@@ -163,5 +163,4 @@ PYBIND11_MODULE(_icp, m) {
         writePcd(path, view(a), binary);
       },
       py::arg("path"), py::arg("points"), py::arg("binary"));
-  m.def("project_to_planar", [](const py::object& t) { return Matrix4(projectToPlanar(asGuess(t))); });
 }

@@ -30,8 +30,6 @@ void Index2D::radius(const Point& p, double r, bool sorted,
   tree_->radiusSearch(q, static_cast<float>(r * r), found, params);
 }
 
-NanoflannSearch2D::NanoflannSearch2D() : pcl::search::KdTree<Point>(true) {}
-
 NanoflannSearch2D::NanoflannSearch2D(const Cloud::ConstPtr& cloud,
                                      std::shared_ptr<const Index2D> index)
     : pcl::search::KdTree<Point>(true), index_(std::move(index)) {

@@ -96,7 +96,4 @@ class IcpAligner {
   std::shared_ptr<const Target> target_;
 };
 
-// Nearest rotation about z plus x/y translation.
-Eigen::Matrix4d projectToPlanar(const Eigen::Matrix4d& transform);
-
 }  // namespace laser_node

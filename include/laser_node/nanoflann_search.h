@@ -56,7 +56,6 @@ class Index2D {
 // shared index, so each call can set its own distance bound.
 class NanoflannSearch2D : public pcl::search::KdTree<Point> {
  public:
-  NanoflannSearch2D();
   NanoflannSearch2D(const Cloud::ConstPtr& cloud, std::shared_ptr<const Index2D> index);
 
   void setInputCloud(const PointCloudConstPtr& cloud,
@@ -72,8 +71,6 @@ class NanoflannSearch2D : public pcl::search::KdTree<Point> {
 
   int radiusSearch(const Point& p, double radius, pcl::Indices& indices,
                    std::vector<float>& sqr_distances, unsigned int max_nn = 0) const override;
-
-  const std::shared_ptr<const Index2D>& index() const { return index_; }
 
  private:
   pcl::index_t map(std::uint32_t i) const {

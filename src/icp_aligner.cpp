@@ -35,13 +35,13 @@ class PlanarIcp : public pcl::IterativeClosestPoint<Point, Point, float> {
   }
 };
 
+// The binding has checked the arrays (shape, point count, NaN: icp_module.cpp).
+// Only what would read outside the array is guarded again here, for a C++
+// caller; from Python it cannot be reached.
 Cloud::Ptr toCloud(const PointsRef& points, const char* what) {
   if (points.cols() != 2 && points.cols() != 3)
     throw std::invalid_argument(std::string(what) + " must have 2 or 3 columns (x, y[, z]), got " +
                                 std::to_string(points.cols()));
-  if (points.rows() == 0) throw std::invalid_argument(std::string(what) + " is empty");
-  if (!points.allFinite())
-    throw std::invalid_argument(std::string(what) + " contains NaN or infinite coordinates");
   Cloud::Ptr cloud(new Cloud);
   cloud->resize(points.rows());
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
@@ -82,11 +82,6 @@ Eigen::Matrix4d projectToPlanar(const Eigen::Matrix4d& transform) {
   out(0, 3) = transform(0, 3);
   out(1, 3) = transform(1, 3);
   return out;
-}
-
-Eigen::Matrix4d checkedGuess(const Eigen::Matrix4d& guess) {
-  if (!guess.allFinite()) throw std::invalid_argument("initial_guess contains NaN or inf");
-  return projectToPlanar(guess);
 }
 
 Eigen::Matrix4d planarInverse(const Eigen::Matrix4d& t) {
@@ -211,16 +206,12 @@ std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef
       throw std::invalid_argument("target_normals need metric point_to_line");
     if (config_.voxel_size > 0)
       throw std::invalid_argument("target_normals need voxel_size 0: the filter would move the points");
-    if (normals->rows() != points.rows() || (normals->cols() != 2 && normals->cols() != 3))
-      throw std::invalid_argument("target_normals must have shape (" + std::to_string(points.rows()) +
-                                  ", 2) like the target, got (" + std::to_string(normals->rows()) +
-                                  ", " + std::to_string(normals->cols()) + ")");
+    // The binding checked the normals (shape, unit or zero rows); the guard
+    // is for a C++ caller, as the writes below index the cloud by row.
+    if (normals->rows() != points.rows() || normals->cols() < 2)
+      throw std::invalid_argument("target_normals must have one row (nx, ny[, nz]) per target point");
     for (Eigen::Index i = 0; i < normals->rows(); ++i) {
       const double nx = (*normals)(i, 0), ny = (*normals)(i, 1);
-      const double length = std::hypot(nx, ny);
-      if (!std::isfinite(length) || (length != 0.0 && std::abs(length - 1.0) > 1e-3))
-        throw std::invalid_argument("target_normals row " + std::to_string(i) +
-                                    " is neither a unit vector nor zero");
       Point& p = (*target->cloud)[i];
       p.normal_x = float(nx);
       p.normal_y = float(ny);
@@ -270,12 +261,12 @@ Points3 IcpAligner::targetNormals() const {
 
 namespace {
 
-// Source checks and filtering, then ICP onto the target `target_of()` gives:
-// the guess and the source are checked first, so a bad one is named first.
+// The source filtered, then ICP onto the target `target_of()` gives; the
+// source comes first, so a source too sparse after the filter is named first.
 template <typename TargetOf>
 IcpResult alignSourceOnto(const IcpConfig& config, const PointsRef& source, const Eigen::Matrix4d& guess,
                           bool warm_start, TargetOf target_of) {
-  const Eigen::Matrix4d g = checkedGuess(guess);
+  const Eigen::Matrix4d g = projectToPlanar(guess);
   Cloud::Ptr src = voxelize(toCloud(source, "source"), config.voxel_size);
   requireEnough(*src, "source");
   const auto tgt = target_of();
@@ -304,7 +295,7 @@ IcpResult IcpAligner::alignToTarget(const PointsRef& source, const Eigen::Matrix
 
 IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,
                                          bool warm_start) const {
-  const Eigen::Matrix4d g = checkedGuess(guess);
+  const Eigen::Matrix4d g = projectToPlanar(guess);
   Cloud::Ptr src = voxelize(toCloud(live, "live"), config_.voxel_size);
   requireEnough(*src, "live");
   auto ref = currentTarget();

@@ -6,6 +6,10 @@
 
 #include <pcl/console/print.h>
 
+#include <algorithm>
+#include <cmath>
+#include <string>
+
 #include "laser_node/icp_aligner.h"
 #include "laser_node/pcd_io.h"
 
@@ -17,19 +21,68 @@ namespace {
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using Matrix4 = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
 
-// Converts without a Python loop (forcecast copies float32 once) and checks
-// the shape here, so that bad input is a ValueError and not a TypeError.
-Array asPoints(const py::handle& obj, const char* what) {
-  Array a = Array::ensure(obj);
-  if (!a) {
+// The one check of what Python hands over (laser_node.icp passes the arrays
+// through as given): a bad array is a ValueError that names it and what is
+// wrong with it. Behind it, the aligner and PCD I/O take their input as valid.
+
+std::string shapeText(const py::array& a) {
+  std::string shape = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+  return shape + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// As numpy has it, dtype unchanged: any real number type, nothing else (a
+// forced cast would take complex, bool, objects and strings as numbers).
+py::array asNumeric(const py::handle& obj, const std::string& what) {
+  py::array raw = py::array::ensure(obj);
+  if (!raw) {
     PyErr_Clear();
-    throw py::value_error(std::string(what) + " must be a numeric array of shape (N, 2) or (N, 3)");
+    throw py::value_error(what + " must be a real numeric array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
   }
-  if (a.ndim() != 2 || (a.shape(1) != 2 && a.shape(1) != 3)) {
-    std::string shape = "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
-    throw py::value_error(std::string(what) + " must have shape (N, 2) or (N, 3), got " + shape +
-                          (a.ndim() == 1 ? ",)" : ")"));
+  const char kind = raw.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u')
+    throw py::value_error(what + " must be a real numeric array, got dtype " +
+                          std::string(py::str(raw.dtype())));
+  return raw;
+}
+
+// float64, C order: converted without a Python loop (float32 copied once).
+Array asFiniteDoubles(const py::array& raw, const std::string& what, const char* values) {
+  Array a = Array::ensure(raw);
+  if (!std::all_of(a.data(), a.data() + a.size(), [](double v) { return std::isfinite(v); }))
+    throw py::value_error(what + " contains NaN or infinite " + values);
+  return a;
+}
+
+// `need`: why at least `min_points` (ICP's 3, a PCD file's 1).
+Array asPoints(const py::handle& obj, const std::string& what, py::ssize_t min_points,
+               const char* need) {
+  const py::array raw = asNumeric(obj, what);
+  if (raw.ndim() != 2 || (raw.shape(1) != 2 && raw.shape(1) != 3))
+    throw py::value_error(what + " must have shape (N, 2) or (N, 3), got " + shapeText(raw));
+  if (raw.shape(0) < min_points)
+    throw py::value_error(what + " has " + std::to_string(raw.shape(0)) + " point(s); " + need);
+  return asFiniteDoubles(raw, what, "coordinates");
+}
+
+Array asCloud(const py::handle& obj, const char* what) {
+  return asPoints(obj, what, 3, "ICP needs at least 3");
+}
+
+// One unit line normal (or a zero row: no constraint) per target point.
+Array asNormals(const py::handle& obj, py::ssize_t rows) {
+  const std::string what = "target_normals";
+  const py::array raw = asNumeric(obj, what);
+  if (raw.ndim() != 2 || raw.shape(0) != rows || (raw.shape(1) != 2 && raw.shape(1) != 3))
+    throw py::value_error(what + " must have shape (" + std::to_string(rows) +
+                          ", 2) like the target, got " + shapeText(raw));
+  Array a = Array::ensure(raw);
+  const auto n = a.unchecked<2>();
+  for (py::ssize_t i = 0; i < rows; ++i) {
+    const double length = std::hypot(n(i, 0), n(i, 1));
+    if (!std::isfinite(length) || (length != 0.0 && std::abs(length - 1.0) > 1e-3))
+      throw py::value_error(what + " row " + std::to_string(i) + " is neither a unit vector nor zero");
   }
   return a;
 }
@@ -38,13 +91,14 @@ Eigen::Map<const RowPoints> view(const Array& a) {
   return Eigen::Map<const RowPoints>(a.data(), a.shape(0), a.shape(1));
 }
 
+// None: the identity. (x, y, yaw) is turned into a matrix by laser_node.icp.
 Eigen::Matrix4d asGuess(const py::handle& obj) {
   if (obj.is_none()) return Eigen::Matrix4d::Identity();
-  Array a = Array::ensure(obj);
-  if (!a || a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) {
-    PyErr_Clear();
-    throw py::value_error("initial_guess must be a 4x4 homogeneous matrix");
-  }
+  const std::string what = "initial_guess";
+  const py::array raw = asNumeric(obj, what);
+  if (raw.ndim() != 2 || raw.shape(0) != 4 || raw.shape(1) != 4)
+    throw py::value_error(what + " must be a 4x4 matrix or (x, y, yaw), got shape " + shapeText(raw));
+  const Array a = asFiniteDoubles(raw, what, "values");
   return Eigen::Map<const Matrix4>(a.data());
 }
 
@@ -105,7 +159,7 @@ PYBIND11_MODULE(_icp, m) {
            py::arg("fitness_max_range"))
       .def("set_target",
            [](IcpAligner& self, const py::object& points) {
-             Array a = asPoints(points, "target");
+             Array a = asCloud(points, "target");
              py::gil_scoped_release release;
              self.setTarget(view(a));
            })
@@ -115,7 +169,7 @@ PYBIND11_MODULE(_icp, m) {
       .def("align",
            [](const IcpAligner& self, const py::object& source, const py::object& target,
               const py::object& guess, bool warm) {
-             Array s = asPoints(source, "source"), t = asPoints(target, "target");
+             Array s = asCloud(source, "source"), t = asCloud(target, "target");
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] { return self.align(view(s), view(t), g, warm); });
            },
@@ -123,8 +177,8 @@ PYBIND11_MODULE(_icp, m) {
       .def("align_with_normals",
            [](const IcpAligner& self, const py::object& source, const py::object& target,
               const py::object& normals, const py::object& guess, bool warm) {
-             Array s = asPoints(source, "source"), t = asPoints(target, "target");
-             Array n = asPoints(normals, "target_normals");
+             Array s = asCloud(source, "source"), t = asCloud(target, "target");
+             Array n = asNormals(normals, t.shape(0));
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] {
                const Eigen::Map<const RowPoints> nv = view(n);
@@ -137,7 +191,7 @@ PYBIND11_MODULE(_icp, m) {
       .def("align_to_target",
            [](const IcpAligner& self, const py::object& source, const py::object& guess,
               bool warm) {
-             Array s = asPoints(source, "source");
+             Array s = asCloud(source, "source");
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] { return self.alignToTarget(view(s), g, warm); });
            },
@@ -145,7 +199,7 @@ PYBIND11_MODULE(_icp, m) {
       .def("align_reference_onto",
            [](const IcpAligner& self, const py::object& live, const py::object& guess,
               bool warm) {
-             Array s = asPoints(live, "live");
+             Array s = asCloud(live, "live");
              const Eigen::Matrix4d g = asGuess(guess);
              return withoutGil([&] { return self.alignReferenceOnto(view(s), g, warm); });
            },
@@ -158,7 +212,7 @@ PYBIND11_MODULE(_icp, m) {
   m.def(
       "write_pcd",
       [](const std::string& path, const py::object& points, bool binary) {
-        Array a = asPoints(points, "points");
+        Array a = asPoints(points, "points", 1, "a PCD file needs at least 1");
         py::gil_scoped_release release;
         writePcd(path, view(a), binary);
       },

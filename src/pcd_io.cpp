@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 namespace laser_node {
@@ -92,11 +93,11 @@ Points3 readPcd(const std::string& path) {
 }
 
 void writePcd(const std::string& path, const PointsRef& points, bool binary) {
+  // The binding checked the points (shape, count, NaN); this guard is for a
+  // C++ caller, as the loop below reads columns 0 and 1.
   if (points.cols() != 2 && points.cols() != 3)
     throw std::invalid_argument("points must have 2 or 3 columns, got " +
                                 std::to_string(points.cols()));
-  if (points.rows() == 0) throw std::invalid_argument("points is empty");
-  if (!points.allFinite()) throw std::invalid_argument("points contains NaN or inf");
   pcl::PointCloud<pcl::PointXYZ> cloud;
   cloud.resize(points.rows());
   for (Eigen::Index i = 0; i < points.rows(); ++i)

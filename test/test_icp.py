@@ -279,6 +279,16 @@ def test_bad_clouds_raise_value_error(bad):
         aligner.align_reference_onto(bad)
 
 
+@pytest.mark.parametrize('bad, message', [
+    (np.zeros((5, 4)), r'source must have shape \(N, 2\) or \(N, 3\), got \(5, 4\)'),
+    (GOOD[:2], r'source has 2 point\(s\); ICP needs at least 3'),
+    (np.ones((10, 2), dtype=complex), 'source must be a real numeric array, got dtype complex128'),
+    ([[1.0, np.nan]] * 10, 'source contains NaN or infinite coordinates')])
+def test_bad_cloud_message_names_the_cloud_and_the_fault(bad, message):
+    with pytest.raises(ValueError, match=message):
+        icp_aligner().align(bad, GOOD)
+
+
 def test_nan_point_among_good_ones_is_rejected():
     cloud = GOOD.copy()
     cloud[17, 1] = np.nan

@@ -153,32 +153,15 @@ class PcdError(ValueError):
     """A PCD file is missing, unreadable, or not a PCL x y z cloud."""
 
 
-def _points(points, name):
-    a = np.asarray(points)
-    if a.dtype == object or not (np.issubdtype(a.dtype, np.floating)
-                                 or np.issubdtype(a.dtype, np.integer)):
-        raise ValueError('%s must be a real numeric array, got dtype %s' % (name, a.dtype))
-    if a.ndim != 2 or a.shape[1] not in (2, 3):
-        raise ValueError('%s must have shape (N, 2) or (N, 3), got %s' % (name, a.shape))
-    if a.shape[0] < 3:
-        raise ValueError('%s has %d point(s); ICP needs at least 3' % (name, a.shape[0]))
-    if not np.isfinite(a).all():
-        raise ValueError('%s contains NaN or infinite coordinates' % name)
-    return a
-
-
 def _guess(initial_guess):
-    if initial_guess is None:
-        return None
-    g = np.asarray(initial_guess, dtype=float)
-    if g.shape == (3,):   # (x, y, yaw)
-        return planar_transform(*g)
-    if g.shape != (4, 4):
-        raise ValueError('initial_guess must be a 4x4 matrix or (x, y, yaw), got shape %s'
-                         % (g.shape,))
-    if not np.isfinite(g).all():
-        raise ValueError('initial_guess contains NaN or inf')
-    return g
+    # (x, y, yaw) is this API's shorthand. Everything else goes to the binding
+    # as given: it checks every array once (dtype, shape, NaN, point count)
+    # and names what is wrong.
+    try:
+        g = np.asarray(initial_guess, dtype=float)
+    except (TypeError, ValueError):
+        return initial_guess
+    return planar_transform(*g) if g.shape == (3,) else initial_guess
 
 
 def _result(t):
@@ -230,7 +213,7 @@ class IcpAligner:
         warm_start=True skips the coarse stages: for a guess already within a
         few cm / deg, such as the previous frame's result.
         """
-        return _result(self._impl.align(_points(source, 'source'), _points(target, 'target'),
+        return _result(self._impl.align(source, target,
                                          _guess(initial_guess), bool(warm_start)))
 
     def align_with_normals(self, source, target, target_normals, initial_guess=None, warm_start=False):
@@ -244,12 +227,12 @@ class IcpAligner:
         metric='point_to_line' and voxel_size=0.
         """
         return _result(self._impl.align_with_normals(
-            _points(source, 'source'), _points(target, 'target'),
-            np.asarray(target_normals, dtype=float), _guess(initial_guess), bool(warm_start)))
+            source, target,
+            target_normals, _guess(initial_guess), bool(warm_start)))
 
     def set_target(self, points):
         """Keep `points` as the target: filtered, tree and normals built once."""
-        self._impl.set_target(_points(points, 'target'))
+        self._impl.set_target(points)
 
     @property
     def has_target(self):
@@ -265,7 +248,7 @@ class IcpAligner:
 
     def align_to_target(self, source, initial_guess=None, warm_start=False):
         """Align `source` onto the stored target -> IcpResult (source -> target)."""
-        return _result(self._impl.align_to_target(_points(source, 'source'),
+        return _result(self._impl.align_to_target(source,
                                                   _guess(initial_guess), bool(warm_start)))
 
     def align_reference_onto(self, live, initial_guess=None, warm_start=False):
@@ -276,7 +259,7 @@ class IcpAligner:
         reference points into the live frame; the fitness is the reference's
         (reference points against the live cloud). See the module docstring.
         """
-        return _result(self._impl.align_reference_onto(_points(live, 'live'),
+        return _result(self._impl.align_reference_onto(live,
                                                        _guess(initial_guess), bool(warm_start)))
 
 
@@ -321,18 +304,10 @@ def write_pcd(path, points, binary=True):
     Bad points raise ValueError; a failed write raises PcdError.
     """
     path = os.path.abspath(os.fspath(path))
-    a = np.asarray(points)
-    if a.ndim != 2 or a.shape[1] not in (2, 3) or a.shape[0] == 0:
-        raise ValueError('points must have shape (N, 2) or (N, 3) with N >= 1, got %s'
-                         % (a.shape,))
-    if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
-        raise ValueError('points must be a real numeric array, got dtype %s' % a.dtype)
-    if not np.isfinite(a).all():
-        raise ValueError('points contains NaN or infinite coordinates')
 
     def write(tmp):
         try:
-            _icp.write_pcd(tmp, a, bool(binary))
+            _icp.write_pcd(tmp, points, bool(binary))
         except _icp.PcdIoError as e:
             raise PcdError('%s: %s' % (path, e)) from None
     try:

@@ -222,14 +222,14 @@ def run_ours(trials, reps):
             rows = []
             for t in trials[case]:
                 aligner = icp.IcpAligner(**cfg)
-                aligner.set_target(t['reference'])      # once per reference
+                aligner.set_reference(t['reference'])   # once per reference
                 res, times = timed(lambda: aligner.align_reference_onto(
                     t['live'], t['guess'], warm_start=warm and case == 'a'), reps)
                 err_m, err_deg = pose_error(res.transform, t['truth'])
                 rows.append(dict(times=times, iterations=res.iterations, err_m=err_m, err_deg=err_deg))
                 if name in ('ours point_to_line', 'ours point_to_point'):
                     prepared.setdefault((name, case), []).append(
-                        (aligner.target_points(), aligner.target_normals()))
+                        (aligner.reference_points(), aligner.reference_normals()))
             results[(name, case)] = rows
     return results, prepared
 

@@ -98,6 +98,8 @@ bool criterionMet(Criteria::ConvergenceState s) {
 
 }  // namespace
 
+// A cloud prepared as an ICP target: filtered, with its tree (and normals).
+// The reference is one, kept; align() makes one per call.
 struct IcpAligner::Target {
   Cloud::Ptr cloud;
   std::shared_ptr<const Index2D> index;
@@ -196,10 +198,11 @@ IcpAligner::IcpAligner(IcpConfig config) : config_(std::move(config)) {
 IcpAligner::~IcpAligner() = default;
 
 std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef& points,
+                                                                 const char* what,
                                                                  const PointsRef* normals) const {
   auto target = std::make_shared<Target>();
-  target->cloud = voxelize(toCloud(points, "target"), config_.voxel_size);
-  requireEnough(*target->cloud, "target");
+  target->cloud = voxelize(toCloud(points, what), config_.voxel_size);
+  requireEnough(*target->cloud, what);
   target->index = std::make_shared<Index2D>(*target->cloud);
   if (normals) {
     if (config_.metric != IcpMetric::PointToLine)
@@ -226,33 +229,33 @@ std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef
   return target;
 }
 
-void IcpAligner::setTarget(const PointsRef& target) {
-  auto built = makeTarget(target);
+void IcpAligner::setReference(const PointsRef& reference) {
+  auto built = makeTarget(reference, "reference");
   std::lock_guard<std::mutex> lock(mutex_);
-  target_ = std::move(built);
+  reference_ = std::move(built);
 }
 
-std::shared_ptr<const IcpAligner::Target> IcpAligner::currentTarget() const {
+std::shared_ptr<const IcpAligner::Target> IcpAligner::currentReference() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!target_) throw std::invalid_argument("no target: call set_target() first");
-  return target_;
+  if (!reference_) throw std::invalid_argument("no reference: call set_reference() first");
+  return reference_;
 }
 
-bool IcpAligner::hasTarget() const {
+bool IcpAligner::hasReference() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return bool(target_);
+  return bool(reference_);
 }
 
-Points3 IcpAligner::targetPoints() const {
-  auto t = currentTarget();
+Points3 IcpAligner::referencePoints() const {
+  auto t = currentReference();
   Points3 out(t->cloud->size(), 3);
   for (std::size_t i = 0; i < t->cloud->size(); ++i)
     out.row(i) << (*t->cloud)[i].x, (*t->cloud)[i].y, (*t->cloud)[i].z;
   return out;
 }
 
-Points3 IcpAligner::targetNormals() const {
-  auto t = currentTarget();
+Points3 IcpAligner::referenceNormals() const {
+  auto t = currentReference();
   Points3 out(t->cloud->size(), 3);
   for (std::size_t i = 0; i < t->cloud->size(); ++i)
     out.row(i) << (*t->cloud)[i].normal_x, (*t->cloud)[i].normal_y, (*t->cloud)[i].normal_z;
@@ -278,19 +281,19 @@ IcpResult alignSourceOnto(const IcpConfig& config, const PointsRef& source, cons
 
 IcpResult IcpAligner::align(const PointsRef& source, const PointsRef& target,
                             const Eigen::Matrix4d& guess, bool warm_start) const {
-  return alignSourceOnto(config_, source, guess, warm_start, [&] { return makeTarget(target); });
+  return alignSourceOnto(config_, source, guess, warm_start, [&] { return makeTarget(target, "target"); });
 }
 
 IcpResult IcpAligner::alignWithNormals(const PointsRef& source, const PointsRef& target,
                                        const PointsRef& target_normals, const Eigen::Matrix4d& guess,
                                        bool warm_start) const {
   return alignSourceOnto(config_, source, guess, warm_start,
-                         [&] { return makeTarget(target, &target_normals); });
+                         [&] { return makeTarget(target, "target", &target_normals); });
 }
 
-IcpResult IcpAligner::alignToTarget(const PointsRef& source, const Eigen::Matrix4d& guess,
-                                    bool warm_start) const {
-  return alignSourceOnto(config_, source, guess, warm_start, [&] { return currentTarget(); });
+IcpResult IcpAligner::alignToReference(const PointsRef& source, const Eigen::Matrix4d& guess,
+                                       bool warm_start) const {
+  return alignSourceOnto(config_, source, guess, warm_start, [&] { return currentReference(); });
 }
 
 IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,
@@ -298,7 +301,7 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
   const Eigen::Matrix4d g = projectToPlanar(guess);
   Cloud::Ptr src = voxelize(toCloud(live, "live"), config_.voxel_size);
   requireEnough(*src, "live");
-  auto ref = currentTarget();
+  auto ref = currentReference();
   Run run = runIcp(config_, src, ref->cloud, ref->index, planarInverse(g), warm_start, false);
   run.transform = planarInverse(run.transform);
 

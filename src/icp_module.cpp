@@ -157,15 +157,15 @@ PYBIND11_MODULE(_icp, m) {
            py::arg("metric"), py::arg("normal_radius"), py::arg("voxel_size"),
            py::arg("coarse_distances"), py::arg("coarse_max_iterations"),
            py::arg("fitness_max_range"))
-      .def("set_target",
+      .def("set_reference",
            [](IcpAligner& self, const py::object& points) {
-             Array a = asCloud(points, "target");
+             Array a = asCloud(points, "reference");
              py::gil_scoped_release release;
-             self.setTarget(view(a));
+             self.setReference(view(a));
            })
-      .def_property_readonly("has_target", &IcpAligner::hasTarget)
-      .def("target_points", &IcpAligner::targetPoints)
-      .def("target_normals", &IcpAligner::targetNormals)
+      .def_property_readonly("has_reference", &IcpAligner::hasReference)
+      .def("reference_points", &IcpAligner::referencePoints)
+      .def("reference_normals", &IcpAligner::referenceNormals)
       .def("align",
            [](const IcpAligner& self, const py::object& source, const py::object& target,
               const py::object& guess, bool warm) {
@@ -188,12 +188,12 @@ PYBIND11_MODULE(_icp, m) {
            },
            py::arg("source"), py::arg("target"), py::arg("target_normals"), py::arg("guess"),
            py::arg("warm_start"))
-      .def("align_to_target",
+      .def("align_to_reference",
            [](const IcpAligner& self, const py::object& source, const py::object& guess,
               bool warm) {
              Array s = asCloud(source, "source");
              const Eigen::Matrix4d g = asGuess(guess);
-             return withoutGil([&] { return self.alignToTarget(view(s), g, warm); });
+             return withoutGil([&] { return self.alignToReference(view(s), g, warm); });
            },
            py::arg("source"), py::arg("guess"), py::arg("warm_start"))
       .def("align_reference_onto",

@@ -218,7 +218,7 @@ def test_aligner_survives_a_cloud_the_icp_refuses_while_tracking():
     from laser_node.aligner import AlignerParams, Alignment, DockAligner
 
     class RefusingIcp:
-        def set_target(self, _points):
+        def set_reference(self, _points):
             pass
 
         def align_reference_onto(self, *_args, **_kwargs):

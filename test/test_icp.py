@@ -170,14 +170,14 @@ def test_real_scan_interleaved_beams(real_scans):
 
 
 # ---------------------------------------------------------- docking pattern
-def test_fixed_target_reused_and_reference_pattern():
+def test_fixed_reference_reused_and_reference_pattern():
     rng = np.random.default_rng(3)
     reference = dock_cloud(rng, noise=0.005)
     aligner = icp_aligner(voxel_size=0.01)
-    assert not aligner.has_target
-    aligner.set_target(reference)
-    assert aligner.has_target
-    pts, normals = aligner.target_points(), aligner.target_normals()
+    assert not aligner.has_reference
+    aligner.set_reference(reference)
+    assert aligner.has_reference
+    pts, normals = aligner.reference_points(), aligner.reference_normals()
     assert pts.shape == normals.shape and pts.shape[1] == 3
     assert 0 < len(pts) < len(reference)                 # voxel filtered
     np.testing.assert_allclose(pts[:, 2], 0.0)
@@ -192,8 +192,8 @@ def test_fixed_target_reused_and_reference_pattern():
     onto = aligner.align_reference_onto(live, None)
     err_m, err_deg = pose_error(onto.transform, ref_to_live)
     assert err_m < 3e-3 and err_deg < 0.2
-    # The same as aligning live onto the target and inverting.
-    fwd = aligner.align_to_target(live, None)
+    # The same as aligning live onto the reference and inverting.
+    fwd = aligner.align_to_reference(live, None)
     np.testing.assert_allclose(onto.transform, np.linalg.inv(fwd.transform), atol=1e-9)
     # Reference-side fitness ignores the clutter; PCL's source-side one does not.
     assert onto.fitness_score < 1e-4 < fwd.fitness_score
@@ -215,7 +215,7 @@ def test_fixed_target_reused_and_reference_pattern():
 def test_concurrent_alignments_on_one_aligner_agree():
     rng = np.random.default_rng(11)
     aligner = icp_aligner(voxel_size=0.01)
-    aligner.set_target(dock_cloud(rng, noise=0.005))
+    aligner.set_reference(dock_cloud(rng, noise=0.005))
     live = apply(se2(0.1, 0.05, 4.0), dock_cloud(rng, noise=0.005))
     expected = aligner.align_reference_onto(live).transform
     out = [None] * 4
@@ -271,10 +271,10 @@ def test_bad_clouds_raise_value_error(bad):
     with pytest.raises(ValueError):
         aligner.align(GOOD, bad)
     with pytest.raises(ValueError):
-        aligner.set_target(bad)
-    aligner.set_target(GOOD)
+        aligner.set_reference(bad)
+    aligner.set_reference(GOOD)
     with pytest.raises(ValueError):
-        aligner.align_to_target(bad)
+        aligner.align_to_reference(bad)
     with pytest.raises(ValueError):
         aligner.align_reference_onto(bad)
 
@@ -303,14 +303,14 @@ def test_bad_initial_guess_raises_value_error(guess):
         icp_aligner().align(GOOD, GOOD, guess)
 
 
-def test_too_few_points_after_voxel_filter_and_no_target():
+def test_too_few_points_after_voxel_filter_and_no_reference():
     tight = np.random.default_rng(0).normal(0.025, 1e-3, (50, 2))   # all in one 5 cm voxel
     with pytest.raises(ValueError, match='at least 3'):
         icp_aligner(voxel_size=0.05).align(tight, GOOD)
-    with pytest.raises(ValueError, match='set_target'):
-        icp_aligner().align_to_target(GOOD)
+    with pytest.raises(ValueError, match='set_reference'):
+        icp_aligner().align_to_reference(GOOD)
     with pytest.raises(ValueError):
-        icp_aligner().target_points()
+        icp_aligner().reference_points()
 
 
 @pytest.mark.parametrize('kwargs', [dict(metric='point_to_plane'), dict(max_iterations=0),

@@ -47,8 +47,9 @@ struct IcpResult {
   double inlier_fraction;     // share of the fitness points with a partner within fitness_max_range
 };
 
-// Configure once, align many times. Bad input throws std::invalid_argument.
-// const methods may run concurrently; setTarget swaps the target atomically.
+// Configure once, align many times. Input is as the binding checked it; a
+// cloud with too few points after the voxel filter throws std::invalid_argument.
+// const methods may run concurrently; setReference swaps the reference atomically.
 class IcpAligner {
  public:
   explicit IcpAligner(IcpConfig config);
@@ -56,11 +57,13 @@ class IcpAligner {
 
   const IcpConfig& config() const { return config_; }
 
-  // Filters the target and builds its search tree and normals once.
-  void setTarget(const PointsRef& target);
-  bool hasTarget() const;
-  Points3 targetPoints() const;   // after the voxel filter
-  Points3 targetNormals() const;  // zeros in point-to-point mode
+  // The fixed cloud that later clouds are aligned with (the dock reference):
+  // filtered, its search tree and normals built once. It is the ICP target
+  // of alignToReference and alignReferenceOnto.
+  void setReference(const PointsRef& reference);
+  bool hasReference() const;
+  Points3 referencePoints() const;   // after the voxel filter (and, point-to-line, moved onto its lines)
+  Points3 referenceNormals() const;  // zeros in point-to-point mode
 
   // warm_start: the guess is already close (the previous frame's result):
   // skip the coarse stages.
@@ -73,27 +76,29 @@ class IcpAligner {
   IcpResult alignWithNormals(const PointsRef& source, const PointsRef& target,
                              const PointsRef& target_normals, const Eigen::Matrix4d& guess,
                              bool warm_start) const;
-  IcpResult alignToTarget(const PointsRef& source, const Eigen::Matrix4d& guess,
-                          bool warm_start) const;
+  // `source` onto the reference: the result maps source points onto it.
+  IcpResult alignToReference(const PointsRef& source, const Eigen::Matrix4d& guess,
+                             bool warm_start) const;
 
-  // The docking pattern: aligns `live` onto the fixed target (cheap, the tree
-  // is built) and returns the inverse, i.e. the pose of the target in the
-  // live frame. guess and result both map target points into the live frame;
-  // the fitness is measured from the target's side (target points against
-  // the live cloud), so clutter in the live cloud outside the target does not
-  // count against it.
+  // The docking pattern: aligns `live` onto the reference (cheap, its tree
+  // is built) and returns the inverse, i.e. the pose of the reference in the
+  // live frame. guess and result both map reference points into the live
+  // frame; the fitness is measured from the reference's side (reference
+  // points against the live cloud), so clutter in the live cloud outside the
+  // reference does not count against it.
   IcpResult alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,
                                bool warm_start) const;
 
  private:
   struct Target;
-  std::shared_ptr<const Target> makeTarget(const PointsRef& points,
+  // `what` names the cloud in errors.
+  std::shared_ptr<const Target> makeTarget(const PointsRef& points, const char* what,
                                            const PointsRef* normals = nullptr) const;
-  std::shared_ptr<const Target> currentTarget() const;
+  std::shared_ptr<const Target> currentReference() const;
 
   IcpConfig config_;
   mutable std::mutex mutex_;
-  std::shared_ptr<const Target> target_;
+  std::shared_ptr<const Target> reference_;
 };
 
 }  // namespace laser_node

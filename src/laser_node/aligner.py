@@ -3,9 +3,8 @@
 The reference is the dock as seen from the goal, in the goal's
 base_footprint. ICP of the reference (source) onto the live cloud (target)
 gives the 4x4 that maps goal-frame points into the robot frame now: the goal's
-pose in the robot frame, which is the Target. The binding does it the cheap
-way round (live onto the fixed reference, whose search tree and normals are
-built once, then inverted).
+pose in the robot frame, which is the Target (laser_node.icp says how the
+binding computes it the cheap way round).
 
 Tracking is warm-started from the last frame. On the first frame, and when the
 fit is lost, a set of hypotheses spread over the region the dock can be in is
@@ -70,18 +69,18 @@ class DockAligner:
     `refine`, optional, a point-to-point one run from its result. Line normals
     are biased where the dock bends (its corner and battens), and the corner's
     bisector is the docking axis: point-to-line alone ends 1-2 mm short along
-    it; point-to-point from a start that close is unbiased. Both get the
-    reference as their fixed target (search tree and normals built once).
+    it; point-to-point from a start that close is unbiased. Both hold the
+    reference (set_reference: search tree and normals built once).
     """
 
     def __init__(self, reference, icp, params=None, refine=None):
         self.params = params or AlignerParams()
         self.reference = np.asarray(reference, dtype=float)[:, :2]
         self.icp = icp
-        self.icp.set_target(self.reference)
+        self.icp.set_reference(self.reference)
         self.refine = refine
         if refine is not None:
-            refine.set_target(self.reference)
+            refine.set_reference(self.reference)
         self._lock = threading.Lock()  # update() and a search in another thread
         self.last = None            # last good Alignment
         self.last_time = None       # [s] stamp of its cloud

@@ -74,15 +74,19 @@ also says True after running out of iterations; this does not. It is False
 too when a stage found fewer than 3 pairs within its distance.
 ``iterations`` counts all stages.
 
-The docking pattern
--------------------
-The dock reference never changes, so it is the ICP *target*: ``set_target``
-filters it and builds its k-d tree, normals and smoothed points once. Each
-live frame is aligned onto it and the result inverted, which is what
-``align_reference_onto(live, guess)`` does::
+The docking pattern: the reference
+----------------------------------
+The thesis aligns the dock reference (the ICP *source*) onto each live cloud
+(the *target*): the result maps goal-frame points into the robot frame, the
+goal's pose. The binding computes that transform the other way round, because
+the reference never changes: ``set_reference`` filters it and builds its k-d
+tree, line normals and line-smoothed points once, so that each frame only
+aligns the live cloud onto it (no tree or normals of a noisy live cloud to
+build per frame) and inverts the result. ``align_reference_onto(live, guess)``
+does both::
 
     icp = IcpAligner(voxel_size=0.01)
-    icp.set_target(reference_points)                 # once
+    icp.set_reference(reference_points)              # once
     pose, tracking = np.eye(4), False                # reference -> live
     for live in frames:
         r = icp.align_reference_onto(live, pose, warm_start=tracking)
@@ -190,7 +194,7 @@ class IcpAligner:
           default); align_reference_onto also gives the share that has one.
 
     Invalid parameters raise ValueError. Methods may be called from several
-    threads at once; set_target swaps the target atomically.
+    threads at once; set_reference swaps the reference atomically.
     """
 
     def __init__(self, **settings):
@@ -230,32 +234,35 @@ class IcpAligner:
             source, target,
             target_normals, _guess(initial_guess), bool(warm_start)))
 
-    def set_target(self, points):
-        """Keep `points` as the target: filtered, tree and normals built once."""
-        self._impl.set_target(points)
+    def set_reference(self, points):
+        """Keep `points` as the reference: filtered, its search tree and normals built once.
+
+        It is the fixed cloud later ones are aligned with (the ICP target of
+        align_to_reference and align_reference_onto).
+        """
+        self._impl.set_reference(points)
 
     @property
-    def has_target(self):
-        return self._impl.has_target
+    def has_reference(self):
+        return self._impl.has_reference
 
-    def target_points(self):
-        """The stored target after the voxel filter, (M, 3) float64, z = 0."""
-        return self._impl.target_points()
+    def reference_points(self):
+        """The stored reference after the voxel filter, (M, 3) float64, z = 0 (point_to_line: moved onto its lines)."""
+        return self._impl.reference_points()
 
-    def target_normals(self):
+    def reference_normals(self):
         """Its 2D line normals, (M, 3) float64 (zeros in point_to_point mode)."""
-        return self._impl.target_normals()
+        return self._impl.reference_normals()
 
-    def align_to_target(self, source, initial_guess=None, warm_start=False):
-        """Align `source` onto the stored target -> IcpResult (source -> target)."""
-        return _result(self._impl.align_to_target(source,
-                                                  _guess(initial_guess), bool(warm_start)))
+    def align_to_reference(self, source, initial_guess=None, warm_start=False):
+        """Align `source` onto the stored reference -> IcpResult (source -> reference)."""
+        return _result(self._impl.align_to_reference(source, _guess(initial_guess), bool(warm_start)))
 
     def align_reference_onto(self, live, initial_guess=None, warm_start=False):
-        """Pose of the stored target (the reference) in the live cloud's frame.
+        """Pose of the stored reference in the live cloud's frame.
 
-        Aligns `live` onto the stored target (its tree is already built) and
-        inverts the result. `initial_guess` and the returned transform both map
+        Aligns `live` onto the reference (its tree is already built) and
+        inverts the result (the module docstring says why). `initial_guess` and the returned transform both map
         reference points into the live frame; the fitness is the reference's
         (reference points against the live cloud). See the module docstring.
         """

@@ -15,9 +15,14 @@ Conventions
   also be given as ``(x, y, yaw)``.
 * ``align(source, target, guess)`` returns the transform mapping *source*
   points onto *target*; ``guess`` is the same kind of transform.
-* Bad input (empty or too small clouds, NaN/inf, wrong shapes, a bad guess,
-  bad parameters) raises ``ValueError``; nothing crashes. Calls release the
+* Bad input (empty or too small clouds, NaN/inf, wrong shapes or dtypes, a
+  bad guess, bad parameters) raises ``ValueError`` naming the array and the
+  fault (the binding checks every array once); nothing crashes. Calls release the
   GIL while they work.
+
+Settings are the keywords of ``IcpAligner``: the fields of ``IcpParams``,
+which holds their one set of defaults, units and ranges. Why the metrics,
+stages and radii are what they are, with the measurements: bench/README.md.
 
 Metrics (``metric=``)
 ---------------------
@@ -25,10 +30,8 @@ Metrics (``metric=``)
     Plain PCL ICP: nearest-neighbour pairs and a closed-form rigid fit (PCL's
     ``TransformationEstimation2D``: the default SVD's least squares, in the
     plane; on a flat cloud the 3D SVD can turn a reflection into a 180 deg
-    roll). The thesis' ICP. It converges slowly (linearly) near the optimum
-    and, from 0.5 m / 15 deg on the right-angle dock, can lock into a ~45 deg
-    alias.
-``'point_to_line'`` (default)
+    roll). The thesis' ICP. It converges slowly (linearly) near the optimum.
+``'point_to_line'``
     The same PCL ICP with a 2D line normal on every target point: total least
     squares (2D PCA) of the target's neighbours within ``normal_radius``, in
     the XY plane, z = 0, facing the origin. The error is the point-to-plane
@@ -37,30 +40,22 @@ Metrics (``metric=``)
     (the 6-DoF one is singular on flat clouds). Each target point is also
     moved onto its fitted line: with a dense noisy target the nearest
     neighbour of a noisy source point tends to lie on the same side of the
-    line, hiding part of the offset, and ICP creeps (20+ iterations for 3 cm
-    instead of 3-4). A target point with no neighbour within
-    ``normal_radius`` keeps a zero normal and constrains nothing.
-    ``normal_radius`` defaults to 4 cm: 5 cm and more blur the 3 cm battens
-    and the corner (a measurable translation bias); 3 cm is a little more
-    accurate on dense clouds such as the docking scans, where a 1 cm voxel
-    averages 2-3 returns (bench/README.md), but too noisy on sparser ones
-    (1 cm point spacing, or a room scan at 5 m).
+    line, hiding part of the offset, and ICP creeps. A target point with no
+    neighbour within ``normal_radius`` keeps a zero normal and constrains
+    nothing. Too large a radius blurs small features (the dock's battens and
+    corner), too small a one is noisy on sparse clouds.
 
 Stages (``coarse_distances=``, ``warm_start=``)
 -----------------------------------------------
 Before the final stage (``max_correspondence_distance``, the chosen metric,
 up to ``max_iterations``), point-to-point stages run with each distance in
-``coarse_distances``, up to
-``coarse_max_iterations`` each, each starting where the previous ended. Long
-pairs pull in a far start; point-to-point because its basin on the
-right-angle dock is wider: point-to-line pairs slide along boards and walls
-into 45 / 90 deg aliases from 1 m / 30 deg (30-70 % success there with
-point-to-line stages, 100 % with these; bench/README.md). The final short
-pairs keep clutter out of the estimate. The stages cost ~5 ms, so a frame
-whose guess is already close (the previous frame's converged result) passes
-``warm_start=True`` and runs only the final stage (~0.5 ms with 1 cm voxels
-on the docking clouds).
-``coarse_distances=()`` gives plain single-stage PCL ICP.
+``coarse_distances``, up to ``coarse_max_iterations`` each, each starting
+where the previous ended. Long pairs pull in a far start; point-to-point
+because its basin on the right-angle dock is wider (point-to-line pairs slide
+along boards and walls into 45 / 90 deg aliases). The final short pairs keep
+clutter out of the estimate. A frame whose guess is already close (the
+previous frame's converged result) passes ``warm_start=True`` and runs only
+the final stage. ``coarse_distances=()`` gives plain single-stage PCL ICP.
 
 Result (``IcpResult``)
 ----------------------
@@ -184,7 +179,7 @@ class IcpAligner:
           distance changes by less than this fraction between iterations.
       max_correspondence_distance: [m] pairs farther apart are ignored in the
           final stage.
-      metric: 'point_to_line' (default) or 'point_to_point'.
+      metric: 'point_to_line' or 'point_to_point'.
       normal_radius: [m] neighbourhood of the target's line fit.
       voxel_size: [m] PCL VoxelGrid leaf for source and target; 0 = no filter.
       coarse_distances: [m] point-to-point stages before the final one.

@@ -66,21 +66,22 @@ class DockAligner:
     """Tracks the reference in a stream of live clouds.
 
     `icp` is a laser_node.icp.IcpAligner (point-to-line: a wide basin);
-    `refine`, optional, a point-to-point one run from its result. Line normals
-    are biased where the dock bends (its corner and battens), and the corner's
-    bisector is the docking axis: point-to-line alone ends 1-2 mm short along
-    it; point-to-point from a start that close is unbiased. Both hold the
+    `refine_icp`, optional, the refinement (~icp_refine): a point-to-point
+    one run from its result. Line normals are biased where the dock bends
+    (its corner and battens), and the corner's bisector is the docking axis:
+    point-to-line alone ends 1-2 mm short along it; point-to-point from a
+    start that close is unbiased. Both hold the
     reference (set_reference: search tree and normals built once).
     """
 
-    def __init__(self, reference, icp, params=None, refine=None):
+    def __init__(self, reference, icp, params=None, refine_icp=None):
         self.params = params or AlignerParams()
         self.reference = np.asarray(reference, dtype=float)[:, :2]
         self.icp = icp
         self.icp.set_reference(self.reference)
-        self.refine = refine
-        if refine is not None:
-            refine.set_reference(self.reference)
+        self.refine_icp = refine_icp
+        if refine_icp is not None:
+            refine_icp.set_reference(self.reference)
         self._lock = threading.Lock()  # update() and a search in another thread
         self.last = None            # last good Alignment
         self.last_time = None       # [s] stamp of its cloud
@@ -116,7 +117,7 @@ class DockAligner:
         if not results:
             return None
         results.sort(key=lambda r: r.fitness_score)
-        candidates = [self._refined(r, live) for r in results[:p.refine_best]]
+        candidates = [self._acquired(r, live) for r in results[:p.refine_best]]
         return max(candidates, key=lambda a: (a.good, a.inlier_fraction, -a.fitness_score))
 
     @property
@@ -166,9 +167,8 @@ class DockAligner:
                 return found or self._lose('no hypothesis aligned')
             return self._accept(found, stamp)
         try:
-            result = self.icp.align_reference_onto(live, self.last.goal_in_robot, warm_start=True)
-            if self.refine is not None:
-                result = self.refine.align_reference_onto(live, result.transform, warm_start=True)
+            result = self._refine(self.icp.align_reference_onto(live, self.last.goal_in_robot, warm_start=True),
+                                  live)
         except ValueError:
             return self._untrusted(None, live, stamp)
         tracked = self._alignment(result, live, TRACKING)
@@ -200,7 +200,7 @@ class DockAligner:
             found = None
             if self.last is not None:
                 try:
-                    found = self._refined(self.icp.align_reference_onto(live, self.last.goal_in_robot), live)
+                    found = self._acquired(self.icp.align_reference_onto(live, self.last.goal_in_robot), live)
                 except ValueError:
                     # The same cloud that the tracking ICP refused: nothing to re-find it from.
                     found = None
@@ -209,10 +209,17 @@ class DockAligner:
             self.last = None  # the next frames search the whole grid
         return alignment or self._lose('alignment failed')
 
-    def _refined(self, result, live):
-        if self.refine is not None:
-            result = self.refine.align_reference_onto(live, result.transform, warm_start=True)
-        return self._alignment(result, live, ACQUIRED)
+    def _refine(self, result, live):
+        # "refine" means this one thing here: the point-to-point refinement stage
+        # (~icp_refine), from the point-to-line result. ~refine_best is how many
+        # hypotheses get it.
+        if self.refine_icp is None:
+            return result
+        return self.refine_icp.align_reference_onto(live, result.transform, warm_start=True)
+
+    def _acquired(self, result, live):
+        """A found (not tracked) result: refined, judged, status 'acquired'."""
+        return self._alignment(self._refine(result, live), live, ACQUIRED)
 
     def _lose(self, reason, status=None):
         return Alignment(np.eye(4), math.inf, math.inf, 0.0, False, status or LOST, reason=reason)

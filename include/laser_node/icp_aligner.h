@@ -47,15 +47,14 @@ struct IcpResult {
   double inlier_fraction;     // share of the fitness points with a partner within fitness_max_range
 };
 
-// Configure once, align many times. Input is as the binding checked it; a
-// cloud with too few points after the voxel filter throws std::invalid_argument.
-// const methods may run concurrently; setReference swaps the reference atomically.
+// Configure once, align many times. A config out of range, and a cloud with
+// too few points after the voxel filter, throw std::invalid_argument; the rest
+// of the input is taken as the binding checked it (icp_module.cpp). const
+// methods may run concurrently; setReference swaps the reference atomically.
 class IcpAligner {
  public:
   explicit IcpAligner(IcpConfig config);
   ~IcpAligner();
-
-  const IcpConfig& config() const { return config_; }
 
   // The fixed cloud that later clouds are aligned with (the dock reference):
   // filtered, its search tree and normals built once. It is the ICP target

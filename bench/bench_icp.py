@@ -15,8 +15,9 @@ offset (random direction and sign):
 (a) previous frame 3 cm / 1 deg, (b) 0.2 m / 5 deg, (c) 0.5 m / 15 deg,
 (d) 1 m / 30 deg.
 
-Ours run with the defaults of laser_node.icp.IcpAligner (CONFIG below spells
-them out) plus 1 cm voxels; `--normal-radius` overrides one of them.
+Ours run with CONFIG below, the settings the results in bench/README.md were
+measured with (the aligner node's own are in config/aligner.yaml);
+`--normal-radius` overrides its normal_radius.
 
 Every method gets the same clouds, 1 cm voxels, the same coarse-to-fine
 correspondence distances and iteration cap per stage, and the closest
@@ -221,14 +222,14 @@ def run_ours(trials, reps):
             rows = []
             for t in trials[case]:
                 aligner = icp.IcpAligner(**cfg)
-                aligner.set_target(t['reference'])      # once per reference
+                aligner.set_reference(t['reference'])   # once per reference
                 res, times = timed(lambda: aligner.align_reference_onto(
                     t['live'], t['guess'], warm_start=warm and case == 'a'), reps)
                 err_m, err_deg = pose_error(res.transform, t['truth'])
                 rows.append(dict(times=times, iterations=res.iterations, err_m=err_m, err_deg=err_deg))
                 if name in ('ours point_to_line', 'ours point_to_point'):
                     prepared.setdefault((name, case), []).append(
-                        (aligner.target_points(), aligner.target_normals()))
+                        (aligner.reference_points(), aligner.reference_normals()))
             results[(name, case)] = rows
     return results, prepared
 

@@ -15,9 +15,14 @@ Conventions
   also be given as ``(x, y, yaw)``.
 * ``align(source, target, guess)`` returns the transform mapping *source*
   points onto *target*; ``guess`` is the same kind of transform.
-* Bad input (empty or too small clouds, NaN/inf, wrong shapes, a bad guess,
-  bad parameters) raises ``ValueError``; nothing crashes. Calls release the
+* Bad input (empty or too small clouds, NaN/inf, wrong shapes or dtypes, a
+  bad guess, bad parameters) raises ``ValueError`` naming the array and the
+  fault (the binding checks every array once); nothing crashes. Calls release the
   GIL while they work.
+
+Settings are the keywords of ``IcpAligner``: the fields of ``IcpParams``,
+which holds their one set of defaults, units and ranges. Why the metrics,
+stages and radii are what they are, with the measurements: bench/README.md.
 
 Metrics (``metric=``)
 ---------------------
@@ -25,10 +30,8 @@ Metrics (``metric=``)
     Plain PCL ICP: nearest-neighbour pairs and a closed-form rigid fit (PCL's
     ``TransformationEstimation2D``: the default SVD's least squares, in the
     plane; on a flat cloud the 3D SVD can turn a reflection into a 180 deg
-    roll). The thesis' ICP. It converges slowly (linearly) near the optimum
-    and, from 0.5 m / 15 deg on the right-angle dock, can lock into a ~45 deg
-    alias.
-``'point_to_line'`` (default)
+    roll). The thesis' ICP. It converges slowly (linearly) near the optimum.
+``'point_to_line'``
     The same PCL ICP with a 2D line normal on every target point: total least
     squares (2D PCA) of the target's neighbours within ``normal_radius``, in
     the XY plane, z = 0, facing the origin. The error is the point-to-plane
@@ -37,30 +40,22 @@ Metrics (``metric=``)
     (the 6-DoF one is singular on flat clouds). Each target point is also
     moved onto its fitted line: with a dense noisy target the nearest
     neighbour of a noisy source point tends to lie on the same side of the
-    line, hiding part of the offset, and ICP creeps (20+ iterations for 3 cm
-    instead of 3-4). A target point with no neighbour within
-    ``normal_radius`` keeps a zero normal and constrains nothing.
-    ``normal_radius`` defaults to 4 cm: 5 cm and more blur the 3 cm battens
-    and the corner (a measurable translation bias); 3 cm is a little more
-    accurate on dense clouds such as the docking scans, where a 1 cm voxel
-    averages 2-3 returns (bench/README.md), but too noisy on sparser ones
-    (1 cm point spacing, or a room scan at 5 m).
+    line, hiding part of the offset, and ICP creeps. A target point with no
+    neighbour within ``normal_radius`` keeps a zero normal and constrains
+    nothing. Too large a radius blurs small features (the dock's battens and
+    corner), too small a one is noisy on sparse clouds.
 
 Stages (``coarse_distances=``, ``warm_start=``)
 -----------------------------------------------
 Before the final stage (``max_correspondence_distance``, the chosen metric,
 up to ``max_iterations``), point-to-point stages run with each distance in
-``coarse_distances`` (default 2.0, 1.0, 0.6 m), up to
-``coarse_max_iterations`` each, each starting where the previous ended. Long
-pairs pull in a far start; point-to-point because its basin on the
-right-angle dock is wider: point-to-line pairs slide along boards and walls
-into 45 / 90 deg aliases from 1 m / 30 deg (30-70 % success there with
-point-to-line stages, 100 % with these; bench/README.md). The final short
-pairs keep clutter out of the estimate. The stages cost ~5 ms, so a frame
-whose guess is already close (the previous frame's converged result) passes
-``warm_start=True`` and runs only the final stage (~0.5 ms with 1 cm voxels
-on the docking clouds).
-``coarse_distances=()`` gives plain single-stage PCL ICP.
+``coarse_distances``, up to ``coarse_max_iterations`` each, each starting
+where the previous ended. Long pairs pull in a far start; point-to-point
+because its basin on the right-angle dock is wider (point-to-line pairs slide
+along boards and walls into 45 / 90 deg aliases). The final short pairs keep
+clutter out of the estimate. A frame whose guess is already close (the
+previous frame's converged result) passes ``warm_start=True`` and runs only
+the final stage. ``coarse_distances=()`` gives plain single-stage PCL ICP.
 
 Result (``IcpResult``)
 ----------------------
@@ -74,15 +69,19 @@ also says True after running out of iterations; this does not. It is False
 too when a stage found fewer than 3 pairs within its distance.
 ``iterations`` counts all stages.
 
-The docking pattern
--------------------
-The dock reference never changes, so it is the ICP *target*: ``set_target``
-filters it and builds its k-d tree, normals and smoothed points once. Each
-live frame is aligned onto it and the result inverted, which is what
-``align_reference_onto(live, guess)`` does::
+The docking pattern: the reference
+----------------------------------
+The thesis aligns the dock reference (the ICP *source*) onto each live cloud
+(the *target*): the result maps goal-frame points into the robot frame, the
+goal's pose. The binding computes that transform the other way round, because
+the reference never changes: ``set_reference`` filters it and builds its k-d
+tree, line normals and line-smoothed points once, so that each frame only
+aligns the live cloud onto it (no tree or normals of a noisy live cloud to
+build per frame) and inverts the result. ``align_reference_onto(live, guess)``
+does both::
 
     icp = IcpAligner(voxel_size=0.01)
-    icp.set_target(reference_points)                 # once
+    icp.set_reference(reference_points)              # once
     pose, tracking = np.eye(4), False                # reference -> live
     for live in frames:
         r = icp.align_reference_onto(live, pose, warm_start=tracking)
@@ -153,32 +152,15 @@ class PcdError(ValueError):
     """A PCD file is missing, unreadable, or not a PCL x y z cloud."""
 
 
-def _points(points, name):
-    a = np.asarray(points)
-    if a.dtype == object or not (np.issubdtype(a.dtype, np.floating)
-                                 or np.issubdtype(a.dtype, np.integer)):
-        raise ValueError('%s must be a real numeric array, got dtype %s' % (name, a.dtype))
-    if a.ndim != 2 or a.shape[1] not in (2, 3):
-        raise ValueError('%s must have shape (N, 2) or (N, 3), got %s' % (name, a.shape))
-    if a.shape[0] < 3:
-        raise ValueError('%s has %d point(s); ICP needs at least 3' % (name, a.shape[0]))
-    if not np.isfinite(a).all():
-        raise ValueError('%s contains NaN or infinite coordinates' % name)
-    return a
-
-
 def _guess(initial_guess):
-    if initial_guess is None:
-        return None
-    g = np.asarray(initial_guess, dtype=float)
-    if g.shape == (3,):   # (x, y, yaw)
-        return planar_transform(*g)
-    if g.shape != (4, 4):
-        raise ValueError('initial_guess must be a 4x4 matrix or (x, y, yaw), got shape %s'
-                         % (g.shape,))
-    if not np.isfinite(g).all():
-        raise ValueError('initial_guess contains NaN or inf')
-    return g
+    # (x, y, yaw) is this API's shorthand. Everything else goes to the binding
+    # as given: it checks every array once (dtype, shape, NaN, point count)
+    # and names what is wrong.
+    try:
+        g = np.asarray(initial_guess, dtype=float)
+    except (TypeError, ValueError):
+        return initial_guess
+    return planar_transform(*g) if g.shape == (3,) else initial_guess
 
 
 def _result(t):
@@ -188,7 +170,8 @@ def _result(t):
 class IcpAligner:
     """Planar PCL ICP, configured once and run many times.
 
-    Parameters (keyword only; see the module docstring):
+    Parameters (keyword only, the fields of IcpParams: their defaults, units
+    and ranges are there; see also the module docstring):
       max_iterations: iteration cap of the final stage.
       transformation_epsilon: PCL's: stop when an iteration moves less than
           sqrt(this) metres and rotates less than acos(1 - this).
@@ -196,7 +179,7 @@ class IcpAligner:
           distance changes by less than this fraction between iterations.
       max_correspondence_distance: [m] pairs farther apart are ignored in the
           final stage.
-      metric: 'point_to_line' (default) or 'point_to_point'.
+      metric: 'point_to_line' or 'point_to_point'.
       normal_radius: [m] neighbourhood of the target's line fit.
       voxel_size: [m] PCL VoxelGrid leaf for source and target; 0 = no filter.
       coarse_distances: [m] point-to-point stages before the final one.
@@ -206,27 +189,22 @@ class IcpAligner:
           default); align_reference_onto also gives the share that has one.
 
     Invalid parameters raise ValueError. Methods may be called from several
-    threads at once; set_target swaps the target atomically.
+    threads at once; set_reference swaps the reference atomically.
     """
 
-    def __init__(self, *, max_iterations=30, transformation_epsilon=1e-8,
-                 euclidean_fitness_epsilon=1e-6, max_correspondence_distance=0.1,
-                 metric='point_to_line', normal_radius=0.04, voxel_size=0.0,
-                 coarse_distances=(2.0, 1.0, 0.6), coarse_max_iterations=10,
-                 fitness_max_range=float('inf')):
-        if metric not in METRICS:
-            raise ValueError('metric must be one of %s, got %r' % (METRICS, metric))
-        self.metric = metric
-        self.voxel_size = float(voxel_size)
+    def __init__(self, **settings):
+        # IcpParams holds the one set of defaults (the binding has none); an
+        # unknown keyword is a TypeError, as for any function.
+        self.params = p = IcpParams(**settings)
         self._impl = _icp.Aligner(
-            max_iterations=int(max_iterations),
-            transformation_epsilon=float(transformation_epsilon),
-            euclidean_fitness_epsilon=float(euclidean_fitness_epsilon),
-            max_correspondence_distance=float(max_correspondence_distance),
-            metric=metric, normal_radius=float(normal_radius), voxel_size=self.voxel_size,
-            coarse_distances=[float(d) for d in coarse_distances],
-            coarse_max_iterations=int(coarse_max_iterations),
-            fitness_max_range=float(fitness_max_range))
+            max_iterations=int(p.max_iterations),
+            transformation_epsilon=float(p.transformation_epsilon),
+            euclidean_fitness_epsilon=float(p.euclidean_fitness_epsilon),
+            max_correspondence_distance=float(p.max_correspondence_distance),
+            metric=p.metric, normal_radius=float(p.normal_radius), voxel_size=float(p.voxel_size),
+            coarse_distances=[float(d) for d in p.coarse_distances],
+            coarse_max_iterations=int(p.coarse_max_iterations),
+            fitness_max_range=float(p.fitness_max_range))
 
     def align(self, source, target, initial_guess=None, warm_start=False):
         """Align `source` onto `target` (both prepared for this call) -> IcpResult.
@@ -234,7 +212,7 @@ class IcpAligner:
         warm_start=True skips the coarse stages: for a guess already within a
         few cm / deg, such as the previous frame's result.
         """
-        return _result(self._impl.align(_points(source, 'source'), _points(target, 'target'),
+        return _result(self._impl.align(source, target,
                                          _guess(initial_guess), bool(warm_start)))
 
     def align_with_normals(self, source, target, target_normals, initial_guess=None, warm_start=False):
@@ -248,39 +226,42 @@ class IcpAligner:
         metric='point_to_line' and voxel_size=0.
         """
         return _result(self._impl.align_with_normals(
-            _points(source, 'source'), _points(target, 'target'),
-            np.asarray(target_normals, dtype=float), _guess(initial_guess), bool(warm_start)))
+            source, target,
+            target_normals, _guess(initial_guess), bool(warm_start)))
 
-    def set_target(self, points):
-        """Keep `points` as the target: filtered, tree and normals built once."""
-        self._impl.set_target(_points(points, 'target'))
+    def set_reference(self, points):
+        """Keep `points` as the reference: filtered, its search tree and normals built once.
+
+        It is the fixed cloud later ones are aligned with (the ICP target of
+        align_to_reference and align_reference_onto).
+        """
+        self._impl.set_reference(points)
 
     @property
-    def has_target(self):
-        return self._impl.has_target
+    def has_reference(self):
+        return self._impl.has_reference
 
-    def target_points(self):
-        """The stored target after the voxel filter, (M, 3) float64, z = 0."""
-        return self._impl.target_points()
+    def reference_points(self):
+        """The stored reference after the voxel filter, (M, 3) float64, z = 0 (point_to_line: moved onto its lines)."""
+        return self._impl.reference_points()
 
-    def target_normals(self):
+    def reference_normals(self):
         """Its 2D line normals, (M, 3) float64 (zeros in point_to_point mode)."""
-        return self._impl.target_normals()
+        return self._impl.reference_normals()
 
-    def align_to_target(self, source, initial_guess=None, warm_start=False):
-        """Align `source` onto the stored target -> IcpResult (source -> target)."""
-        return _result(self._impl.align_to_target(_points(source, 'source'),
-                                                  _guess(initial_guess), bool(warm_start)))
+    def align_to_reference(self, source, initial_guess=None, warm_start=False):
+        """Align `source` onto the stored reference -> IcpResult (source -> reference)."""
+        return _result(self._impl.align_to_reference(source, _guess(initial_guess), bool(warm_start)))
 
     def align_reference_onto(self, live, initial_guess=None, warm_start=False):
-        """Pose of the stored target (the reference) in the live cloud's frame.
+        """Pose of the stored reference in the live cloud's frame.
 
-        Aligns `live` onto the stored target (its tree is already built) and
-        inverts the result. `initial_guess` and the returned transform both map
+        Aligns `live` onto the reference (its tree is already built) and
+        inverts the result (the module docstring says why). `initial_guess` and the returned transform both map
         reference points into the live frame; the fitness is the reference's
         (reference points against the live cloud). See the module docstring.
         """
-        return _result(self._impl.align_reference_onto(_points(live, 'live'),
+        return _result(self._impl.align_reference_onto(live,
                                                        _guess(initial_guess), bool(warm_start)))
 
 
@@ -325,18 +306,10 @@ def write_pcd(path, points, binary=True):
     Bad points raise ValueError; a failed write raises PcdError.
     """
     path = os.path.abspath(os.fspath(path))
-    a = np.asarray(points)
-    if a.ndim != 2 or a.shape[1] not in (2, 3) or a.shape[0] == 0:
-        raise ValueError('points must have shape (N, 2) or (N, 3) with N >= 1, got %s'
-                         % (a.shape,))
-    if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
-        raise ValueError('points must be a real numeric array, got dtype %s' % a.dtype)
-    if not np.isfinite(a).all():
-        raise ValueError('points contains NaN or infinite coordinates')
 
     def write(tmp):
         try:
-            _icp.write_pcd(tmp, a, bool(binary))
+            _icp.write_pcd(tmp, points, bool(binary))
         except _icp.PcdIoError as e:
             raise PcdError('%s: %s' % (path, e)) from None
     try:

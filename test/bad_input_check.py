@@ -190,8 +190,9 @@ class BadInputCheck(unittest.TestCase):
         rospy.Subscriber('/bad_input/cmd_vel', Twist, lambda m: commands.append((m.linear.x, m.angular.z)))
         rospy.Subscriber('/controller_nan/state', String, lambda m: states.append(m.data))
         pub = rospy.Publisher('/target', Target, queue_size=5)
+        # autostart: the controller drives from the Targets at once (no Dock goal), as the thesis' experiment.
         proc = self.processes.start('controller_nan', ['rosrun', 'laser_node', 'controller', '__name:=controller_nan',
-                                                       'cmd_vel:=/bad_input/cmd_vel'])
+                                                       'cmd_vel:=/bad_input/cmd_vel', '_autostart:=true'])
 
         def send(seconds, x=0.5, y=0.0, angle=0.0, fitness=1e-6, odom_x=0.0):
             end = time.time() + seconds

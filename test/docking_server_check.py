@@ -15,11 +15,12 @@ import actionlib
 import rospy
 import rostest
 from geometry_msgs.msg import Twist
+from std_msgs.msg import Bool, String
 
 from laser_node import files, geometry
 from laser_node.msg import DockAction, DockGoal, DockResult, TeachAction, TeachGoal, UndockAction, UndockGoal
 from laser_node.msg import UndockResult
-from laser_node.srv import ListDocks
+from laser_node.srv import ListDocks, PutBox, RemoveBox
 from laser_node_ros.harness import wait_for
 
 from docking_check import CalibratedAtTheGoal
@@ -129,7 +130,67 @@ class DockingServerCheck(CalibratedAtTheGoal):
         dx, dy, _ = geometry.relative_se2(before, self.h.mean_pose(0.3))
         self.assertLess(math.hypot(dx, dy), 0.001, 'moving after the cancel')
 
-    def test_4_stale_reference_and_not_calibrated_are_refused_without_motion(self):
+    def test_4_the_dock_hidden_for_two_seconds_mid_approach_costs_a_retry_and_no_motion(self):
+        self.h.place(geometry.compose_se2(EAST, (-0.9, 0.05, 0.1)))
+        client = self.clients['dock']
+        client.send_goal(DockGoal(dock_id='east'))
+        start = self.h.ground_truth[1]
+        wait_for(lambda: math.hypot(*geometry.relative_se2(start, self.h.ground_truth[1])[:2]) > 0.1, 120.0,
+                 'the robot to drive 10 cm')
+        scanners = [rospy.Publisher('simulator/laser_%s_enabled' % side, Bool, queue_size=1, latch=True)
+                    for side in ('left', 'right')]
+        hidden = self.h.now()
+        for pub in scanners:
+            pub.publish(Bool(data=False))
+        try:
+            self.h.watch(hidden + 1.0 - self.h.now())   # the controller's stale stop and the base's latency
+            before = self.h.mean_pose(0.3)
+            self.h.watch(hidden + 1.7 - self.h.now())
+            after = self.h.mean_pose(0.3)
+        finally:
+            for pub in scanners:
+                pub.publish(Bool(data=True))
+        dx, dy, _ = geometry.relative_se2(before, after)
+        self.assertLess(math.hypot(dx, dy), 0.001, 'moved while the dock was hidden')
+        self.assertTrue(client.wait_for_result(rospy.Duration(240.0)))
+        result = client.get_result()
+        if result.success:
+            self.assertGreaterEqual(result.num_retries, 1, 'the lost dock should cost a retry')
+            dx, dy, _ = geometry.relative_se2(EAST, self.h.mean_pose(0.5))
+            self.assertLess(math.hypot(dx, dy), 0.003)
+        else:
+            self.assertEqual(result.error_code, DockResult.LOST, result.error_msg)
+
+    def test_5_a_box_in_the_path_stops_the_robot_before_contact_and_removed_the_dock_completes(self):
+        put = rospy.ServiceProxy('simulator/put_box', PutBox)
+        remove = rospy.ServiceProxy('simulator/remove_box', RemoveBox)
+        contacts = []
+        rospy.Subscriber('simulator/contact', String, lambda m: contacts.append(m.data) if m.data else None)
+        self.h.place(geometry.compose_se2(EAST, (-1.0, 0.0, 0.0)))
+        box = geometry.compose_se2(EAST, (-0.5, 0.0, 0.0))
+        self.assertTrue(put(name='box', x=box[0], y=box[1], yaw=0.0, size_x=0.1, size_y=0.1).success)
+        client = self.clients['dock']
+        client.send_goal(DockGoal(dock_id='east'))
+        try:
+            wait_for(lambda: self.h.last_state(('waiting',)) == 'waiting', 60.0, 'the robot to stop for the box')
+            self.h.watch(1.0)
+            before = self.h.mean_pose(0.3)
+            self.h.watch(2.0)
+            after = self.h.mean_pose(0.3)
+            dx, dy, _ = geometry.relative_se2(before, after)
+            self.assertLess(math.hypot(dx, dy), 0.001, 'moving while the box is in the path')
+            gap = math.hypot(after[0] - box[0], after[1] - box[1]) - 0.177 - 0.05
+            self.assertGreater(gap, 0.0, 'the robot stopped %.0f mm from the box' % (gap * 1e3))
+        finally:
+            remove(name='box')
+        self.assertTrue(client.wait_for_result(rospy.Duration(240.0)))
+        result = client.get_result()
+        self.assertTrue(result.success, result.error_msg)
+        dx, dy, _ = geometry.relative_se2(EAST, self.h.mean_pose(0.5))
+        self.assertLess(math.hypot(dx, dy), 0.003)
+        self.assertEqual(contacts, [], 'the robot touched %s' % contacts)
+
+    def test_6_stale_reference_and_not_calibrated_are_refused_without_motion(self):
         saved = self.transform + '.kept'
         shutil.copy(self.transform, saved)
         try:

@@ -52,6 +52,19 @@ def test_a_scan_without_partner_goes_alone_after_the_timeout_and_the_gap_is_said
     assert [r.stamp for r in pairing.add('left', scan(1.55), 1.55, 1.56)] == [1.55]
 
 
+def test_while_a_scanner_is_dead_the_others_scans_go_on_alone_at_its_rate():
+    pairing = ScanPairing(pair_slop=0.06, single_timeout=0.15)
+    out = []
+    for k in range(20):   # laser_left at 10 Hz, laser_right silent; flushed at 50 Hz as the node does
+        t = 1.0 + 0.1 * k
+        out += pairing.add('left', scan(t), t, t + 0.02)
+        for j in range(5):
+            out += pairing.flush(t + 0.02 + 0.02 * j)
+    assert len(out) >= 17 and all(r.right is None for r in out)
+    assert [r.stamp for r in out] == sorted(r.stamp for r in out)
+    assert pairing.take_notices() == [('missing', 'right', 'left')]
+
+
 def test_a_refused_scan_leaves_its_partner_alone_at_once():
     pairing = ScanPairing(pair_slop=0.06, single_timeout=0.15)
     pairing.add('left', scan(1.0, angle_min=math.nan), 1.0, 1.0)

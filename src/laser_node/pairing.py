@@ -32,7 +32,7 @@ class ScanPairing:
         self.pair_slop = pair_slop
         self.single_timeout = single_timeout
         self.queues = {side: {} for side in SIDES}     # stamp -> scan, waiting for a partner
-        self.newest = {side: None for side in SIDES}   # (stamp, arrival) of the newest unpaired scan
+        self.arrivals = {side: {} for side in SIDES}   # stamp -> arrival [s] of each waiting scan
         self.missing = {side: False for side in SIDES}  # said to be missing, not yet back
         self.last_stamp = None
         # For the caller to say: ('missing', side, other side), ('back', side), ('refused', side, problem).
@@ -48,35 +48,33 @@ class ScanPairing:
         if partners:
             partner = min(partners)[1]
             mate = self.queues[other].pop(partner)
-            if self.newest[other] is not None and self.newest[other][0] == partner:
-                self.newest[other] = None
-            self.newest[side] = None  # an older scan of this side waiting alone is older than this pair
+            self.arrivals[other].pop(partner, None)
             pair = {side: (scan, stamp), other: (mate, partner)}
             return self._release(pair['left'], pair['right'])
         queue = self.queues[side]
         queue[stamp] = scan
+        self.arrivals[side][stamp] = now
         while len(queue) > QUEUE_SIZE:
-            del queue[min(queue)]
-        self.newest[side] = (stamp, now)
+            oldest = min(queue)
+            del queue[oldest]
+            del self.arrivals[side][oldest]
         return []
 
     def flush(self, now):
         """The scans whose partner has not come within single_timeout of their arrival, each alone."""
         out = []
         for side in SIDES:
-            if self.newest[side] is None or now - self.newest[side][1] <= self.single_timeout:
-                continue
-            stamp = self.newest[side][0]
-            self.newest[side] = None
-            scan = self.queues[side].pop(stamp, None)
-            if scan is None:
-                continue
-            other = 'right' if side == 'left' else 'left'
-            if not self.missing[other]:
-                self.missing[other] = True
-                self.notices.append(('missing', other, side))
-            out += self._release((scan, stamp) if side == 'left' else None,
-                                 (scan, stamp) if side == 'right' else None)
+            # Every scan that has waited its time goes alone, oldest first: while a scanner is dead the
+            # other's stream goes on, single_timeout late (older ones than a pair already out are dropped).
+            for stamp in sorted(s for s, arrived in self.arrivals[side].items() if now - arrived > self.single_timeout):
+                scan = self.queues[side].pop(stamp)
+                del self.arrivals[side][stamp]
+                other = 'right' if side == 'left' else 'left'
+                if not self.missing[other]:
+                    self.missing[other] = True
+                    self.notices.append(('missing', other, side))
+                out += self._release((scan, stamp) if side == 'left' else None,
+                                     (scan, stamp) if side == 'right' else None)
         return out
 
     def _release(self, left, right):

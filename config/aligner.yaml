@@ -52,3 +52,11 @@ icp_refine:
   voxel_size: 0.01  # (>= 0.0)
   normal_radius: 0.04  # (> 0.0)
   fitness_max_range: 0.03  # [m] (> 0.0) as above: this stage's fitness is the one published
+# Health on /diagnostics (laser_node.health): the fit of the last frame and the latency.
+diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)
+rate_window: 2.0          # [s] (> 0.0) latencies are measured over this much of the recent past
+fitness_warn: 0.0001      # [m^2] (> 0.0) a trusted fit above this is WARN: the controller's fitness_threshold,
+                          # above which the robot does not move (keep the two equal)
+latency_warn: 0.2         # [s] (> 0.0 and < ~latency_error) cloud stamp to Target publication above this is WARN
+latency_error: 0.35       # [s] (> 0.0) above this ERROR: the controller's stale_timeout, every Target too old
+cloud_timeout: 1.0        # [s] (> 0.0) no combined cloud this long is ERROR (scan_combiner or the scanners down)

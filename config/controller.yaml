@@ -45,3 +45,4 @@ measure_frames: 10        # (>= 1) alignments averaged per still measurement
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency
 max_docking_time: 180.0   # [s] (> 0.0) failed when not docked by then
+diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)

@@ -5,3 +5,13 @@ crop_radius: 2.0          # [m] (> 0.0) points farther from the robot centre are
 self_filter_radius: 0.2   # [m] (>= 0.0 and < ~crop_radius) points closer are the robot's own body
 pair_slop: 0.06           # [s] (> 0.0) the most two paired scans may differ in time (scanners run unsynchronised at 10 Hz)
 single_timeout: 0.15      # [s] (> 0.0) a scan waiting this long for its partner is published alone
+# Health on /diagnostics (laser_node.health): one status per scanner and one for the pairing.
+diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)
+rate_window: 2.0          # [s] (> 0.0) the scanners' rates are measured over this much of the recent past
+expected_scan_rate: 10.0  # [Hz] (> 0.0) each scanner's rate (URG-04LX: 10 Hz)
+slow_scan_rate: 8.0       # [Hz] (> 0.0 and < ~expected_scan_rate) a scanner slower than this is WARN
+scan_timeout: 1.0         # [s] (> 0.0) a scanner silent this long is ERROR (the aligner trusts no cloud without it)
+max_scan_delay: 0.3       # [s] (> 0.0) a scan arriving this much after its stamp is WARN (a clock or the driver
+                          # lagging; the URG-04LX stamps the sweep's start, 0.1 s before it is whole)
+pair_offset_share: 0.8    # (> 0.0 and <= 1.0) a pair whose stamps differ by more than this share of pair_slop is
+                          # WARN: the combined cloud is skewed by the motion in between

@@ -25,9 +25,11 @@ from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
 from laser_node.controller import ControllerParams, DockingController
 from laser_node.docking import DockingParams
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
+from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
 from laser_node.pairing import ScanPairing
 from laser_node.params import Param, ParameterError, build, check_values, table
+from laser_node.tuning import TUNABLE
 
 
 def icp_rows(prefix, defaults=None):
@@ -47,7 +49,7 @@ SCAN_COMBINER = [
     Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
     Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner is published alone',
           low=0.0, low_open=True),
-] + table(CombinerParams)
+] + table(CombinerParams) + table(ScanHealthParams)
 
 # ---------------------------------------------------------------- aligner
 # Point-to-line from afar; tracking is warm-started and runs the final stage alone.
@@ -59,7 +61,8 @@ ALIGNER_REFINEMENT_ICP = {'metric': 'point_to_point', 'max_iterations': 30, 'tra
                           'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
 ALIGNER = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
             Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')]
-           + table(AlignerParams) + icp_rows('icp/', ALIGNER_ICP) + icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP))
+           + table(AlignerParams) + icp_rows('icp/', ALIGNER_ICP) + icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP)
+           + table(AlignerHealthParams))
 
 # ---------------------------------------------------------------- controller
 CONTROLLER_NODE = [
@@ -72,7 +75,7 @@ CONTROLLER_NODE = [
     Param('left_to_base', LEFT_TO_BASE, 'm, m, rad', 'pose of laser_left in base_footprint (Teach builds '
           'references as the calibration does)'),
     Param('teach_scans', 100, '', 'scan pairs Teach averages when its goal gives none', low=10),
-] + table(DockingParams)
+] + table(DockingParams) + table(ControllerHealthParams)
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}
 
@@ -156,6 +159,11 @@ def node_table(node, profile=None):
     if node == 'controller':
         return controller_table(profile)
     return {'scan_combiner': SCAN_COMBINER, 'aligner': ALIGNER, 'laser_calibration': CALIBRATION}[node]
+
+
+def live_tunable(node, profile=None):
+    """The rows of `node` that dynamic_reconfigure may change while it runs (laser_node.tuning.TUNABLE)."""
+    return [row for row in node_table(node, profile) if row.name in TUNABLE.get(node, ())]
 
 
 def node_values(node, overrides=None, profile=None):

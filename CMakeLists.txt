@@ -15,6 +15,7 @@ find_package(catkin REQUIRED COMPONENTS
   geometry_msgs
   nav_msgs
   actionlib_msgs
+  dynamic_reconfigure
 )
 
 # Must come before generate_messages() (catkin's rule).
@@ -25,7 +26,16 @@ add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv)
 add_action_files(FILES Dock.action Undock.action Teach.action)
 generate_messages(DEPENDENCIES std_msgs actionlib_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs nav_msgs actionlib_msgs)
+# Live tuning: each .cfg generates its entries from laser_node.tuning (the nodes' table rows), so it
+# is generated again when those change, not only when the .cfg does (APPEND: the macro's command).
+generate_dynamic_reconfigure_options(cfg/Controller.cfg cfg/Aligner.cfg)
+foreach(_cfg Controller Aligner)
+  add_custom_command(OUTPUT ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_INCLUDE_DESTINATION}/${_cfg}Config.h APPEND
+    DEPENDS src/laser_node/tuning.py src/laser_node/params.py src/laser_node/controller.py src/laser_node/aligner.py)
+endforeach()
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs nav_msgs actionlib_msgs
+               dynamic_reconfigure)
 
 # ---------------------------------------------------------------- ICP binding
 # A private compiled module laser_node._icp behind the Python API in
@@ -61,4 +71,4 @@ catkin_install_python(PROGRAMS
   scripts/experiments
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(DIRECTORY launch config msg srv action DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config msg srv action cfg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -24,6 +24,7 @@
   <depend>geometry_msgs</depend>
   <depend>nav_msgs</depend>
   <depend>actionlib_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
@@ -36,6 +37,8 @@
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <!-- docking.launch's robot branch; not packaged in Debian: build them from source on the robot. -->
   <exec_depend>hokuyo_node</exec_depend>
   <exec_depend>turtlebot_bringup</exec_depend>

@@ -13,6 +13,10 @@ Published topics
 Services
   ~set_reference (laser_node/SetReference)  track another reference (a named dock's) from now on
 
+Diagnostics (/diagnostics, laser_node_ros.health): the fit of the last frame, the latency cloud -> Target.
+Live tuning (dynamic_reconfigure, cfg/Aligner.cfg): lost_fitness, min_inlier_fraction, checked against
+their ranges below (a refused value keeps the old one).
+
 Parameters (laser_node.pipeline.ALIGNER; config/aligner.yaml; ~icp_refine/... is the point-to-point
 refinement run after ~icp)
 %s
@@ -33,6 +37,7 @@ from laser_node.aligner import ACQUIRED
 from laser_node.msg import Target
 from laser_node.srv import SetReference, SetReferenceResponse
 from laser_node_ros.common import ParameterError, ThrottledLog, path_value, read_params, run_node
+from laser_node_ros.health import AlignerHealth, AlignerTuning
 
 __doc__ %= pipeline.parameter_doc(pipeline.ALIGNER)
 
@@ -54,6 +59,7 @@ class AlignerNode:
         self.error = ThrottledLog()
         self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         self.search = None
+        self.health, self.tuning = AlignerHealth(self.values), AlignerTuning(self)
         rospy.Subscriber('combined_cloud', PointCloud2, self.on_cloud, queue_size=1, buff_size=2 ** 22)
         rospy.Service('~set_reference', SetReference, self.on_set_reference)
         rospy.loginfo('aligner: reference %s (%d points)', reference_file, len(self.aligner.reference))
@@ -97,6 +103,7 @@ class AlignerNode:
                           found.fitness_score, 100.0 * found.inlier_fraction)
 
     def on_cloud(self, msg):
+        self.health.on_cloud()
         header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
         try:
             live, scanners = cloud.cloud_to_points(msg), cloud.cloud_scanners(msg)
@@ -116,6 +123,7 @@ class AlignerNode:
         x, y, angle = result.pose
         self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
                                        fitness_score=result.fitness_score if result.good else float('inf')))
+        self.health.on_target(stamp, result)
         if result.good:
             self.pub_aligned.publish(cloud.points_to_cloud(
                 geometry.transform_points(result.goal_in_robot, aligner.reference), header))

@@ -29,6 +29,11 @@ Published topics
   ~state (std_msgs/String, latched) searching, turning, driving, fine, final_turn, docked, failed,
                                    waiting, backing_off, undocking, teaching, idle
 
+Diagnostics (/diagnostics, laser_node_ros.health): the state and its detail, lost while a goal runs.
+Live tuning (dynamic_reconfigure, cfg/Controller.cfg): the speeds, gains, tolerances and the fitness
+gate (laser_node.tuning.TUNABLE), checked against their ranges below (a refused value keeps the old
+one); the running controller's next step uses them, and every goal after.
+
 Services used
   aligner/set_reference (laser_node/SetReference)  to dock onto a named dock
 
@@ -61,6 +66,7 @@ from laser_node.msg import (DockAction, DockFeedback, DockResult, TeachAction, T
 from laser_node.msg import Target as TargetMsg
 from laser_node.srv import ListDocks, ListDocksResponse, RemoveDock, RemoveDockResponse, SetReference
 from laser_node_ros.common import ThrottledLog, path_value, read_params, run_node
+from laser_node_ros.health import ControllerHealth, ControllerTuning, driver_detail
 
 __doc__ %= pipeline.parameter_doc(pipeline.controller_table('precise'))
 
@@ -89,6 +95,7 @@ class ControllerNode:
         self.pub_cmd = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         self.pub_state = rospy.Publisher('~state', String, queue_size=1, latch=True)
         self.last_state = None
+        self.health = ControllerHealth(self)
         self.set_reference = rospy.ServiceProxy('aligner/set_reference', SetReference)
         rospy.Subscriber('odom', Odometry, self.on_odom, queue_size=5)
         rospy.Subscriber('target', TargetMsg, self.on_target, queue_size=2)
@@ -108,6 +115,7 @@ class ControllerNode:
         rospy.Service('~list_docks', ListDocks, self.on_list_docks)
         rospy.Service('~remove_dock', RemoveDock, self.on_remove_dock)
         self.timer = rospy.Timer(rospy.Duration(1.0 / values['rate']), self.on_timer)
+        self.tuning = ControllerTuning(self)
         rospy.loginfo('controller: profile %s, fitness threshold %.3g m^2, %.0f Hz, %s', values['profile'],
                       values['fitness_threshold'], values['rate'],
                       'docking now (autostart)' if values['autostart'] else 'waiting for Dock goals')
@@ -171,6 +179,7 @@ class ControllerNode:
             pass
 
     def say_state(self, state, detail=''):
+        self.health.on_state(state, detail)
         if state != self.last_state:
             self.pub_state.publish(String(data=state))
             rospy.loginfo('controller: %s%s', state, ' (%s)' % detail if detail else '')
@@ -195,7 +204,7 @@ class ControllerNode:
                     state = driver.controller.state   # turning or driving, as in autostart
             else:
                 state, ended = driver.state, driver.done
-            self.say_state(state, getattr(driver, 'detail', ''))
+            self.say_state(state, driver_detail(driver))
             if ended:
                 self.driver, self.driver_ended = None, now
                 v, w = 0.0, 0.0

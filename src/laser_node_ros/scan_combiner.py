@@ -15,6 +15,8 @@ Published topics
       fields x y z (float32) and scanner (uint8: 0 laser_left, 1 laser_right), so that a
       consumer knows when a cloud comes from one scanner only
 
+Diagnostics (/diagnostics, laser_node_ros.health): each scanner's rate and silence, the pairing offset.
+
 Parameters (laser_node.pipeline.SCAN_COMBINER; config/scan_combiner.yaml)
 %s
 A value outside its range refuses the node at start; an unknown private parameter is warned about.
@@ -30,6 +32,7 @@ from std_msgs.msg import Header
 from laser_node import cloud, files, pipeline
 from laser_node.scan import laser_scan_to_points
 from laser_node_ros.common import ThrottledLog, path_value, read_params, run_node
+from laser_node_ros.health import ScanCombinerHealth
 
 __doc__ %= pipeline.parameter_doc(pipeline.SCAN_COMBINER)
 
@@ -43,6 +46,7 @@ class ScanCombinerNode:
         self.pub = rospy.Publisher('combined_cloud', PointCloud2, queue_size=2)
         self.lock = threading.Lock()
         self.warn = ThrottledLog()
+        self.health = ScanCombinerHealth(values)
         self.topics = {}
         for side in ('left', 'right'):
             sub = rospy.Subscriber('laser_%s/scan' % side, LaserScan, self.on_scan, side, queue_size=4)
@@ -51,6 +55,7 @@ class ScanCombinerNode:
         rospy.loginfo('scan_combiner: transform %s, crop %.2f m', transform_file, self.combiner.crop_radius)
 
     def on_scan(self, scan, side):
+        self.health.on_scan(side, scan)
         with self.lock:
             released = self.pairing.add(side, scan, scan.header.stamp.to_sec(), rospy.get_time())
             self.say(self.pairing.take_notices())
@@ -77,6 +82,7 @@ class ScanCombinerNode:
 
     def publish(self, released):
         for r in released:
+            self.health.on_release(r)
             stamp = max(s.header.stamp for s in (r.left, r.right) if s is not None)
             points, scanner = self.combiner.combine_labelled(
                 laser_scan_to_points(r.left) if r.left is not None else None,

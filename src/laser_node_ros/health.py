@@ -1,0 +1,208 @@
+"""Health and tuning of the nodes (issue 13): diagnostic_updater on /diagnostics, dynamic_reconfigure.
+
+Each node builds its *Health in __init__ and tells it, from its callbacks,
+what came and went; a timer of its own runs diagnostic_updater, which
+publishes every ~diagnostic_period. What the numbers mean (levels and
+messages) is laser_node.health's; the thresholds are rows of the node's table.
+
+Published on /diagnostics (diagnostic_msgs/DiagnosticArray), status names prefixed with the node's name:
+  scan_combiner: <scanner> (one per scanner, named by its topic: laser_left, laser_right), pairing
+  aligner: fit, latency
+  controller: docking
+
+Tuning: the controller and the aligner serve dynamic_reconfigure (cfg/Controller.cfg, cfg/Aligner.cfg,
+generated from laser_node.tuning's rows): <node>/set_parameters, <node>/parameter_updates. A change is
+checked against the table (laser_node.tuning.apply: a refused value keeps the old one, with a warning)
+and replaces the node's params dataclass whole, under the node's lock.
+"""
+import threading
+import time
+
+import diagnostic_updater
+import rospy
+from dynamic_reconfigure.server import Server
+
+from laser_node import docking, health, pipeline, tuning
+from laser_node.controller import DockingController
+from laser_node.pairing import SIDES
+from laser_node.params import build
+
+
+class _NodeHealth:
+    """A diagnostic_updater.Updater whose tasks are laser_node.health checks, run by a timer of its own."""
+
+    def __init__(self, params):
+        self.p = params
+        self.lock = threading.Lock()
+        self.started = rospy.get_time()
+        self.updater = diagnostic_updater.Updater()
+        self.updater.setHardwareID('laser_node')
+        # update() publishes once per ~diagnostic_period (it reads the parameter itself); polled faster.
+        self.timer = rospy.Timer(rospy.Duration(min(0.25, self.p.diagnostic_period / 2.0)), self._update)
+
+    def add(self, name, check):
+        """A status `name` on /diagnostics, filled from check() -> laser_node.health.Status."""
+        def run(stat):
+            with self.lock:
+                status = check(rospy.get_time())
+            stat.summary(status.level, status.message)
+            for key, value in status.values.items():
+                stat.add(key, value)
+            return stat
+        self.updater.add(name, run)
+
+    def _update(self, _event):
+        try:
+            self.updater.update()
+        except rospy.ROSException:
+            pass   # only a closed topic: the timer outlived it at shutdown
+
+
+class ScanCombinerHealth(_NodeHealth):
+    """Each scanner's rate and silence, and the pairing offset; made before the node subscribes."""
+
+    def __init__(self, values):
+        super().__init__(build(health.ScanHealthParams, values))
+        self.pair_slop = values['pair_slop']
+        self.arrivals = {side: health.RecentSamples(self.p.rate_window) for side in SIDES}
+        self.last_pair = None
+        for side in SIDES:
+            # Named as a person knows it: its topic, remapped as the node's subscription is.
+            name = health.scanner_name(rospy.resolve_name('laser_%s/scan' % side))
+            self.add(name, lambda now, side=side, name=name: health.scanner_status(
+                name, self.arrivals[side], now, self.started, self.p))
+        self.add('pairing', lambda now: health.pairing_status(self.last_pair, now, self.pair_slop, self.p))
+
+    def on_scan(self, side, scan):
+        with self.lock:
+            self.arrivals[side].add(rospy.get_time(), scan.header.stamp.to_sec())
+
+    def on_release(self, release):
+        """A pairing.Release published: a pair's stamp offset (a scan alone says nothing of it)."""
+        if release.left is not None and release.right is not None:
+            offset = abs((release.left.header.stamp - release.right.header.stamp).to_sec())
+            with self.lock:
+                self.last_pair = (rospy.get_time(), offset)
+
+
+class AlignerHealth(_NodeHealth):
+    """The fit of the last frame and the latency from cloud to Target."""
+
+    def __init__(self, values):
+        super().__init__(build(health.AlignerHealthParams, values))
+        self.frame = None
+        self.arrived = None            # ROS time of the last cloud's arrival
+        self.work_started = None       # wall time its processing began
+        self.latency = health.RecentSamples(self.p.rate_window)
+        self.processing = health.RecentSamples(self.p.rate_window)
+        self.add('fit', lambda now: health.fit_status(
+            self.frame, None if self.arrived is None else now - self.arrived, now, self.started, self.p))
+        self.add('latency', lambda now: health.latency_status(self.latency.values(now), self.processing.values(now),
+                                                               self.p))
+
+    def on_cloud(self):
+        """A combined cloud came (called first thing in the node's callback)."""
+        with self.lock:
+            self.arrived, self.work_started = rospy.get_time(), time.monotonic()
+
+    def on_target(self, stamp, result):
+        """Its Target was published: `stamp` [s] the cloud's, `result` the aligner's Alignment."""
+        now, work = rospy.get_time(), time.monotonic() - self.work_started
+        with self.lock:
+            self.frame = health.Frame(result.status, result.good, result.fitness_score, result.inlier_fraction,
+                                      result.reason)
+            self.latency.add(now, now - stamp)
+            self.processing.add(now, work)
+
+
+class ControllerHealth(_NodeHealth):
+    """The controller's state and detail; lost when a goal runs without a trusted Target. `node`: ControllerNode."""
+
+    def __init__(self, node):
+        super().__init__(build(health.ControllerHealthParams, node.values))
+        self.node = node
+        self.said = ('idle', '')
+        self.add('docking', self.check)
+
+    def check(self, now):
+        node = self.node
+        trusted = node.last_trusted
+        state, detail = self.said
+        return health.controller_status(state, detail, node.driver is not None,
+                                        None if trusted is None else now - trusted.stamp,
+                                        node.controller_params.stale_timeout)
+
+    def on_state(self, state, detail):
+        with self.lock:
+            self.said = (state, detail)
+
+
+def driver_detail(driver):
+    """What a person should read about a driver: its result's message once it has one, else its detail."""
+    result = getattr(driver, 'result', None)
+    message = result[2] if isinstance(result, tuple) else getattr(result, 'error_msg', '')
+    return message or getattr(driver, 'detail', '')
+
+
+class _Tuning:
+    """A dynamic_reconfigure server over `node`'s tunable rows; `current()` and `install(values)` are the node's."""
+
+    def __init__(self, node_name, config_type, rows, current):
+        self.node_name, self.rows = node_name, rows
+        # The server starts from the parameter server: give it the values the node checked and runs with
+        # (rosrun without the YAML would otherwise start it from the cfg's defaults, the precise profile's).
+        for name, value in current().items():
+            rospy.set_param('~' + name, value)
+        self.current = current
+        self.server = Server(config_type, self.on_reconfigure)
+
+    def on_reconfigure(self, config, _level):
+        current = self.current()
+        accepted, refusals = tuning.apply(self.rows, current, {r.name: config[r.name] for r in self.rows})
+        for refusal in refusals:
+            rospy.logwarn('%s: reconfigure refused: %s', self.node_name, refusal)
+        changed = {k: v for k, v in accepted.items() if v != current[k]}
+        if changed:
+            self.install(accepted)
+            rospy.loginfo('%s: reconfigured %s', self.node_name,
+                          ', '.join('~%s %r -> %r' % (k, current[k], v) for k, v in sorted(changed.items())))
+        for name, value in accepted.items():
+            config[name] = value
+        return config
+
+
+class ControllerTuning(_Tuning):
+    """Speeds, gains, tolerances and the fitness gate, live: the running controller's next step uses them, and so
+    does every goal started after (a session takes the node's params when it starts, and at each retry)."""
+
+    def __init__(self, node):
+        from laser_node.cfg import ControllerConfig
+        self.node = node
+        super().__init__('controller', ControllerConfig, pipeline.live_tunable('controller', node.values['profile']),
+                         lambda: {n: getattr(node.controller_params, n) for n in tuning.TUNABLE['controller']})
+
+    def install(self, values):
+        node = self.node
+        with node.lock:
+            node.controller_params = tuning.retuned(node.controller_params, values)
+            node.values.update(values)
+            driver = node.driver
+            if isinstance(driver, DockingController):
+                driver.p = node.controller_params
+            elif isinstance(driver, docking.DockingSession):
+                driver.controller_params = driver.controller.p = node.controller_params
+
+
+class AlignerTuning(_Tuning):
+    """The aligner's gates, live from its next frame (and for any reference set after)."""
+
+    def __init__(self, node):
+        from laser_node.cfg import AlignerConfig
+        self.node = node
+        super().__init__('aligner', AlignerConfig, pipeline.live_tunable('aligner'),
+                         lambda: {n: getattr(node.aligner.params, n) for n in tuning.TUNABLE['aligner']})
+
+    def install(self, values):
+        self.node.values.update(values)   # a set_reference builds its aligner from these
+        aligner = self.node.aligner
+        aligner.params = tuning.retuned(aligner.params, values)

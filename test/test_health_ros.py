@@ -1,0 +1,13 @@
+"""/diagnostics and dynamic_reconfigure of the running pipeline (issue 13, part 6), judged by the rostest XML."""
+import pytest
+
+from rostest_util import PACKAGE_ROOT, run_rostest
+
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
+
+
+@pytest.mark.slow
+def test_health_and_live_tuning(tmp_path):
+    """Both scanners OK, then the silenced right one an ERROR naming it; the controller's speeds tuned in
+    range, clamped or refused outside it, and the next Dock goal drives no faster than the tuned speed."""
+    run_rostest(PACKAGE_ROOT / 'test' / 'health.test', tmp_path, timeout=700, min_cases=3)

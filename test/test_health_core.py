@@ -87,7 +87,7 @@ def test_a_lost_or_untrusted_frame_is_a_warning_with_the_aligners_word_and_why()
 
 def test_no_cloud_is_an_error():
     status = health.fit_status(Frame('tracking', True, 2e-5, 0.97), 2.5, 10.0, 0.0, ALIGN)
-    assert status.level == ERROR and 'no combined cloud for 2.5 s' in status.message
+    assert status.level == ERROR and 'no combined cloud aligned for 2.5 s' in status.message
     assert health.fit_status(None, None, 0.5, 0.0, ALIGN).level == WARN
     assert health.fit_status(None, None, 5.0, 0.0, ALIGN).level == ERROR
 

@@ -182,9 +182,12 @@ class Frame:
     reason: str = ''        # why not trusted
 
 
-def fit_status(frame, since_cloud, now, started, p):
-    """The aligner's last frame (a Frame, or None before the first), `since_cloud` [s] since a cloud came."""
-    if frame is None or since_cloud is None:
+def fit_status(frame, since_frame, now, started, p):
+    """The aligner's last frame (a Frame, or None before the first), `since_frame` [s] since it was aligned.
+
+    A cloud the aligner cannot read makes no frame: such clouds count as none (the aligner logs them).
+    """
+    if frame is None or since_frame is None:
         waited = now - started
         if waited > p.cloud_timeout:
             return Status(ERROR, 'no combined cloud since the node started %s ago — is scan_combiner running, '
@@ -195,9 +198,9 @@ def fit_status(frame, since_cloud, now, started, p):
               'reference seen [%]': '%.0f' % (100.0 * frame.inlier_fraction)}
     if frame.reason:
         values['why untrusted'] = frame.reason
-    if since_cloud > p.cloud_timeout:
-        return Status(ERROR, 'no combined cloud for %s — is scan_combiner running, and are the scanners?'
-                      % _s(since_cloud), values)
+    if since_frame > p.cloud_timeout:
+        return Status(ERROR, 'no combined cloud aligned for %s — is scan_combiner running, and are the scanners? '
+                      '(the aligner logs a cloud it cannot read)' % _s(since_frame), values)
     seen = '%.0f %% of the reference seen' % (100.0 * frame.inlier_fraction)
     if not frame.good:
         hint = {'searching': 'is the dock in front of the robot, within about 1.2 m?',

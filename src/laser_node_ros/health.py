@@ -91,19 +91,18 @@ class AlignerHealth(_NodeHealth):
     def __init__(self, values):
         super().__init__(build(health.AlignerHealthParams, values))
         self.frame = None
-        self.arrived = None            # ROS time of the last cloud's arrival
-        self.work_started = None       # wall time its processing began
+        self.aligned = None            # ROS time the last frame was aligned and its Target published
+        self.work_started = None       # wall time the last cloud's processing began
         self.latency = health.RecentSamples(self.p.rate_window)
         self.processing = health.RecentSamples(self.p.rate_window)
         self.add('fit', lambda now: health.fit_status(
-            self.frame, None if self.arrived is None else now - self.arrived, now, self.started, self.p))
+            self.frame, None if self.aligned is None else now - self.aligned, now, self.started, self.p))
         self.add('latency', lambda now: health.latency_status(self.latency.values(now), self.processing.values(now),
                                                                self.p))
 
     def on_cloud(self):
         """A combined cloud came (called first thing in the node's callback)."""
-        with self.lock:
-            self.arrived, self.work_started = rospy.get_time(), time.monotonic()
+        self.work_started = time.monotonic()
 
     def on_target(self, stamp, result):
         """Its Target was published: `stamp` [s] the cloud's, `result` the aligner's Alignment."""
@@ -111,6 +110,7 @@ class AlignerHealth(_NodeHealth):
         with self.lock:
             self.frame = health.Frame(result.status, result.good, result.fitness_score, result.inlier_fraction,
                                       result.reason)
+            self.aligned = now
             self.latency.add(now, now - stamp)
             self.processing.add(now, work)
 

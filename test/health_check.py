@@ -52,19 +52,23 @@ class HealthCheck(CalibratedAtTheGoal):
             received, status = self.statuses.get(name, (None, None))
         return status if received is not None and received > since else None
 
-    def wait_level(self, name, level, timeout, since=None):
-        """The first status `name` at `level` published after `since` (wall time; default now)."""
-        since = time.monotonic() if since is None else since
+    def wait_status(self, name, wanted, timeout, what):
+        """The first status `name` published from now on for which wanted(status) holds; a failure saying
+        `what` was waited for and the last status seen."""
+        since = time.monotonic()
 
         def found():
             status = self.status_since(name, since)
-            return status if status is not None and status.level == level else None
+            return status if status is not None and wanted(status) else None
         try:
-            return wait_for(found, timeout, '%s at level %d' % (name, level))
+            return wait_for(found, timeout, what)
         except RuntimeError:
             last = self.status_since(name, 0.0)
-            self.fail('%s never reached level %d in %g s; last: %s' % (
-                name, level, timeout, None if last is None else '%d %s' % (last.level, last.message)))
+            self.fail('%s: no %s in %g s; last: %s' % (
+                name, what, timeout, None if last is None else '%d %s' % (last.level, last.message)))
+
+    def wait_level(self, name, level, timeout):
+        return self.wait_status(name, lambda s: s.level == level, timeout, 'level %d' % level)
 
     def test_1_both_scanners_and_the_fit_are_ok(self):
         for name in (LEFT, RIGHT, 'aligner: fit', 'controller: docking'):
@@ -85,8 +89,10 @@ class HealthCheck(CalibratedAtTheGoal):
             self.assertIn('laser_right: no scan for', status.message)
             left = self.status_since(LEFT, 0.0)
             self.assertEqual(left.level, DiagnosticStatus.OK, left.message)
-            fit = self.wait_level('aligner: fit', DiagnosticStatus.WARN, 30.0)
-            self.assertIn('one scanner only', fit.message)
+            # Never OK on one scanner: its clouds are untrusted (WARN), or none come at all (ERROR: the
+            # pairing publishes a lone scanner only when it waited past single_timeout).
+            fit = self.wait_status('aligner: fit', lambda s: s.level != DiagnosticStatus.OK, 30.0, 'WARN or ERROR')
+            self.assertTrue('one scanner only' in fit.message or 'no combined cloud' in fit.message, fit.message)
         finally:
             self.silence.publish(Bool(data=True))
         self.wait_level(RIGHT, DiagnosticStatus.OK, 30.0)

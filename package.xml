@@ -24,6 +24,7 @@
   <depend>geometry_msgs</depend>
   <depend>nav_msgs</depend>
   <depend>actionlib_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
@@ -37,6 +38,8 @@
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <!-- drivers.launch's robot branch (scanner_driver:=, base_driver:=); not packaged in Debian: build
        the ones the robot uses from source on the robot. -->
   <exec_depend>hokuyo_node</exec_depend>

@@ -13,7 +13,8 @@ from laser_node.geometry import compose_se2, wrap_angle
 from laser_node.sim import DEFAULTS, PARAMETERS, Simulation, load_world, messages
 from laser_node.sim.clock import PacedClock
 from laser_node.sim.config import ConfigError, make_config
-from laser_node.sim.raycast import cast_rays, disc_hits, facing
+from laser_node.sim.raycast import cast_rays, disc_hits, facing, segment_distances
+from laser_node.sim.simulation import CONTACT_DISTANCE, ObstacleError
 from laser_node.sim.world import World, WorldFileError, box_segments, parse_world
 
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -37,6 +38,19 @@ def run_commands(sim, schedule, until):
         out += sim.advance_to(t)
         sim.command(t, vx, vy, wz)
     return out + sim.advance_to(until)
+
+
+def run_in_chunks(sim, schedule, until, chunk):
+    """run_commands, advancing in steps of `chunk` [s] as a wall-paced caller does."""
+    t, k, out = 0.0, 0, []
+    while t < until:
+        t = min(t + chunk, until)
+        while k < len(schedule) and schedule[k][0] <= t:
+            out += sim.advance_to(schedule[k][0])
+            sim.command(*schedule[k])
+            k += 1
+        out += sim.advance_to(t)
+    return out
 
 
 def stream(v=0.0, w=0.0, start=0.0, end=2.0, rate=10.0, vy=0.0):
@@ -436,14 +450,7 @@ def test_results_do_not_depend_on_how_often_the_caller_advances():
     ends = []
     for chunk in (0.001, 0.013, 0.1):
         sim = Simulation(load_world(str(WORLDS / 'thesis_dock.yaml')), {'seed': 10})
-        t, k, outs = 0.0, 0, []
-        while t < 4.0:
-            t = min(t + chunk, 4.0)
-            while k < len(script) and script[k][0] <= t:
-                outs += sim.advance_to(script[k][0])
-                sim.command(*script[k])
-                k += 1
-            outs += sim.advance_to(t)
+        outs = run_in_chunks(sim, script, 4.0, chunk)
         last_scan = scans_of(outs, 'laser_left')[-1]
         ends.append((sim.true_pose(), np.asarray(last_scan.ranges)))
     for pose, ranges in ends[1:]:
@@ -555,3 +562,163 @@ def test_wheel_scale_errors_make_odometry_short_or_long():
     odom = [o for o in outs if o.kind == 'odom'][-1].pose
     true = sim.true_pose()[0] - start[0]
     assert true == pytest.approx(1.01 * odom[0], rel=1e-6)
+
+
+# ---------------------------------------------------------------- boxes put down at run time, contact
+BOX = {'center': (1.0, 0.0), 'size': (0.2, 0.6)}   # its near face at x = 0.9, robot at the origin facing it
+RADIUS = DEFAULTS['robot_radius']
+
+
+def beam_towards(scanner, world_angle):
+    """Index of the beam of `scanner` (robot at yaw 0) pointing nearest to `world_angle`."""
+    return int(np.argmin(np.abs(wrap_angle(scanner.mount[2] + scanner.beam_angles - world_angle))))
+
+
+def test_segment_distances_are_to_the_nearest_point_of_each_segment():
+    d = segment_distances((0.0, 0.0), [[1, -1, 1, 1], [2, 1, 3, 1], [-1, 0, -2, 0]])
+    np.testing.assert_allclose(d, [1.0, math.sqrt(5.0), 1.0], atol=1e-12)
+
+
+def test_a_box_put_down_is_seen_from_the_beam_taken_then_and_gone_after_it_is_taken_away():
+    sim = Simulation(wall_world(3.0), QUIET)
+    left = sim.scanner('laser_left')
+    ahead = beam_towards(left, 0.0)
+    beam_times = left.beam_offsets
+    # Left sweeps start every 0.1 s from 0 (no jitter); put the box down within the
+    # 0.2 s sweep, 1 ms before the beam pointing straight ahead is taken.
+    t_put = 0.2 + beam_times[ahead] - 0.001
+    sim.put_box(t_put, 'box_1', **BOX)
+    t_remove = 0.5 + beam_times[ahead] + 0.001
+    sim.remove_box(t_remove, 'box_1')
+    sweeps = {round(o.stamp, 3): np.asarray(o.ranges, float) for o in scans_of(sim.advance_to(0.8), 'laser_left')}
+    free, boxed = sweeps[0.0], sweeps[0.3]
+    # straight ahead from the scanner at (0.10, 0.10): the wall at 2.90 m, the box face at 0.80 m
+    assert abs(free[ahead] - 2.9) < 0.0015 and abs(boxed[ahead] - 0.8) < 0.0015
+    assert (~np.isclose(boxed, free, rtol=0.0, atol=0.1)).sum() > 50, 'the box hides a stretch of the wall'
+    np.testing.assert_array_equal(sweeps[0.1], free)
+    np.testing.assert_array_equal(sweeps[0.4], boxed)
+    np.testing.assert_array_equal(sweeps[0.6], free)
+    np.testing.assert_array_equal(sweeps[0.7], free)
+    # the sweeps in progress see the box from the beam taken at that time on
+    np.testing.assert_array_equal(sweeps[0.2], np.where(0.2 + beam_times < t_put, free, boxed))
+    np.testing.assert_array_equal(sweeps[0.5], np.where(0.5 + beam_times < t_remove, boxed, free))
+    assert sweeps[0.2][ahead] == boxed[ahead] and sweeps[0.5][ahead] == boxed[ahead]
+    assert sim.boxes == {} and sim.segments.shape[0] == 1 and sim.geometry_version == 2
+
+
+def test_driving_into_a_box_stalls_the_body_where_it_touches_and_reports_the_contact():
+    sim = Simulation(wall_world(3.0), QUIET)
+    sim.put_box(0.0, 'box_1', **BOX)
+    outs = run_commands(sim, stream(v=0.3, end=5.0, rate=20), 5.5)
+    touch_x = 0.9 - RADIUS
+    truth = np.array([o.pose for o in outs if o.kind == 'ground_truth'])
+    assert truth[:, 0].max() <= touch_x + 1e-9, 'the body went into the box'
+    x, y, yaw = sim.true_pose()
+    assert abs(x - touch_x) < 1e-6 and abs(y) < 1e-9, 'stopped where it touches'
+    # The robot kept being told to drive for 2.4 s: the wheels stalled, so odometry stopped too.
+    assert abs(sim.odom_pose()[0] - x) < 1e-6
+    assert sim.in_contact and sim.touching == ('box_1',) and -1e-9 <= sim.clearance() < CONTACT_DISTANCE
+    events = [o for o in outs if o.kind == 'contact']
+    assert [e.touching for e in events] == [('box_1',)] and events == sim.contacts
+    # 0.04 s latency, 0.3 s ramp to 0.3 m/s (0.045 m), then 0.677 m at 0.3 m/s
+    assert abs(events[0].stamp - (0.04 + 0.3 + (touch_x - 0.045) / 0.3)) < 0.01
+    assert abs(events[0].pose[0] - touch_x) < 1e-6
+    # driving away is free, and the contact ends
+    outs = run_commands(sim, stream(v=-0.1, start=5.5, end=6.5, rate=20), 7.0)
+    assert [o.touching for o in outs if o.kind == 'contact'] == [()]
+    assert not sim.in_contact and sim.true_pose()[0] < touch_x - 0.05
+    # once the box is gone the robot drives on through where it was
+    sim.remove_box(7.0, 'box_1')
+    run_commands(sim, stream(v=0.3, start=7.0, end=9.0, rate=20), 9.5)
+    assert sim.true_pose()[0] > 0.9 and not sim.contacts[-1].touching
+
+
+def test_a_box_against_the_robot_side_stops_a_turn_only_as_far_as_it_touches():
+    """A differential base turning about a point off base_footprint swings the body sideways."""
+    sim = Simulation(wall_world(3.0), dict(QUIET, exact=False, turning_centre=[-0.05, 0.0],
+                                           wheel_scale_errors=[0.0, 0.0]))
+    # base_footprint swings on a 5 cm circle about (-0.05, 0): turning left moves it to +y.
+    sim.put_box(0.0, 'box_1', (0.0, RADIUS + 0.01 + 0.1), (0.4, 0.2))
+    run_commands(sim, stream(w=1.0, end=3.0, rate=20), 3.5)
+    assert sim.touching == ('box_1',)
+    assert abs(sim.clearance()) < CONTACT_DISTANCE
+    assert 0.1 < sim.true_pose()[2] < 1.0, 'turned until the side touched, then stalled'
+
+
+def test_driving_into_the_dock_reports_the_dock_and_no_world_touches_the_robot_at_its_goal():
+    clearances = {}
+    for path in sorted(WORLDS.glob('*.yaml')):
+        world = load_world(str(path))
+        sim = Simulation(world, dict(QUIET, initial_pose=list(world.goal)))
+        sim.advance_to(0.5)
+        assert sim.contacts == [] and not sim.in_contact, path.name
+        clearances[path.stem] = sim.clearance()
+    # At the thesis dock's goal the body is 0.12 m from the battens of either board:
+    # the robot docks in front of the dock, not against it.
+    assert 0.11 < clearances['thesis_dock'] < 0.13
+    assert min(clearances.values()) > 0.09, clearances
+    world = load_world(str(WORLDS / 'thesis_dock.yaml'))
+    sim = Simulation(world, dict(QUIET, initial_pose=list(world.goal)))
+    outs = run_commands(sim, stream(v=0.1, end=4.0, rate=20), 4.5)
+    assert [o.touching for o in outs if o.kind == 'contact'] == [('dock',)]
+    assert 0.11 < math.hypot(sim.true_pose()[0] - world.goal[0], sim.true_pose()[1] - world.goal[1]) < 0.2
+
+
+def test_put_box_and_remove_box_refuse_what_cannot_be_done_and_say_why():
+    sim = Simulation(wall_world(3.0), QUIET)
+    with pytest.raises(ObstacleError, match='overlap the robot body'):
+        sim.put_box(0.0, 'on_the_robot', (0.25, 0.0), (0.2, 0.2))
+    with pytest.raises(ObstacleError, match='overlap the robot body'):
+        sim.put_box(0.0, 'around_the_robot', (0.0, 0.0), (2.0, 2.0))
+    with pytest.raises(ObstacleError, match='positive'):
+        sim.put_box(0.0, 'flat', (1.0, 0.0), (0.0, 0.3))
+    with pytest.raises(ObstacleError, match='finite'):
+        sim.put_box(0.0, 'nowhere', (math.nan, 0.0), (0.2, 0.3))
+    with pytest.raises(ObstacleError, match='part of the world'):
+        sim.put_box(0.0, 'wall', (1.0, 0.0), (0.2, 0.3))
+    with pytest.raises(ObstacleError, match='needs a name'):
+        sim.put_box(0.0, '', (1.0, 0.0), (0.2, 0.3))
+    with pytest.raises(ObstacleError, match="no box 'ghost'.*none"):
+        sim.remove_box(0.0, 'ghost')
+    sim.put_box(0.1, 'box_1', **BOX)
+    sim.put_box(0.2, 'box_1', (1.5, 0.0), (0.2, 0.6))   # the same name: moved
+    sim.advance_to(0.3)
+    assert sim.boxes == {'box_1': ((1.5, 0.0), (0.2, 0.6), 0.0)} and sim.segments.shape[0] == 1 + 4
+    sim.remove_box(0.3, 'box_1')
+    with pytest.raises(ObstacleError, match='no box'):
+        sim.remove_box(0.3, 'box_1')
+
+
+def test_boxes_and_contact_do_not_depend_on_how_often_the_caller_advances():
+    script = stream(v=0.3, w=0.1, end=4.0, rate=20)
+    ends = []
+    for chunk in (0.003, 0.1):
+        sim = Simulation(load_world(str(WORLDS / 'thesis_dock.yaml')), dict(QUIET, initial_pose=[3.5, 2.1, 0.0]))
+        sim.put_box(0.35, 'box_1', (4.3, 2.3), (0.2, 0.5), 0.3)
+        outs = run_in_chunks(sim, script, 4.5, chunk)
+        ends.append((sim.true_pose(), [(c.stamp, c.touching) for c in sim.contacts],
+                     [np.asarray(o.ranges) for o in scans_of(outs, 'laser_left')]))
+    assert ends[0][1] and ends[0][1][0][1] == ('box_1',)
+    np.testing.assert_allclose(ends[1][0], ends[0][0], atol=1e-9)
+    assert ends[1][1] == ends[0][1]
+    for a, b in zip(ends[0][2], ends[1][2]):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_world_markers_draw_the_boxes_delete_those_taken_away_and_redden_a_touching_body():
+    pytest.importorskip('visualization_msgs.msg')
+    from visualization_msgs.msg import Marker
+    world = wall_world(3.0)
+    boxes = {'box_1': ((1.0, 0.5), (0.2, 0.6), 0.3)}
+    markers = messages.world_markers(world, 'world', 'base_footprint', RADIUS, genpy.Time(), boxes=boxes,
+                                     removed={'box_0'}, touching=True).markers
+    by_ns = {m.ns: m for m in markers}
+    box = by_ns['boxes/box_1']
+    assert (box.type, box.action) == (Marker.CUBE, Marker.ADD)
+    assert (box.pose.position.x, box.pose.position.y, box.scale.x, box.scale.y) == (1.0, 0.5, 0.2, 0.6)
+    assert abs(2.0 * math.atan2(box.pose.orientation.z, box.pose.orientation.w) - 0.3) < 1e-12
+    assert by_ns['boxes/box_0'].action == Marker.DELETE
+    assert by_ns['robot'].color.r > 0.8 and by_ns['robot'].color.g < 0.2
+    free = messages.world_markers(world, 'world', 'base_footprint', RADIUS, genpy.Time()).markers
+    assert not [m for m in free if m.ns.startswith('boxes/')]
+    assert next(m for m in free if m.ns == 'robot').color.r < 0.5

@@ -12,11 +12,22 @@ base_footprint (the axle's true midpoint, where the caster lets it turn),
 while its odometry, like kobuki_node's, assumes it turns about
 base_footprint: a turn in place moves base_footprint on a small circle that
 odometry does not see.
+
+The body is a disc (robot_radius) about base_footprint and cannot enter a
+wall or a box: a step that would take it deeper into one ends where it
+touches, and the base stalls there (wheels and odometry stop), as a Kobuki
+pushing against a wall does once its motors give up. It neither pushes the
+obstacle nor slides along it; driving away is free.
 """
 import math
 
 
 _SLIP_BLOCK = 256
+# Halvings of a blocked step to find where the body touches: 2^-16 of a 3.5 mm
+# step (0.7 m/s at 200 Hz) is 0.05 um.
+_TOUCH_BISECTIONS = 16
+# A body this close to what it is pushed against [m] does not move at all.
+_TOUCHING = 1e-6
 
 
 def _arc(pose, vx, vy, wz, dt):
@@ -32,6 +43,34 @@ def _arc(pose, vx, vy, wz, dt):
     c, s = math.cos(th), math.sin(th)
     # yaw is kept unwrapped so that poses can be interpolated across +-pi.
     return (x + c * bx - s * by, y + s * bx + c * by, th + a)
+
+
+def free_fraction(clearance, pose, twist, dt):
+    """Share of a step (twist for dt from pose) the body can move before it touches something.
+
+    clearance(pose): distance [m] from the body's rim to the nearest obstacle,
+    negative when they overlap (or any lower bound of it that is positive). A
+    motion that does not take the body deeper than it already is (out of an
+    overlap, along a wall) is free.
+    """
+    vx, vy, wz = twist
+    end = clearance(_arc(pose, vx, vy, wz, dt))
+    if end >= 0.0:
+        return 1.0
+    start = clearance(pose)
+    floor = min(start, 0.0)
+    if end >= floor:
+        return 1.0
+    if start - floor < _TOUCHING:
+        return 0.0
+    lo, hi = 0.0, 1.0
+    for _ in range(_TOUCH_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if clearance(_arc(pose, vx, vy, wz, mid * dt)) >= floor:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def _clamp(value, limit):
@@ -130,10 +169,14 @@ class Base(object):
         self.slip = [s * decay + gain * n for s, n in zip(self.slip, noise)]
         self._slip_next += 1
 
-    def step(self, t, dt):
-        """Advance by dt from time t; the target does not change within the step."""
+    def step(self, t, dt, clearance=None):
+        """Advance by dt from time t; the target does not change within the step.
+
+        clearance: see free_fraction; None: nothing in the way. Returns the
+        share of dt the base moved for (below 1: it stalled against something).
+        """
         if dt <= 0.0:
-            return
+            return 1.0
         cfg = self.cfg
         timeout = self.timeout_time()
         if timeout is not None and t >= timeout - 1e-12:
@@ -148,7 +191,7 @@ class Base(object):
         vx, vy, wz = (0.5 * (a + b) for a, b in zip(old, new))
         if vx == 0.0 and vy == 0.0 and wz == 0.0:
             self.ground_velocity = (0.0, 0.0, 0.0)
-            return
+            return 1.0
         if self.omni:
             gx, gy, gw = (v * (1.0 + s) for v, s in zip((vx, vy, wz), self.slip))
         else:
@@ -160,5 +203,9 @@ class Base(object):
             cx, cy = self.turning_centre
             gx, gy = gx + gw * cy, -gw * cx
         self.ground_velocity = (gx, gy, gw)
-        self.pose = _arc(self.pose, gx, gy, gw, dt)
-        self.odom = _arc(self.odom, vx, vy, wz, dt)
+        share = 1.0 if clearance is None else free_fraction(clearance, self.pose, (gx, gy, gw), dt)
+        self.pose = _arc(self.pose, gx, gy, gw, share * dt)
+        self.odom = _arc(self.odom, vx, vy, wz, share * dt)
+        if share < 1.0:
+            self.velocity = self.ground_velocity = (0.0, 0.0, 0.0)
+        return share

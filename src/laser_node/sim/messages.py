@@ -91,11 +91,20 @@ _COLOURS = {'room': (0.6, 0.6, 0.6), 'dock': (0.8, 0.6, 0.3)}
 _OTHER_COLOURS = [(0.3, 0.6, 0.9), (0.5, 0.8, 0.4), (0.9, 0.4, 0.4)]
 
 
-def world_markers(world, world_frame, base_frame, robot_radius, stamp):
-    """visualization_msgs/MarkerArray of the walls, the goal and the robot body.
+# Boxes put down at run time; the body while it touches something.
+_BOX_COLOUR = (0.9, 0.5, 0.1)
+_BODY_COLOUR, _BODY_CONTACT_COLOUR = (0.2, 0.2, 0.2), (0.9, 0.1, 0.1)
+_BOX_HEIGHT = 0.3  # [m] drawn only: the world is 2D
 
-    Raises ImportError when visualization_msgs is not installed (the caller
-    then does without markers).
+
+def world_markers(world, world_frame, base_frame, robot_radius, stamp, boxes=None, removed=(),
+                  touching=False):
+    """visualization_msgs/MarkerArray of the walls, the goal, the boxes and the robot body.
+
+    boxes: {name: (centre, size, yaw)} put down at run time, one marker each
+    (namespace boxes/NAME); removed: names of boxes taken away, whose markers
+    are deleted. touching: the body is drawn red. Raises ImportError when
+    visualization_msgs is not installed (the caller then does without markers).
     """
     from geometry_msgs.msg import Point
     from std_msgs.msg import ColorRGBA
@@ -128,6 +137,17 @@ def world_markers(world, world_frame, base_frame, robot_radius, stamp):
     body.pose.orientation.w = 1.0
     body.scale.x = body.scale.y = 2.0 * robot_radius
     body.scale.z = 0.1
-    body.color = ColorRGBA(0.2, 0.2, 0.2, 0.6)
+    body.color = ColorRGBA(*((_BODY_CONTACT_COLOUR if touching else _BODY_COLOUR) + (0.6,)))
     markers.markers.append(body)
+    for name, (center, size, yaw) in sorted((boxes or {}).items()):
+        box = Marker(header=Header(stamp=stamp, frame_id=world_frame), ns='boxes/' + name, id=0,
+                     type=Marker.CUBE, action=Marker.ADD)
+        box.pose = pose_msg(center[0], center[1], yaw)
+        box.pose.position.z = 0.5 * _BOX_HEIGHT
+        box.scale.x, box.scale.y, box.scale.z = size[0], size[1], _BOX_HEIGHT
+        box.color = ColorRGBA(*(_BOX_COLOUR + (0.9,)))
+        markers.markers.append(box)
+    for name in sorted(set(removed) - set(boxes or {})):
+        markers.markers.append(Marker(header=Header(stamp=stamp, frame_id=world_frame), ns='boxes/' + name,
+                                      id=0, action=Marker.DELETE))
     return markers

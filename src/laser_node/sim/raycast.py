@@ -72,3 +72,15 @@ def disc_hits(origins, angles, centres, radius):
     entry, leave = ahead - half, ahead + half
     distance = np.where(entry > 0.0, entry, leave)
     return np.where(blocked, distance, np.inf)
+
+
+def segment_distances(point, segments):
+    """Distance [m] from `point` (x, y) to each of `segments` (S, 4) [x1, y1, x2, y2]."""
+    seg = np.asarray(segments, dtype=float).reshape(-1, 4)
+    ax, ay = seg[:, 0], seg[:, 1]
+    ex, ey = seg[:, 2] - ax, seg[:, 3] - ay
+    px, py = point[0] - ax, point[1] - ay
+    # Where along each segment the foot of the perpendicular lies, clamped to the segment.
+    # (np.clip costs several times more than this on the few segments near a robot.)
+    u = np.minimum(np.maximum((px * ex + py * ey) / np.maximum(ex * ex + ey * ey, 1e-300), 0.0), 1.0)
+    return np.hypot(px - u * ex, py - u * ey)

@@ -60,6 +60,10 @@ class Scanner(object):
         poses: (B, 3) true robot pose [x, y, yaw] in world at each beam's time.
         one_sided: per segment, True for a box side (see World).
         """
+        return self.finish(self.true_ranges(poses, segments, one_sided))
+
+    def true_ranges(self, poses, segments, one_sided=None):
+        """Exact distances [m] each beam would read (+inf: no return), before the driver's noise."""
         cfg = self.cfg
         x, y, yaw = poses[:, 0], poses[:, 1], poses[:, 2]
         mx, my, myaw = self.mount
@@ -74,7 +78,7 @@ class Scanner(object):
         if cfg['self_occlusion']:
             body = disc_hits(origins, angles, poses[:, :2], float(cfg['robot_radius']))
             ranges = np.minimum(ranges, body)
-        return self.finish(ranges)
+        return ranges
 
     def range_sigma(self, true_ranges):
         """Noise std. dev. [m] of each range (see the module docstring)."""

@@ -7,19 +7,39 @@ placing the robot, a scanner dying) carry the time they were received and
 take effect exactly then (plus the actuation latency for commands), between
 physics steps if need be, so results do not depend on how often the caller
 calls `advance_to`: the basis of running faster than real time.
+
+Boxes can be put down and taken away while it runs (`put_box`, `remove_box`):
+the scanners see them from the beam taken at that time on, and the body, a
+disc of robot_radius, cannot enter them nor the world's walls (base.py).
+Whenever what the body touches changes, a ContactOutput says what it touches
+now (also kept in `contacts`).
 """
 import bisect
 import heapq
+import math
 
 import numpy as np
 
 from laser_node.geometry import compose_se2, invert_se2, wrap_angle
 from laser_node.sim.base import Base
 from laser_node.sim.config import make_config
+from laser_node.sim.raycast import segment_distances
 from laser_node.sim.scanner import Scanner
+from laser_node.sim.world import box_distance, box_segments
 
 # Pose history kept for sweeps, beyond the longest sweep [s].
 _HISTORY_MARGIN = 0.2
+# The body touches what lies within this of its rim [m]: a stalled base ends
+# within a fraction of a micrometre of the obstacle, and a bumper closes
+# before the shell itself touches.
+CONTACT_DISTANCE = 1e-4
+# Segments within this of the body's rim are kept at hand for the collision
+# test; the set is renewed when the robot has moved half of it [m].
+_NEAR_MARGIN = 0.2
+
+
+class ObstacleError(ValueError):
+    """A box cannot be put down or taken away as asked; the message says why."""
 
 
 class ScanOutput(object):
@@ -61,6 +81,18 @@ class CommandOutput(object):
     def __init__(self, stamp, twist):
         self.stamp = self.time = stamp
         self.twist = twist
+
+
+class ContactOutput(object):
+    """What the body touches from `stamp` on: `touching` is a sorted tuple of names
+    (the world's top-level groups, e.g. 'room' or 'dock', and box names); empty
+    when it has come free. `pose` is the true pose then."""
+    __slots__ = ('stamp', 'time', 'touching', 'pose')
+    kind = 'contact'
+
+    def __init__(self, stamp, touching, pose):
+        self.stamp = self.time = stamp
+        self.touching, self.pose = tuple(touching), tuple(pose)
 
 
 class RobotErrors(object):
@@ -141,6 +173,16 @@ class Simulation(object):
         # end to end; off by default so that callers see only the drivers' outputs.
         self.report_commands = False
         self._reported = []
+        self.radius = float(cfg['robot_radius'])
+        self.boxes = {}             # name -> (centre, size, yaw) of the boxes down now
+        self._box_names = set()     # the same once the queued inputs have acted
+        self.geometry_version = 0   # counts the changes of boxes
+        self._rebuild_geometry()
+        # (since, segments, one_sided): the walls and boxes a sweep's beams see, by time.
+        self._geometry_hist = [(0.0, self.segments, self.one_sided)]
+        self.touching = ()
+        self.contacts = []          # every ContactOutput so far
+        self._update_contact(0.0)
 
     # ------------------------------------------------------------ inputs
     def _push(self, t, kind, args):
@@ -162,6 +204,48 @@ class Simulation(object):
             raise KeyError('no scanner %r' % name)
         self._push(t, 'enable', (name, bool(enabled)))
 
+    def put_box(self, t, name, center, size, yaw=0.0):
+        """Put a box of `size` [sx, sy] (m) at `center` [x, y] turned by `yaw` in world down at t.
+
+        A box of a name already down is moved. Raises ObstacleError, saying
+        why, for a size that is not positive, a name of a part of the world,
+        or a box that would overlap the robot where it stands now.
+        """
+        name = str(name)
+        if not name:
+            raise ObstacleError('a box needs a name, to take it away by')
+        if name in self._world_labels:
+            raise ObstacleError('%r names a part of the world (%s): give the box another name'
+                                % (name, ', '.join(sorted(self._world_labels))))
+        try:
+            center = tuple(float(v) for v in center)
+            size = tuple(float(v) for v in size)
+            yaw = float(yaw)
+        except (TypeError, ValueError):
+            raise ObstacleError('box %r: center [x, y] m, size [sx, sy] m and yaw rad must be numbers, got '
+                                '%r, %r, %r' % (name, center, size, yaw))
+        if len(center) != 2 or not all(math.isfinite(v) for v in center + (yaw,)):
+            raise ObstacleError('box %r: center must be 2 finite numbers [x, y] m and yaw finite, got %r, %r'
+                                % (name, center, yaw))
+        if len(size) != 2 or not all(math.isfinite(v) and v > 0.0 for v in size):
+            raise ObstacleError('box %r: size must be 2 positive numbers [sx, sy] m, got %r' % (name, size))
+        x, y, _ = self.true_pose()
+        gap = box_distance((x, y), center, size, yaw)
+        if gap < self.radius:
+            raise ObstacleError('box %r at [%.3f, %.3f] would overlap the robot body (radius %.3f m, centre '
+                                '[%.3f, %.3f]): put it %.3f m farther away or move the robot first'
+                                % (name, center[0], center[1], self.radius, x, y, self.radius - gap))
+        self._box_names.add(name)
+        self._push(t, 'put_box', (name, center, size, yaw))
+
+    def remove_box(self, t, name):
+        """Take the box called `name` away at t; ObstacleError if there is none."""
+        if name not in self._box_names:
+            raise ObstacleError('no box %r to take away (boxes down: %s)'
+                                % (name, ', '.join(sorted(self._box_names)) or 'none'))
+        self._box_names.discard(name)
+        self._push(t, 'remove_box', (name,))
+
     def scanner(self, name):
         return next(s for s in self.scanners if s.name == name)
 
@@ -178,6 +262,17 @@ class Simulation(object):
     def world_to_odom(self):
         """Pose of the odom frame in world such that world -> odom -> base is the truth."""
         return compose_se2(self.true_pose(), invert_se2(self.odom_pose()))
+
+    @property
+    def in_contact(self):
+        """True while the body touches a wall, the dock or a box."""
+        return bool(self.touching)
+
+    def clearance(self, pose=None):
+        """Distance [m] from the body's rim to the nearest wall or box (negative: overlap), at `pose`
+        (default: where the robot is)."""
+        x, y, _ = self.base.pose if pose is None else pose
+        return float(segment_distances((x, y), self.segments).min()) - self.radius
 
     def poses_at(self, times):
         """(len(times), 3) true poses interpolated from the physics steps."""
@@ -212,8 +307,101 @@ class Simulation(object):
                 # A jump, not a motion: sweeps in progress see the old then the new pose.
                 self._hist_t.append(self.time)
                 self._hist_pose.append(self.base.pose)
+                self._update_contact(self.time)
+            elif kind == 'put_box':
+                name, center, size, yaw = args
+                self.boxes[name] = (center, size, yaw)
+                self._geometry_changed()
+            elif kind == 'remove_box':
+                del self.boxes[args[0]]
+                self._geometry_changed()
             else:
                 self.scanner(args[0]).enabled = args[1]
+
+    # ------------------------------------------------------------ walls, boxes, contact
+    def _rebuild_geometry(self):
+        """segments, one_sided, labels: the world's walls, then each box's 4 sides."""
+        world = self.world
+        self._world_labels = set(world.labels)
+        sides = [side for center, size, yaw in self.boxes.values() for side in box_segments(center, size, yaw)]
+        if sides:
+            self.segments = np.vstack([world.segments, np.asarray(sides, dtype=float)])
+            self.one_sided = np.concatenate([world.one_sided, np.ones(len(sides), dtype=bool)])
+        else:
+            self.segments, self.one_sided = world.segments, world.one_sided
+        self.labels = list(world.labels) + [name for name in self.boxes for _ in range(4)]
+        self._near_centre = None
+        self._clearance_ref = self._last_clearance = (math.nan, math.nan, math.nan)   # x, y, clearance
+
+    def _geometry_changed(self):
+        self._rebuild_geometry()
+        self.geometry_version += 1
+        hist = self._geometry_hist
+        hist.append((self.time, self.segments, self.one_sided))
+        # Keep the one in effect at the start of the oldest sweep that may still end.
+        while len(hist) > 1 and hist[1][0] <= self.time - self._history_span:
+            del hist[0]
+        self._update_contact(self.time)
+
+    def _clearance_bound(self, pose):
+        """clearance(pose) for the base's collision test: exact below CONTACT_DISTANCE, else a
+        lower bound of it, mostly from the last exact value and how far the robot has moved
+        since (the test then costs no more than that on open floor and in front of the dock)."""
+        x, y = pose[0], pose[1]
+        x0, y0, c0 = self._clearance_ref
+        value = c0 - math.hypot(x - x0, y - y0)
+        if not value >= CONTACT_DISTANCE:   # (also after a change: nan)
+            near = self._near(x, y)
+            cx, cy = self._near_centre
+            # what is not near lies at least this far from the rim
+            value = _NEAR_MARGIN - math.hypot(x - cx, y - cy)
+            if near.shape[0]:
+                value = min(value, float(segment_distances((x, y), near).min()) - self.radius)
+            self._clearance_ref = (x, y, value)
+        self._last_clearance = (x, y, value)
+        return value
+
+    def _near(self, x, y):
+        """The segments that can be within reach of the body near (x, y)."""
+        c = self._near_centre
+        if c is None or math.hypot(x - c[0], y - c[1]) > 0.5 * _NEAR_MARGIN:
+            self._near_index = np.flatnonzero(segment_distances((x, y), self.segments)
+                                              < self.radius + _NEAR_MARGIN)
+            self._near_segments = self.segments[self._near_index]
+            self._near_centre = (x, y)
+        return self._near_segments
+
+    def _update_contact(self, t):
+        """Record a ContactOutput at t if what the body touches has changed."""
+        x, y, _ = self.base.pose
+        # The base has just asked how clear it is where it ended up: mostly all there is to know.
+        cx, cy, value = self._last_clearance
+        if not self.touching and (cx, cy) == (x, y) and value >= CONTACT_DISTANCE:
+            return
+        near = self._near(x, y)
+        touching = ()
+        if near.shape[0]:
+            hits = self._near_index[segment_distances((x, y), near) < self.radius + CONTACT_DISTANCE]
+            touching = tuple(sorted({self.labels[i] for i in hits}))
+        if touching != self.touching:
+            self.touching = touching
+            event = ContactOutput(t, touching, self.true_pose())
+            self.contacts.append(event)
+            self._reported.append(event)
+
+    def _measure(self, scanner, start, poses):
+        """A sweep's ranges, each beam against the walls and boxes there were at its time."""
+        hist = self._geometry_hist
+        if hist[-1][0] <= start:
+            return scanner.measure(start, poses, hist[-1][1], hist[-1][2])
+        times = start + scanner.beam_offsets
+        ranges = np.full(times.shape, np.inf)
+        for k, (since, segments, one_sided) in enumerate(hist):
+            until = hist[k + 1][0] if k + 1 < len(hist) else math.inf
+            beams = (times >= since) & (times < until)
+            if beams.any():
+                ranges[beams] = scanner.true_ranges(poses, segments, one_sided)[beams]
+        return scanner.finish(ranges)
 
     def _collect(self, out):
         t = self.time
@@ -240,7 +428,7 @@ class Simulation(object):
                 start = scanner.advance_schedule()
                 if scanner.enabled:
                     poses = self.poses_at(start + scanner.beam_offsets)
-                    ranges = scanner.measure(start, poses, self.world.segments, self.world.one_sided)
+                    ranges = self._measure(scanner, start, poses)
                     out.append(ScanOutput(scanner, start, ranges, end))
 
     def _next_split(self):
@@ -272,8 +460,11 @@ class Simulation(object):
             t_next = self._next_split()
             if t_next > t_end + 1e-9:
                 break
-            self.base.step(self.time, t_next - self.time)
+            before, t_step = self.base.pose, self.time
+            share = self.base.step(self.time, t_next - self.time, self._clearance_bound)
             self.time = t_next
+            if self.base.pose != before:
+                self._update_contact(t_step + share * (t_next - t_step))
             if self.time >= (self._steps + 1) * self._dt - 1e-12:
                 self._steps += 1
                 self.base.update_slip(self._dt)

@@ -69,6 +69,15 @@ def box_segments(center, size, yaw=0.0):
     return [corners[i] + corners[(i + 1) % 4] for i in range(4)]
 
 
+def box_distance(point, center, size, yaw=0.0):
+    """Distance [m] from `point` to a solid rectangle (see box_segments); 0 inside it."""
+    dx, dy = point[0] - center[0], point[1] - center[1]
+    c, s = math.cos(yaw), math.sin(yaw)
+    # The point in the box's own frame, folded into its first quadrant.
+    bx, by = abs(c * dx + s * dy), abs(-s * dx + c * dy)
+    return math.hypot(max(bx - 0.5 * size[0], 0.0), max(by - 0.5 * size[1], 0.0))
+
+
 def _pose3(value, what):
     try:
         pose = [float(v) for v in value]

@@ -99,7 +99,8 @@ def test_node_docstring_documents_every_parameter_with_its_default():
             assert ('%r' % default in shown) or ('%g' % default in shown), (name, line)
     for topic in ('laser_left/scan', 'laser_right/scan', 'odom', 'ground_truth/pose',
                   'mobile_base/commands/velocity', '~set_pose', '~laser_left_enabled',
-                  '~laser_right_enabled', '~world_markers', '~applied_command', '/clock'):
+                  '~laser_right_enabled', '~world_markers', '~applied_command', '/clock',
+                  '~put_box', '~remove_box', '~contact'):
         assert topic in doc, topic
 
 

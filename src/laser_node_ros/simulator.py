@@ -1,9 +1,10 @@
 """simulator: a TurtleBot 2 with two Hokuyo URG-04LX in front of the dock.
 
 One node in place of two hokuyo_node instances and kobuki_node: it publishes
-and subscribes what they do, plus a ground truth (the Vicon stand-in) and
-ways to put the robot down and to kill a scanner. The physics is the
-rospy-free laser_node.sim; this module only wires it to ROS.
+and subscribes what they do, plus a ground truth (the Vicon stand-in), ways
+to put the robot down, to kill a scanner and to put boxes in its way, and
+what its body touches. The physics is the rospy-free laser_node.sim; this
+module only wires it to ROS.
 
 Frames: world -> odom -> base_footprint -> laser_left / laser_right.
 world -> odom is published so that world -> base_footprint equals the ground
@@ -27,7 +28,14 @@ Published topics
       sub-millimetre noise
   tf (tf2_msgs/TFMessage)                   50 Hz: odom -> base_footprint, world -> odom
   tf_static (tf2_msgs/TFMessage)            base_footprint -> laser_left, laser_right
-  ~world_markers (visualization_msgs/MarkerArray)  latched: walls, goal, robot body
+  ~world_markers (visualization_msgs/MarkerArray)  latched: walls, goal, robot body (red
+      while it touches something), the boxes put down with ~put_box (namespace boxes/NAME);
+      sent again whenever a box comes or goes or the contact changes
+  ~contact (std_msgs/String)                latched: what the robot body touches, the
+      names sorted and joined by ", " (world groups such as "room" or "dock", box names);
+      "" while it touches nothing. Sent at start and on every change, with a log line.
+      The body (a disc of ~robot_radius) cannot enter a wall or a box: the base stalls
+      where it touches (wheels and odometry stop) and can only drive away
   ~applied_command (geometry_msgs/TwistStamped)  each velocity command as the base took
       it (after limits and dead band), stamped when it took effect: the latency seen
       end to end (a debugging aid; kobuki_node has no such topic)
@@ -40,6 +48,15 @@ Subscribed topics
       at rest
   ~laser_left_enabled, ~laser_right_enabled (std_msgs/Bool)  false: that scanner
       stops publishing (a dead scanner); true: it resumes
+
+Services
+  ~put_box (laser_node/PutBox)  put a box down: name, centre x, y [m] and yaw [rad] in
+      world, size_x, size_y [m]; a name already down moves that box. The scanners see it
+      from the beam taken at the request's time on; the body collides with it. Refused
+      (success false, message why) for a size that is not positive, a world group's
+      name, or a box that would overlap the robot where it stands
+  ~remove_box (laser_node/RemoveBox)  take the box called name away; refused if there
+      is none
 
 Parameters (defaults in config/simulator.yaml)
   World and body
@@ -140,17 +157,30 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from tf2_msgs.msg import TFMessage
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, String
 
 from laser_node.sim import messages
 from laser_node.sim.clock import PacedClock
 from laser_node.sim.config import DEFAULTS, ConfigError, make_config
-from laser_node.sim.simulation import Simulation
+from laser_node.sim.simulation import ObstacleError, Simulation
 from laser_node.sim.world import WorldFileError, load_world, resolve_world_file
+from laser_node.srv import PutBox, PutBoxResponse, RemoveBox, RemoveBoxResponse
 from laser_node_ros.common import private_params, warn_unknown
 
 # Longest the loop sleeps [wall s] before looking at the clock and shutdown again.
 _MAX_SLEEP = 0.05
+# Longest a ~put_box / ~remove_box call waits [wall s] for the loop to take it.
+_SERVICE_WAIT = 2.0
+
+
+class _Request(object):
+    """A box request on its way from a service thread to the loop, and the loop's answer."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.done = threading.Event()
+        self.cancelled = False
+        self.error = None
 
 
 class SimulatorNode(object):
@@ -187,6 +217,10 @@ class SimulatorNode(object):
             rospy.logwarn('visualization_msgs is not installed (Debian: python3-visualization-msgs): '
                           'no ~world_markers for rviz')
         self.clock_pub = pub('/clock', Clock, 10) if self.publish_clock else None
+        self.contact_pub = rospy.Publisher('~contact', String, queue_size=1, latch=True)
+        self.contact_pub.publish(String(data=', '.join(self.sim.touching)))
+        self._boxes_drawn = set()
+        self._markers_version = None
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
 
         self._start_clock()
@@ -195,6 +229,8 @@ class SimulatorNode(object):
         for s in self.sim.scanners:
             rospy.Subscriber('~%s_enabled' % s.name, Bool, self._on_enabled, callback_args=s.name,
                              queue_size=10)
+        rospy.Service('~put_box', PutBox, self._on_put_box)
+        rospy.Service('~remove_box', RemoveBox, self._on_remove_box)
         self._publish_fixed()
         errors = self.sim.robot_errors
         for name, value in (('laser_left_pose', errors.laser_left_pose),
@@ -285,6 +321,37 @@ class SimulatorNode(object):
         rospy.loginfo('%s %s', name, 'enabled' if msg.data else 'silenced')
         self._queue(('enable', self._now(), (name, msg.data)))
 
+    def _ask_loop(self, kind, args):
+        """Hand a box request to the loop; None when it took it, else why not."""
+        request = _Request()
+        self._queue((kind, self._now(), (request,) + args))
+        if not request.done.wait(_SERVICE_WAIT):
+            with request.lock:
+                if not request.done.is_set():
+                    request.cancelled = True
+                    return ('the simulator did not get to the request within %.0f s (with /use_sim_time: '
+                            'is /clock running?); nothing was changed' % _SERVICE_WAIT)
+        return request.error
+
+    def _on_put_box(self, req):
+        error = self._ask_loop('put_box', (req.name, (req.x, req.y), (req.size_x, req.size_y), req.yaw))
+        if error:
+            rospy.logwarn('~put_box refused: %s', error)
+            return PutBoxResponse(success=False, message=error)
+        message = ('box %r put down at [%.3f, %.3f, %.3f], size [%.3f, %.3f]'
+                   % (req.name, req.x, req.y, req.yaw, req.size_x, req.size_y))
+        rospy.loginfo(message)
+        return PutBoxResponse(success=True, message=message)
+
+    def _on_remove_box(self, req):
+        error = self._ask_loop('remove_box', (req.name,))
+        if error:
+            rospy.logwarn('~remove_box refused: %s', error)
+            return RemoveBoxResponse(success=False, message=error)
+        message = 'box %r taken away' % req.name
+        rospy.loginfo(message)
+        return RemoveBoxResponse(success=True, message=message)
+
     def _feed_inputs(self):
         with self._lock:
             pending, self._pending = self._pending, []
@@ -293,6 +360,16 @@ class SimulatorNode(object):
                 self.sim.command(t, *args)
             elif kind == 'place':
                 self.sim.set_pose(t, *args)
+            elif kind in ('put_box', 'remove_box'):
+                request, args = args[0], args[1:]
+                with request.lock:
+                    if request.cancelled:
+                        continue
+                    try:
+                        getattr(self.sim, kind)(t, *args)
+                    except ObstacleError as exc:
+                        request.error = str(exc)
+                    request.done.set()
             else:
                 self.sim.set_scanner_enabled(t, *args)
 
@@ -304,9 +381,18 @@ class SimulatorNode(object):
         # what the package knows of this robot must come from measuring it.
         self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id,
                                                          cfg[s.name + '_pose']) for s in self.sim.scanners])
-        if self.marker_pub is not None:
-            self.marker_pub.publish(messages.world_markers(self.world, cfg['world_frame'], cfg['base_frame'],
-                                                           float(cfg['robot_radius']), genpy.Time()))
+        self._publish_markers()
+
+    def _publish_markers(self):
+        """The latched world markers as the world is now: its boxes, the body touching or not."""
+        if self.marker_pub is None:
+            return
+        cfg, sim = self.cfg, self.sim
+        self.marker_pub.publish(messages.world_markers(
+            self.world, cfg['world_frame'], cfg['base_frame'], float(cfg['robot_radius']), genpy.Time(),
+            boxes=sim.boxes, removed=self._boxes_drawn - set(sim.boxes), touching=sim.in_contact))
+        self._boxes_drawn |= set(sim.boxes)
+        self._markers_version = (sim.geometry_version, sim.touching)
 
     def _publish(self, outputs):
         cfg = self.cfg
@@ -327,8 +413,21 @@ class SimulatorNode(object):
                     self.tf_pub.publish(TFMessage(transforms=transforms))
             elif out.kind == 'ground_truth':
                 self.truth_pub.publish(messages.pose_stamped(stamp, cfg['world_frame'], out.pose))
+            elif out.kind == 'contact':
+                self._report_contact(out)
             elif self.applied_pub.get_num_connections():
                 self.applied_pub.publish(messages.twist_stamped(stamp, cfg['base_frame'], out.twist))
+        if self._markers_version != (self.sim.geometry_version, self.sim.touching):
+            self._publish_markers()
+
+    def _report_contact(self, out):
+        self.contact_pub.publish(String(data=', '.join(out.touching)))
+        x, y, yaw = out.pose
+        if out.touching:
+            rospy.logwarn('simulator: the robot body touches %s at [%.3f, %.3f, %.3f] (stamp %.3f)',
+                          ', '.join(out.touching), x, y, yaw, self._stamp(out.stamp).to_sec())
+        else:
+            rospy.loginfo('simulator: the robot body touches nothing any more, at [%.3f, %.3f, %.3f]', x, y, yaw)
 
     # ------------------------------------------------------------ loop
     def spin(self):

@@ -34,6 +34,15 @@ def test_simulator_publishes_and_obeys_what_the_drivers_do(tmp_path):
         assert expected in names, 'test case %s did not run: %s' % (expected, sorted(names))
 
 
+def test_boxes_come_and_go_in_the_scans_and_the_body_stops_at_one_with_contact_reported(tmp_path):
+    run_rostest(TEST_FILE.with_name('simulator_box.test'), tmp_path, timeout=150)
+    names = unit_cases(tmp_path)
+    for expected in ('test_1_a_box_put_down_is_seen_and_drawn_and_gone_once_taken_away',
+                     'test_2_impossible_requests_are_refused_with_the_reason',
+                     'test_3_driving_into_a_box_stops_the_robot_there_and_reports_the_contact'):
+        assert expected in names, 'test case %s did not run: %s' % (expected, sorted(names))
+
+
 def scripted_run(tmp_path, factor):
     result = tmp_path / ('factor_%g.json' % factor)
     run_rostest(TEST_FILE, tmp_path / ('run_%g' % factor),

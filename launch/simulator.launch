@@ -1,7 +1,9 @@
 <?xml version="1.0"?>
 <!-- The laser_node simulator in place of two hokuyo_node and kobuki_node:
      /laser_left/scan, /laser_right/scan, /odom, /ground_truth/pose, TF, obeying
-     /mobile_base/commands/velocity. Defaults: config/simulator.yaml.
+     /mobile_base/commands/velocity; boxes put down and taken away with the services
+     /NAME/put_box, /NAME/remove_box, what the body touches on /NAME/contact.
+     Defaults: config/simulator.yaml.
      roslaunch laser_node simulator.launch world:=no_dock.yaml rviz:=true -->
 <launch>
   <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- path, or a name in config/worlds/ -->
@@ -15,7 +17,7 @@
   <arg name="speed_factor" default="1.0"/>       <!-- with publish_clock: x real time (3 recommended) -->
   <arg name="seed" default="-1"/>
   <arg name="params" default="{}"/>              <!-- any other ~params, e.g. "{wheel_slip_sigma: 0.0}" -->
-  <arg name="node_name" default="simulator"/>    <!-- the ~set_pose topic is /NAME/set_pose -->
+  <arg name="node_name" default="simulator"/>    <!-- the ~set_pose topic is /NAME/set_pose, and so on -->
   <arg name="rviz" default="false"/>
   <arg name="output" default="screen"/>
 

@@ -665,6 +665,18 @@ def test_driving_into_the_dock_reports_the_dock_and_no_world_touches_the_robot_a
     assert 0.11 < math.hypot(sim.true_pose()[0] - world.goal[0], sim.true_pose()[1] - world.goal[1]) < 0.2
 
 
+def test_a_world_swapped_in_is_what_the_scanners_see_and_the_body_meets_from_then_on():
+    sim = Simulation(wall_world(3.0), QUIET)
+    left = sim.scanner('laser_left')
+    ahead = beam_towards(left, 0.0)
+    sim.advance_to(0.25)
+    sim.world = wall_world(0.5)   # the wall is now 0.4 m ahead of the scanner, 0.322 m from the rim
+    sweeps = {round(o.stamp, 3): o.ranges for o in scans_of(sim.advance_to(0.5), 'laser_left')}
+    assert abs(sweeps[0.2][ahead] - 2.9) < 0.0015 and abs(sweeps[0.3][ahead] - 0.4) < 0.0015
+    run_commands(sim, stream(v=0.2, start=0.5, end=3.0, rate=20), 3.5)
+    assert sim.touching == ('wall',) and abs(sim.true_pose()[0] - (0.5 - RADIUS)) < 1e-6
+
+
 def test_put_box_and_remove_box_refuse_what_cannot_be_done_and_say_why():
     sim = Simulation(wall_world(3.0), QUIET)
     with pytest.raises(ObstacleError, match='overlap the robot body'):

@@ -146,7 +146,7 @@ class Simulation(object):
         # so results do not depend on how outputs of different sources interleave.
         streams = [np.random.default_rng(s)
                    for s in np.random.SeedSequence(None if seed < 0 else seed).spawn(5)]
-        self.world = world
+        self._world = world
         self.robot_errors = robot_errors = draw_robot_errors(cfg, streams[4])
         initial = cfg['initial_pose'] if len(cfg['initial_pose'] or []) == 3 else world.initial_pose
         self.base = Base(cfg, initial, streams[0], robot_errors.turning_centre, robot_errors.wheel_scales)
@@ -248,6 +248,16 @@ class Simulation(object):
 
     def scanner(self, name):
         return next(s for s in self.scanners if s.name == name)
+
+    @property
+    def world(self):
+        return self._world
+
+    @world.setter
+    def world(self, world):
+        """Another world from now on (e.g. the dock taken away); the boxes stay."""
+        self._world = world
+        self._geometry_changed()
 
     # ------------------------------------------------------------ state
     def true_pose(self):

@@ -22,7 +22,7 @@ find_package(catkin REQUIRED COMPONENTS
 catkin_python_setup()
 
 add_message_files(FILES Target.msg)
-add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv)
+add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv PutBox.srv RemoveBox.srv)
 add_action_files(FILES Dock.action Undock.action Teach.action)
 generate_messages(DEPENDENCIES std_msgs actionlib_msgs)
 

@@ -194,3 +194,40 @@ def test_teaching_at_the_goal_gives_the_calibrations_reference_and_refuses_a_mov
     teacher.add(*loop.scans_of(sim.advance_to(sim.time + 1.05)))
     _, problem = teacher.reference()
     assert problem[0] == docks.TEACH_DOCK_NOT_SEEN
+
+
+@pytest.mark.slow
+def test_a_box_in_the_path_stops_the_robot_before_contact_and_removed_the_dock_completes(calibrated):
+    sim, goal, reference, right_to_left = calibrated
+    put_down(sim, goal, (-1.0, 0.0, 0.0))
+    box = geometry.compose_se2(goal, (-0.5, 0.0, 0.0))
+    sim.put_box(sim.time, 'box', box[:2], (0.1, 0.1))
+    seen = {}
+
+    def take_away(t, sim):
+        if 'waiting_since' in seen and 'removed' not in seen and t > seen['waiting_since'] + 3.0:
+            sim.remove_box(t, 'box')
+            seen['removed'] = t
+
+    session_holder = {}
+
+    def events(t, sim):
+        s = session_holder.get('s')
+        if s is not None and s.state == docking.FB_WAITING and 'waiting_since' not in seen:
+            seen['waiting_since'] = t
+            seen['pose'] = sim.true_pose()
+        take_away(t, sim)
+
+    p = pipeline.make_docking_params()
+    session = docking.DockingSession(p, pipeline.make_controller(pipeline.node_values('controller')).p, sim.time)
+    session_holder['s'] = session
+    run, outcome = loop.dock_goal(sim, reference, right_to_left, events=events, session=session)
+    assert 'removed' in seen, 'the robot never stopped for the box'
+    gap = math.hypot(seen['pose'][0] - box[0], seen['pose'][1] - box[1]) - 0.178 - 0.05
+    assert gap > 0.0, 'stopped %.0f mm from the box' % (gap * 1e3)
+    window = [q for q in run.trajectory if seen['waiting_since'] + 0.5 <= q[0] <= seen['removed']]
+    assert moved(window) < 0.0005, 'moved while the box was in the path'
+    assert not sim.contacts, sim.contacts
+    assert outcome.success, outcome
+    dx, dy, _ = geometry.relative_se2(goal, run.final)
+    assert math.hypot(dx, dy) < 0.002

@@ -1,7 +1,14 @@
 # laser_calibration (rosrun laser_node calibration). Units: metres, radians, seconds.
 # (In parentheses: the range; a value outside it refuses the node at start, naming it.)
-cycles: 0                 # (0, or >= 2) exit after this many cycles (0: run until shutdown). 1 is refused:
-                          # a cycle is accepted only when it agrees with the one before it
+cycles: 0                 # (0, or >= 2) exit after this many cycles, saving every accepted one. 1 is refused:
+                          # a cycle is accepted only when it agrees with the one before it.
+                          # 0 = the default length: average until an accepted cycle's 1-sigma is at the target
+                          # (target_sigma_xy / target_sigma_yaw below), save that one and exit; refuse (exit 1,
+                          # nothing written) after max_cycles, or as soon as the 1-sigma, falling as
+                          # 1/sqrt(time), cannot reach the target within 1.5 x max_cycles, or when target_patience
+                          # cycles at the target were all refused. (With save_transform false: until shutdown.)
+max_cycles: 120           # (>= 2) the default length's limit: 120 cycles of 100 pairs = 20 min still. The
+                          # thesis' dock needs ~55 cycles (9 min) to the target, an 80 deg dock ~100
 scans_per_cycle: 100      # (>= 1) scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
                           # are averaged beam by beam: range noise falls with sqrt(n), nothing blurs.
                           # With URG-04LX noise (10 mm) and the thesis' mounting at the thesis' dock the
@@ -47,6 +54,21 @@ fine_max_iterations: 30   # (>= 1) Gauss-Newton steps per window at most (each f
 # 1-sigma is ~0.028 deg after 1000 scan pairs (the default 10 cycles): shorter calibrations are refused.
 max_sigma_xy: 0.001       # [m] (> 0.0) refuse when the 1-sigma along the least constrained translation is above this
 max_sigma_yaw: 0.000582   # [rad] (> 0.0) (0.0333 deg) refuse when the yaw's 1-sigma is above this
+# The default length (cycles 0) averages on until the 1-sigma is at these targets. Why these: the issue wants
+# every saved transform within 2 mm / 0.05 deg and ten calibrations in a row to agree within 1 mm / 0.05 deg.
+# The spread of ten normal draws is < 4.5 sigma 95 % of the time, so 0.05 deg / 4.5 = 0.011 deg: 0.0002 rad
+# (0.0115 deg) puts 0.05 deg at 4.4 sigma, and the 2 mm at 10 sigma for x, y (0.2 mm: 1 mm / 5).
+# 3 sigma (0.034 deg) would make the first target hold but not the second: ten draws spread over ~3 sigma.
+target_sigma_xy: 0.0002   # [m] (> 0.0) along the least constrained translation
+target_sigma_yaw: 0.0002  # [rad] (> 0.0) (0.0115 deg)
+target_patience: 3        # (>= 1) cycles at the target 1-sigma refused all the same (ambiguous, free space...)
+                          # that end the default length: averaging longer does not change the scene's geometry
+# The covariance counts each point's noise as independent; what does not average away is counted too:
+# the residuals' correlation along each line over this many neighbouring beams (Newey-West weights) scales each
+# scanner's variance (a range error that follows the surface: colour, incidence, a bent board), and the pairs'
+# residuals across the two scanners, when larger than that noise predicts, scale the whole covariance by the
+# ratio (the fit's reduced chi-square; never below 1). 8 beams = 2.5 cm along a board at 0.5 m.
+noise_correlation_lags: 8 # [beams] (>= 0) 0: independent noise
 # Ambiguity: the winner is refined again from starts this far off; another minimum (farther than
 # ambiguity_distance and 3 sigma) whose cost is within ambiguity_cost_ratio of the winner's: refused.
 ambiguity_offset_xy: 0.015   # [m] (>= 0.0)

@@ -130,6 +130,15 @@ class CalibrationParams:
                                               'ambiguous', low=1.0)
     ambiguity_distance: float = param_field(0.001, 'm', 'minima closer than this (and 3 sigma) are the same one',
                                             low=0.0, low_open=True)
+    target_sigma_xy: float = param_field(0.0002, 'm', 'the default length averages until the 1-sigma along the '
+                                         'weakest direction is below this ...', low=0.0, low_open=True)
+    target_sigma_yaw: float = param_field(0.0002, 'rad', "... and the yaw's below this (0.0115 deg)", low=0.0,
+                                          low_open=True)
+    target_patience: int = param_field(3, '', 'cycles at the target 1-sigma still refused (ambiguous, free space, '
+                                       '...) that end the default length: more scans do not change the scene',
+                                       low=1)
+    noise_correlation_lags: int = param_field(8, 'beams', 'neighbouring beams over which the residuals\' '
+                                              'correlation is counted in the covariance (0: none)', low=0)
     poses: int = param_field(1, '', 'static poses fitted together (1: the thesis\' single pose)', low=1)
     min_pose_scans: int = param_field(50, '', 'a pose averaged over fewer scans is dropped when the robot moves',
                                       low=1)
@@ -387,6 +396,46 @@ def _line_noise(points, model):
     return float((1.4826 * np.median(np.abs(off))) ** 2)
 
 
+def _noise_correlation(points, model, lags):
+    """Variance factor (>= 1) for one scanner's residuals correlated along its lines: 1 + 2 sum w_k rho_k.
+
+    The first-order covariance counts every point's noise as independent.
+    Averaging many scans leaves what does not average away: a range error
+    that follows the surface (its colour and angle of incidence, a slightly
+    bent board, the scanner's own range bias across the field of view) is
+    shared by neighbouring beams, so N points on a line carry fewer than N
+    independent errors. The residuals about each fitted line show it: their
+    autocorrelation rho_k at lags k = 1..`lags` beams within a line, with
+    Bartlett weights w_k = 1 - k / (lags + 1) (the Newey-West weights, which
+    keep the estimate positive), gives the factor by which the variance of a
+    sum along the line grows. Only the part beyond what independent noise
+    gives by chance is counted (2 standard errors of that sum, 2 sqrt(sum
+    w_k^2 / n) each): with independent noise the factor stays 1, and a
+    correlation of 0.3 between neighbours (a factor ~2.6) is counted nearly whole.
+    """
+    pts, normals, pieces = model
+    line = pieces.line
+    on = line >= 0
+    if lags <= 0 or on.sum() < 8 * (lags + 1):
+        return 1.0
+    off = np.where(on, np.sum((points - pts) * normals, axis=1), 0.0)
+    spread = 1.4826 * np.median(np.abs(off[on]))
+    off = np.clip(off, -3.0 * spread, 3.0 * spread)  # a corner's stray point is no correlation
+    total = weights = 0.0
+    for k in range(1, lags + 1):
+        same = on[:-k] & (line[:-k] == line[k:])
+        if same.sum() < 8:
+            break
+        a, b = off[:-k][same], off[k:][same]
+        norm = math.sqrt(float(a @ a) * float(b @ b))
+        if norm > 0.0:
+            w = 1.0 - k / (lags + 1.0)
+            total += w * float(a @ b) / norm
+            weights += w * w
+    chance = 2.0 * 2.0 * math.sqrt(weights / on.sum())
+    return 1.0 + max(0.0, 2.0 * total - chance)
+
+
 def _gradient_noise(n_points, source_pairs, model_pairs, pieces, cosines):
     """Sensitivity of the fit's gradient to each point's noise along its own line's normal, (n_points, 3).
 
@@ -414,42 +463,81 @@ def _gradient_noise(n_points, source_pairs, model_pairs, pieces, cosines):
     return g
 
 
-def _covariance(poses, blocks, se2):
-    """3x3 covariance of (x, y, yaw) by first-order propagation of every point's noise.
+def _predicted_pair_variance(pairs, source_var, target_var, target_pieces, cosines):
+    """[m^2] each pair's residual variance if the noise were all: its source point's and its target line's."""
+    _, _, _, tgt = pairs
+    line = target_pieces.line[tgt]
+    count = np.ones(len(tgt))
+    spread = np.full(len(tgt), np.inf)
+    on = line >= 0
+    if on.any() and len(target_pieces.count):
+        count[on] = target_pieces.count[line[on]]
+        spread[on] = np.maximum(target_pieces.spread[line[on]], 1e-12)
+    return source_var * cosines ** 2 + target_var * (1.0 / count + target_pieces.along[tgt] ** 2 / spread)
+
+
+def _covariance(poses, blocks, se2, lags=0):
+    """(3x3 covariance of (x, y, yaw), inflation) by first-order propagation of every point's noise.
 
     The estimate solves sum J^T r = 0 over both directions; each point's noise
     (its scanner's scatter about its fitted lines) enters as a source in one
     direction and through its line in the other, so the two directions are
     correlated and the lines' own fit errors (shared by all the pairs on a
     line) are counted: cov = H^-1 (sum_points sigma^2 g g^T) H^-1.
+
+    Two terms keep it honest where that noise is not all there is (issue 11:
+    the 2-sigma covered x in only 94 % of the benchmark's calibrations):
+    * correlation: each scanner's variance is scaled by the correlation of its
+      residuals along its lines (_noise_correlation: fewer independent points);
+    * model error: the pairs' residuals across the two scanners are compared
+      with what the noise alone predicts for them (each source point's and
+      its target line's variance); when they are larger (a surface the two
+      scanners see differently, a line model that does not fit a rounded
+      edge, a dock that is not quite what the lines say) the covariance is
+      scaled by the ratio, the reduced chi-square of the fit (Birge ratio),
+      and never shrunk by it.
+    `inflation`: {'correlation_left', 'correlation_right', 'model_error'}, each >= 1.
     """
     yaw = se2[2]
     rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
     hessian = np.zeros((3, 3))
     middle = np.zeros((3, 3))
+    observed = predicted = 0.0
+    worst = {'left': 1.0, 'right': 1.0}
     for pose, (onto_left, onto_right) in zip(poses, blocks):
         for _, jac, _, _ in (onto_left, onto_right):
             hessian += jac.T @ jac
-        # right points: sources onto the left model, members of the right model's lines
-        src, tgt = onto_left[2], onto_left[3]
-        cos_r = np.sum((pose.right_model[1][src] @ rot.T) * pose.left_model[1][tgt], axis=1)
-        cos_r[np.all(pose.right_model[1][src] == 0.0, axis=1)] = 1.0
-        g = _gradient_noise(len(pose.right), onto_left, onto_right, pose.right_model[2], cos_r)
-        var = _line_noise(pose.right, pose.right_model)
-        if math.isfinite(var):
-            middle += var * g.T @ g
+        var = {'left': _line_noise(pose.left, pose.left_model), 'right': _line_noise(pose.right, pose.right_model)}
+        # right points: sources onto the left model, members of the right model's lines;
         # left points: sources onto the right model, members of the left model's lines
-        src, tgt = onto_right[2], onto_right[3]
-        cos_l = np.sum(pose.left_model[1][src] * (pose.right_model[1][tgt] @ rot.T), axis=1)
-        cos_l[np.all(pose.left_model[1][src] == 0.0, axis=1)] = 1.0
-        g = _gradient_noise(len(pose.left), onto_right, onto_left, pose.left_model[2], cos_l)
-        var = _line_noise(pose.left, pose.left_model)
-        if math.isfinite(var):
-            middle += var * g.T @ g
+        for name, points, model, other, source_pairs, model_pairs in (
+                ('right', pose.right, pose.right_model, pose.left_model, onto_left, onto_right),
+                ('left', pose.left, pose.left_model, pose.right_model, onto_right, onto_left)):
+            src, tgt = source_pairs[2], source_pairs[3]
+            own, theirs = model[1][src], other[1][tgt]
+            if name == 'right':
+                own = own @ rot.T
+            else:
+                theirs = theirs @ rot.T
+            cosines = np.sum(own * theirs, axis=1)
+            cosines[np.all(model[1][src] == 0.0, axis=1)] = 1.0
+            g = _gradient_noise(len(points), source_pairs, model_pairs, model[2], cosines)
+            if not math.isfinite(var[name]):
+                continue
+            factor = _noise_correlation(points, model, lags)
+            worst[name] = max(worst[name], factor)
+            middle += factor * var[name] * g.T @ g
+            target_var = var['left' if name == 'right' else 'right']
+            if math.isfinite(target_var) and len(src):
+                observed += float(source_pairs[0] @ source_pairs[0])
+                predicted += float(np.sum(_predicted_pair_variance(source_pairs, var[name], target_var, other[2],
+                                                                   cosines)))
+    model_error = max(1.0, observed / predicted) if predicted > 0.0 else 1.0
+    inflation = {'correlation_left': worst['left'], 'correlation_right': worst['right'], 'model_error': model_error}
     if np.linalg.cond(hessian) > 1e14:
-        return np.full((3, 3), np.inf)
+        return np.full((3, 3), np.inf), inflation
     inverse = np.linalg.inv(hessian)
-    return inverse @ middle @ inverse
+    return model_error * (inverse @ middle @ inverse), inflation
 
 
 @dataclass
@@ -461,6 +549,7 @@ class FineResult:
     pairs: int                    # pairs in the last window, both ways, all poses
     overlap: List[int]            # right points paired within the last window, per pose
     converged: bool
+    inflation: Optional[dict] = None  # factors (>= 1) the covariance was scaled by (_covariance)
 
     @property
     def sigma(self):
@@ -472,7 +561,7 @@ class FineResult:
         return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
 
 
-def fine_alignment(poses, right_to_left, windows, max_iterations):
+def fine_alignment(poses, right_to_left, windows, max_iterations, correlation_lags=0):
     """The fine stage: one right -> left transform fitted to the line-model pairs of every pose.
 
     Gauss-Newton on (x, y, yaw), correspondences found again each step, in
@@ -499,7 +588,7 @@ def fine_alignment(poses, right_to_left, windows, max_iterations):
                 break
     window = windows[-1]
     blocks = [_pairs(pose, se2, window) for pose in poses]
-    covariance = _covariance(poses, blocks, se2)
+    covariance, inflation = _covariance(poses, blocks, se2, correlation_lags)
     squares = sum(float(b[0] @ b[0]) for pair in blocks for b in pair)
     count = sum(len(b[0]) for pair in blocks for b in pair)
     cost = 0.0
@@ -509,7 +598,7 @@ def fine_alignment(poses, right_to_left, windows, max_iterations):
         cost += window ** 2 * (len(pose.left) + len(pose.right) - len(pair[0][0]) - len(pair[1][0]))
     return FineResult(geometry.se2_to_matrix(*se2), covariance, cost,
                       math.sqrt(squares / count) if count else math.inf, count,
-                      [len(b[0][0]) for b in blocks], converged)
+                      [len(b[0][0]) for b in blocks], converged, inflation)
 
 
 @dataclass
@@ -533,6 +622,7 @@ class CycleResult:
     residual_rms: float = math.nan  # [m] point-to-line RMS of the fine stage's pairs
     pairs: int = 0              # fine stage pairs, both ways, all poses
     candidates: int = 0         # starts refined (initial guesses, last result, perturbed)
+    inflation: Optional[dict] = None  # factors (>= 1) the covariance was scaled by: correlation, model error
 
     @property
     def sigma(self):
@@ -611,7 +701,11 @@ class Calibrator:
                  or self.right.changed(right_scans, p.scene_change, p.scene_change_share))
         if moved:
             if p.poses > 1 and min(self.left.scans, self.right.scans) >= p.min_pose_scans:
-                self.previous_poses = (self.previous_poses + [(self.left, self.right)])[-(p.poses - 1):]
+                # The first pose is the goal, whose reference is saved: never the one dropped.
+                kept = self.previous_poses + [(self.left, self.right)]
+                if len(kept) > p.poses - 1:
+                    kept = kept[:1] + (kept[len(kept) - (p.poses - 2):] if p.poses > 2 else [])
+                self.previous_poses = kept
             elif p.poses <= 1:
                 self.previous_poses = []
             self.left, self.right = BeamAverager(), BeamAverager()
@@ -664,12 +758,14 @@ class Calibrator:
         model = dict(max_gap=p.line_max_gap, tolerance=p.line_tolerance, min_points=p.line_min_points)
         pose = PoseClouds(left_sel, right_sel, lines.line_pieces(left_sel, **model),
                           lines.line_pieces(right_sel, **model))
-        return fine_alignment([pose], right_to_left, p.fine_correspondence_distances, p.fine_max_iterations)
+        return fine_alignment([pose], right_to_left, p.fine_correspondence_distances, p.fine_max_iterations,
+                              p.noise_correlation_lags)
 
     def _fine(self, clouds, start):
         p = self.params
         try:
-            return fine_alignment(clouds, start, p.fine_correspondence_distances, p.fine_max_iterations)
+            return fine_alignment(clouds, start, p.fine_correspondence_distances, p.fine_max_iterations,
+                                  p.noise_correlation_lags)
         except (ValueError, np.linalg.LinAlgError):
             return None
 
@@ -852,7 +948,8 @@ class Calibrator:
                             sum(pose_scans), change_xy, change_yaw, accepted, reason,
                             covariance=best.covariance, weak_direction=(weak_sigma, weak_deg),
                             poses=len(poses), pose_scans=pose_scans, residual_rms=best.residual_rms,
-                            pairs=best.pairs, candidates=len(candidates) + len(perturbed))
+                            pairs=best.pairs, candidates=len(candidates) + len(perturbed),
+                            inflation=best.inflation)
         if accepted:
             first_left, first_right = poses[0]
             cycle.reference = self.reference(first_left.points(),
@@ -870,6 +967,120 @@ class Calibrator:
         base = geometry.transform_points(self.left_to_base, merged)
         r = np.hypot(base[:, 0], base[:, 1])
         return base[(r < self.params.reference_radius) & (r > self.params.self_filter_radius)]
+
+
+def target_sigma(params):
+    """(xy [m], yaw [rad]) 1-sigma the default length averages down to (never above the refusal limits)."""
+    return min(params.target_sigma_xy, params.max_sigma_xy), min(params.target_sigma_yaw, params.max_sigma_yaw)
+
+
+def at_target(result, params):
+    """True when a cycle's 1-sigma (weakest translation and yaw) is at the default length's target."""
+    if result.covariance is None or result.weak_direction is None:
+        return False
+    xy, yaw = target_sigma(params)
+    return result.weak_direction[0] <= xy and result.sigma[2] <= yaw
+
+
+def scans_to_target(result, params):
+    """[scan pairs] the average would need for its 1-sigma to reach the target, or inf.
+
+    The scene is static and the noise averages away, so the 1-sigma falls as
+    1 / sqrt(scans averaged): the ratio squared of each 1-sigma to its target,
+    times the scans so far. Optimistic when something does not average away
+    (the covariance's model-error term then holds it up): it is used only to
+    give up early on a target plainly out of reach.
+    """
+    if result.covariance is None or result.weak_direction is None or not result.scans:
+        return math.inf
+    xy, yaw = target_sigma(params)
+    ratio = max((result.weak_direction[0] / xy) ** 2, (result.sigma[2] / yaw) ** 2)
+    return result.scans * ratio if math.isfinite(ratio) else math.inf
+
+
+# The outlook needs a few cycles: the 1-sigma of the first ones scatters.
+OUTLOOK_CYCLES = 3
+# Give up early only when the outlook is this far beyond the limit (it is a forecast).
+OUTLOOK_MARGIN = 1.5
+
+
+def stopping_decision(history, cycles_run, max_cycles, scans_per_cycle, params):
+    """The default length after a cycle: ('save' | 'refuse' | 'continue', reason).
+
+    Calibrate until the uncertainty is good enough: save the first accepted
+    cycle whose 1-sigma is at the target (~target_sigma_xy, ~target_sigma_yaw,
+    chosen so that 4 sigma is the issue's 0.05 deg and ten calibrations agree
+    within it); refuse after `max_cycles`, or as soon as the 1-sigma's
+    1/sqrt(time) outlook cannot reach the target within them, or when
+    ~target_patience cycles at the target were all refused (ambiguous,
+    free space, ...: more scans do not change the scene). `history`: the
+    Calibrator's CycleResults, the last one just run; `cycles_run`: cycles of
+    scans averaged so far (the node runs Calibrator.cycle on each).
+    """
+    p = params
+    result = history[-1]
+    run = cycles_run
+    xy, yaw = target_sigma(p)
+    if result.accepted and at_target(result, p):
+        return 'save', 'ok'
+    advice = ('turn the robot in place a few degrees between batches (~poses > 1), add a feature with an '
+              'edge across the weak direction (a batten), or allow more time (~max_cycles)')
+
+    def short_of_target(r):
+        sx = r.weak_direction[0] if r.weak_direction else math.inf
+        return ('1-sigma %.2f mm (weakest translation) / %.4f deg (yaw) against the target %.2f mm / %.4f deg'
+                % (sx * 1e3, math.degrees(r.sigma[2]), xy * 1e3, math.degrees(yaw)))
+
+    stuck = history[-p.target_patience:]
+    if len(stuck) == p.target_patience and all(
+            not c.accepted and at_target(c, p) and not c.reason.startswith(('not settled', 'first cycle'))
+            for c in stuck):
+        return 'refuse', ('%d cycles at the target 1-sigma were refused: %s' % (len(stuck), result.reason))
+    if run >= max_cycles:
+        if result.accepted or result.reason.startswith('uncertain'):
+            why = 'the target precision was not reached: ' + short_of_target(result) + '; ' + advice
+        else:
+            why = result.reason
+        return 'refuse', 'after %d cycles (%d scan pairs): %s' % (run, result.scans, why)
+    needed = scans_to_target(result, p)
+    if run >= OUTLOOK_CYCLES and math.isfinite(needed):
+        cycles_needed = run + (needed - result.scans) / float(scans_per_cycle)
+        if cycles_needed > OUTLOOK_MARGIN * max_cycles:
+            return 'refuse', ('out of reach: the %s after %d scan pairs falls as 1/sqrt(time) and would reach the '
+                              'target only after ~%.0f cycles, beyond ~max_cycles %d: the scanners are noisier '
+                              'or overlap less than the target allows; %s'
+                              % (short_of_target(result), result.scans, cycles_needed, max_cycles, advice))
+    return 'continue', ''
+
+
+def calibrate_to_target(calibrator, next_batch, max_cycles, scans_per_cycle, skip_forecast=False):
+    """The default length offline (the simulator, a recording): (decision, reason, cycles run, saved or None).
+
+    `next_batch(cycle)` -> (left scans, right scans) of cycle 1, 2, ... The
+    node does the same from its callbacks: Calibrator.cycle on every cycle,
+    then stopping_decision. `skip_forecast` (benchmarks): Calibrator.cycle
+    is not run on the cycles before the first outlook (OUTLOOK_CYCLES) nor on
+    those the outlook puts above the target: they are refused as uncertain
+    and the default length goes on either way. Only the last judged cycle
+    is then the node's "previous cycle".
+    """
+    judge_at = OUTLOOK_CYCLES if skip_forecast else 1
+    for number in range(1, max_cycles + 1):
+        calibrator.add_scans(*next_batch(number))
+        if number < judge_at and number < max_cycles:
+            continue
+        calibrator.cycle()
+        decision, reason = stopping_decision(calibrator.history, number, max_cycles, scans_per_cycle,
+                                             calibrator.params)
+        if decision != 'continue':
+            return decision, reason, number, calibrator.history[-1] if decision == 'save' else None
+        needed = scans_to_target(calibrator.history[-1], calibrator.params)
+        if skip_forecast and math.isfinite(needed):
+            ahead = (needed - calibrator.history[-1].scans) / float(scans_per_cycle)
+            judge_at = min(max_cycles, max(number + 1, number + int(math.ceil(ahead)) - 1))
+        else:
+            judge_at = number + 1
+    return 'refuse', 'no cycle ran', max_cycles, None
 
 
 def _utc(seconds):
@@ -911,7 +1122,9 @@ def report(history, params, started, finished, transform_file=None, reference_fi
                            'matrix': [[float(v) for v in row] for row in shown.covariance]},
             'weakest_translation': {'sigma_m': float(weak_sigma),
                                     'direction_deg_in_base_footprint': float(weak_deg)},
-            'limits': {'max_sigma_xy_m': float(params.max_sigma_xy), 'max_sigma_yaw_rad': float(params.max_sigma_yaw)}},
+            'limits': {'max_sigma_xy_m': float(params.max_sigma_xy), 'max_sigma_yaw_rad': float(params.max_sigma_yaw)},
+            'targets': dict(zip(('sigma_xy_m', 'sigma_yaw_rad'), (float(v) for v in target_sigma(params)))),
+            'inflation': {k: float(v) for k, v in (shown.inflation or {}).items()}},
         'residuals': {'point_to_line_rms_m': float(shown.residual_rms), 'pairs': int(shown.pairs),
                       'overlap_rms_m': float(shown.rms)},
         'overlap': {'points': int(shown.overlap_points), 'distance_m': float(params.overlap_distance)},

@@ -24,9 +24,18 @@ Published topics (latched)
   calibration/combined_cloud (sensor_msgs/PointCloud2, base_footprint)  the reference
 
 Parameters
-  ~cycles (int, 0)               exit after this many cycles; 0 runs until shutdown. 1 is refused at
-                                 start: a cycle is accepted only when it agrees with the one before
-                                 it, so a calibration needs at least 2
+  ~cycles (int, 0)               exit after this many cycles, saving every accepted one. 0: the default
+                                 length: average until an accepted cycle's 1-sigma is at ~target_sigma_xy /
+                                 ~target_sigma_yaw, save it once and exit; refuse (exit 1, saving nothing)
+                                 after ~max_cycles, or earlier when the 1/sqrt(time) outlook cannot get
+                                 there, or when ~target_patience cycles at the target were refused
+                                 (laser_node.calibration.stopping_decision). With ~save_transform false,
+                                 0 runs until shutdown. 1 is refused at start: a cycle is accepted only
+                                 when it agrees with the one before it, so a calibration needs at least 2
+  ~max_cycles (int, 120, >= 2)   the default length's limit (120 cycles of 100 pairs: 20 min)
+  ~target_sigma_xy (m, 0.0002), ~target_sigma_yaw (rad, 0.0002: 0.0115 deg)  the default length's target
+  ~target_patience (int, 3)      cycles at the target still refused that end the default length
+  ~noise_correlation_lags (beams, 8)  residual correlation counted in the covariance
   ~scans_per_cycle (int, 100, >= 1)  scan pairs per cycle (10 s at 10 Hz); every cycle averages all scans
                                  since the robot last moved, so the result sharpens as 1/sqrt(time)
   ~save_transform (bool, true)   false: keep the existing transform file, take only a new reference
@@ -89,7 +98,8 @@ from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp
-from laser_node.calibration import Calibrator, CalibrationParams, CycleResult, report, report_text
+from laser_node.calibration import (Calibrator, CalibrationParams, CycleResult, report, report_text,
+                                   stopping_decision, target_sigma)
 from laser_node.params import Param, build, table
 from laser_node.scan import check_scan
 from laser_node_ros.common import (DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE, ParameterError, ThrottledLog,
@@ -103,9 +113,11 @@ CALIBRATION_COARSE = {'metric': 'point_to_line', 'max_iterations': 100, 'transfo
 
 PARAMS = ([
     # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
-    Param('cycles', 0, '', 'exit after this many cycles (0: until shutdown); a cycle is accepted only when it '
-          'agrees with the one before it, so 1 can never succeed',
+    Param('cycles', 0, '', 'exit after this many cycles (0: the default length, until the target 1-sigma); a '
+          'cycle is accepted only when it agrees with the one before it, so 1 can never succeed',
           low=2, also=(0,)),
+    Param('max_cycles', 120, '', 'the default length (~cycles 0) refuses after this many cycles without reaching '
+          'the target 1-sigma', low=2),
     Param('scans_per_cycle', 100, '', 'scan pairs per cycle', low=1),
     Param('save_transform', True, '', 'false: keep the transform file, take only a new reference'),
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'the right -> left 4x4 written (or kept)'),
@@ -123,6 +135,7 @@ class CalibrationNode:
         values = read_params(PARAMS)
         self.params = build(CalibrationParams, values)
         self.cycles = values['cycles']
+        self.max_cycles = values['max_cycles']
         self.scans_per_cycle = values['scans_per_cycle']
         self.save_transform = values['save_transform']
         self.transform_file = path_value(values, 'transform_file')
@@ -174,7 +187,8 @@ class CalibrationNode:
         mode = 'reference only (transform kept from %s)' % self.transform_file if not self.save_transform \
             else 'transform and reference'
         rospy.loginfo('laser_calibration: %s; %s cycles of %d scan pairs; writing %s',
-                      mode, self.cycles or 'unlimited', self.scans_per_cycle,
+                      mode, self.cycles or ('up to %d (until the target 1-sigma)' % self.max_cycles
+                                            if self.fixed_transform is None else 'unlimited'), self.scans_per_cycle,
                       ', '.join(outputs))
 
     def _count(self, which):
@@ -220,10 +234,26 @@ class CalibrationNode:
         log = rospy.loginfo if result.accepted else rospy.logwarn
         log('laser_calibration: %s', result.describe())
         self.publish(left_points, right_points, result)
-        if result.accepted:
+        if self.cycles or self.fixed_transform is not None:
+            # A fixed count (or a new reference only): every accepted cycle is saved, the last one stays.
+            if result.accepted:
+                self.save(result)
+            if self.cycles and len(self.calibrator.history) >= self.cycles:
+                self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
+            return
+        # The default length: until the uncertainty is good enough, then save once; or refuse, saying why.
+        history = self.calibrator.history
+        decision, reason = stopping_decision(history, len(history), self.max_cycles, self.scans_per_cycle,
+                                             self.params)
+        if decision == 'save':
             self.save(result)
-        if self.cycles and len(self.calibrator.history) >= self.cycles:
-            self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
+            self.finish(None)
+        elif decision == 'refuse':
+            self.finish('refused: %s' % reason)
+        elif result.accepted:
+            xy, yaw = target_sigma(self.params)
+            rospy.loginfo('laser_calibration: accepted but not yet at the target 1-sigma (%.2f mm, %.4f deg): '
+                          'averaging on (~max_cycles %d)', xy * 1e3, math.degrees(yaw), self.max_cycles)
 
     def reference_only_cycle(self, left_points, right_points):
         moved = geometry.transform_points(self.fixed_transform, right_points)

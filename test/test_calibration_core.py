@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 import yaml
 
-from laser_node import geometry, icp
-from laser_node.calibration import CalibrationParams, Calibrator, report, report_text
+from laser_node import geometry, icp, lines
+from laser_node.calibration import (CalibrationParams, Calibrator, CycleResult, _noise_correlation,
+                                    calibrate_to_target, report, report_text, stopping_decision)
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world
@@ -169,3 +170,79 @@ def test_recorded_100deg_dock_bag():
     assert abs(error_of(truth, last.right_to_left)[1]) < 0.1, last.describe()
     # Accepted, or refused only for its uncertainty (600 pairs at one pose), never for anything else.
     assert last.accepted or last.reason.startswith('uncertain'), last.describe()
+
+
+def wall_with_offsets(offsets):
+    """Line model of a wall 0.5 m ahead seen by a scanner, each point pushed `offsets` [m] along the beam."""
+    theta = np.linspace(-0.5, 0.5, len(offsets))
+    r = 0.5 / np.cos(theta) + offsets
+    points = np.column_stack((r * np.cos(theta), r * np.sin(theta)))
+    return points, lines.line_pieces(points, max_gap=0.03, tolerance=0.006, min_points=8)
+
+
+def test_correlated_residuals_inflate_the_variance_and_independent_ones_do_not():
+    """Offsets that follow the surface (AR(1), 0.6 between neighbours) leave fewer independent points:
+    the variance factor is ~1 + 2 sum w_k 0.6^k (~3); independent noise leaves it at 1."""
+    rng = np.random.default_rng(4)
+    for seed in range(5):
+        white = np.random.default_rng(seed).normal(0.0, 0.0005, 400)
+        assert _noise_correlation(*wall_with_offsets(white), lags=8) == 1.0
+    ar = np.zeros(400)
+    for i in range(1, len(ar)):
+        ar[i] = 0.6 * ar[i - 1] + rng.normal(0.0, 0.0005)
+    factor = _noise_correlation(*wall_with_offsets(ar), lags=8)
+    assert 2.0 < factor < 4.0, factor
+    assert _noise_correlation(*wall_with_offsets(ar), lags=0) == 1.0
+
+
+def cycle_at(sigma_xy, sigma_yaw, scans, accepted=True, reason='ok', number=1):
+    covariance = np.diag([sigma_xy ** 2, (0.5 * sigma_xy) ** 2, sigma_yaw ** 2])
+    return CycleResult(number, np.eye(4), 0.0, 0.001, 100, 0.0, scans, 0.0, 0.0, accepted, reason,
+                       covariance=covariance, weak_direction=(sigma_xy, 0.0))
+
+
+def test_the_default_length_saves_at_the_target_and_refuses_what_it_cannot_reach():
+    p = CalibrationParams()   # targets 0.2 mm / 0.0002 rad
+    # At the target and accepted: saved.
+    assert stopping_decision([cycle_at(0.0001, 0.00019, 6000)], 60, 120, 100, p) == ('save', 'ok')
+    # Accepted but short of the target, reachable: go on (0.0004 rad after 1000 pairs -> 4000 pairs).
+    decision, _ = stopping_decision([cycle_at(0.0001, 0.0004, 1000)], 10, 120, 100, p)
+    assert decision == 'continue'
+    # 10 times the target after 300 pairs: 30000 pairs, 300 cycles: refused now, saying why and what to do.
+    decision, reason = stopping_decision([cycle_at(0.0001, 0.002, 300, False, 'uncertain: ...')], 3, 120, 100, p)
+    assert decision == 'refuse' and reason.startswith('out of reach') and 'yaw' in reason and '~max_cycles' in reason
+    # ... but not on the first cycles, whose 1-sigma scatters.
+    assert stopping_decision([cycle_at(0.0001, 0.002, 200, False, 'uncertain')], 2, 120, 100, p)[0] == 'continue'
+    # The limit: refused, naming the target.
+    decision, reason = stopping_decision([cycle_at(0.0001, 0.00025, 12000)], 120, 120, 100, p)
+    assert decision == 'refuse' and 'target precision was not reached' in reason
+    # At the target but ambiguous, cycle after cycle: the scene will not change, refused with that reason.
+    stuck = [cycle_at(0.0001, 0.00015, 5000 + 100 * k, False, 'ambiguous: another alignment') for k in range(3)]
+    assert stopping_decision(stuck[:2], 51, 120, 100, p)[0] == 'continue'
+    decision, reason = stopping_decision(stuck, 52, 120, 100, p)
+    assert decision == 'refuse' and 'ambiguous' in reason
+
+
+@pytest.mark.slow
+def test_ten_calibrations_in_a_row_at_the_default_length_agree():
+    """The issue: ten calibrations in a row agree within 1 mm and 0.05 deg, each within 2 mm / 0.05 deg of the
+    true mounting, at the default length (the stopping rule: until the 1-sigma is at the target). The thesis'
+    dock and mounting, ten noise seeds."""
+    cal = config('calibration.yaml')
+    w = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
+    errors, cycles = [], []
+    for seed in range(300, 310):
+        sim = Simulation(w, {'initial_pose': list(w.goal), 'seed': seed})
+        calibrator = make_calibrator()
+        decision, reason, run_cycles, saved = calibrate_to_target(
+            calibrator, lambda _: loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05)),
+            cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
+        assert decision == 'save', reason
+        truth = true_right_to_left(sim)
+        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ saved.right_to_left)
+        errors.append((dx * 1e3, dy * 1e3, math.degrees(dyaw)))
+        cycles.append(run_cycles)
+    errors = np.array(errors)
+    assert np.hypot(errors[:, 0], errors[:, 1]).max() < 2.0 and np.abs(errors[:, 2]).max() < 0.05, errors
+    assert np.ptp(errors[:, :2], axis=0).max() < 1.0, errors
+    assert np.ptp(errors[:, 2]) < 0.05, (errors, cycles)

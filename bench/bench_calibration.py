@@ -4,9 +4,9 @@
   ./run.sh shell /usr/bin/python3 bench/bench_calibration.py [--seeds 10] [--quick]
 
 The simulator (datasheet noise) stands the robot at the thesis dock's goal;
-each seed is one calibration: the Calibrator fed cycle by cycle exactly as
-the node feeds it (config/calibration.yaml, 100 scan pairs per cycle,
-warm-started cycles). After 1, 3, 10, 30 and 60 cycles the same averaged
+each seed is one calibration: the Calibrator fed cycle by cycle as the node
+feeds it (config/calibration.yaml, 100 scan pairs per cycle), judged
+(Calibrator.cycle) after 1, 3, 10, 30 and 60 cycles, where the same averaged
 clouds are also aligned by two peers, from the same coarse result:
 
 * local line fits: PCL point-to-line onto normals fitted within 1.5 cm of
@@ -14,8 +14,12 @@ clouds are also aligned by two peers, from the same coarse result:
 * point-to-point: plain PCL ICP, the thesis' metric, right onto left.
 
 Reported per length: mean error and scatter (1 sigma, and the spread of all
-seeds) of x, y and yaw against the simulated mounting, and the ratio of our
-yaw scatter to each peer's. Writes bench/results_calibration.md.
+seeds) of x, y and yaw against the simulated mounting, the reported 1-sigma,
+and the ratio of our yaw scatter to each peer's. Then the default length
+(the node's ~cycles 0, laser_node.calibration.calibrate_to_target): each
+seed calibrated again until the 1-sigma is at the target: saved or refused,
+the cycles it took, and how the saved transforms agree (the issue: ten in a
+row within 1 mm and 0.05 deg). Writes bench/results_calibration.md.
 """
 import argparse
 import math
@@ -34,7 +38,7 @@ sys.path.insert(0, str(PACKAGE / 'test'))
 
 from docking_fixtures import CONFIG, config, icp_settings, true_right_to_left  # noqa: E402
 from laser_node import geometry, icp  # noqa: E402
-from laser_node.calibration import CalibrationParams, Calibrator  # noqa: E402
+from laser_node.calibration import CalibrationParams, Calibrator, calibrate_to_target  # noqa: E402
 from laser_node.sim import loop  # noqa: E402
 from laser_node.sim.simulation import Simulation  # noqa: E402
 from laser_node.sim.world import load_world  # noqa: E402
@@ -68,13 +72,15 @@ def one_calibration(seed, lengths):
                             icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
     others = peers(PEER_FINE)
     out = {name: {} for name in ['ours'] + list(others)}
+    out['sigma'] = {}
     for cycle in range(1, max(lengths) + 1):
         left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
         calibrator.add_scans(left, right)
-        result = calibrator.cycle()
         if cycle not in lengths:
             continue
+        result = calibrator.cycle()
         out['ours'][cycle] = error_of(result.right_to_left)
+        out['sigma'][cycle] = result.sigma * np.array([1e3, 1e3, math.degrees(1.0)])
         # The peers start where our coarse stage ends on the same averaged clouds.
         left_points, right_points = calibrator.left.points(), calibrator.right.points()
         left_sel = calibrator.alignment_points(left_points, np.eye(4))
@@ -83,6 +89,21 @@ def one_calibration(seed, lengths):
         for name, aligner in others.items():
             out[name][cycle] = error_of(aligner.align(right_sel, left_sel, start, warm_start=True).transform)
     return out
+
+
+def default_length(seed):
+    """(decision, reason, cycles run, (x mm, y mm, yaw deg) or None, 1-sigma) of one calibration at the default length."""
+    cal = config('calibration.yaml')
+    world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
+    sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
+    calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
+                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+    decision, reason, cycles, saved = calibrate_to_target(
+        calibrator, lambda _: loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05)),
+        cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
+    if saved is None:
+        return decision, reason, cycles, None, None
+    return decision, reason, cycles, error_of(saved.right_to_left), saved.sigma * np.array([1e3, 1e3, math.degrees(1.0)])
 
 
 def main():
@@ -96,8 +117,9 @@ def main():
 
     started = time.time()
     runs = [one_calibration(1000 + s, lengths) for s in range(seeds)]
+    defaults = [] if args.quick else [default_length(1000 + s) for s in range(seeds)]
     wall = time.time() - started
-    methods = list(runs[0])
+    methods = [m for m in runs[0] if m != 'sigma']
     scans = config('calibration.yaml')['scans_per_cycle']
 
     lines = ['# Calibration precision against its length', '',
@@ -107,23 +129,48 @@ def main():
                  platform.processor() or platform.machine(), os.cpu_count(), seeds, 999 + seeds, wall), '',
              'Simulator with datasheet noise (10 mm), the thesis dock, the contract mounting; errors of the '
              'right -> left transform against the simulated mounting. sigma: standard deviation over the '
-             'calibrations; spread: largest minus smallest (the issue: ten agree within 2 mm and 0.05 deg).', '',
+             'calibrations; spread: largest minus smallest (the issue: ten agree within 1 mm and 0.05 deg).', '',
              '| cycles (scan pairs, time) | method | mean x / y mm | sigma x / y mm | mean yaw deg | '
-             'sigma yaw deg | spread yaw deg | spread xy mm | ours / peer (sigma yaw) |',
-             '|---|---|---|---|---|---|---|---|---|']
+             'sigma yaw deg | spread yaw deg | spread xy mm | ours / peer (sigma yaw) | reported 1-sigma x / y mm, '
+             'yaw deg (mean) |',
+             '|---|---|---|---|---|---|---|---|---|---|']
     for n in lengths:
         ours = np.array([r['ours'][n] for r in runs])
         for name in methods:
             e = np.array([r[name][n] for r in runs])
             ratio = '' if name == 'ours' else '%.2f' % (ours[:, 2].std() / e[:, 2].std())
-            lines.append('| %d (%d, %.0f s) | %s | %.2f / %.2f | %.2f / %.2f | %+.3f | %.3f | %.3f | %.2f | %s |' % (
+            reported = np.mean([r['sigma'][n] for r in runs], axis=0)
+            lines.append('| %d (%d, %.0f s) | %s | %.2f / %.2f | %.2f / %.2f | %+.3f | %.3f | %.3f | %.2f | %s | %s |' % (
                 n, n * scans, n * scans * 0.1, name, e[:, 0].mean(), e[:, 1].mean(), e[:, 0].std(), e[:, 1].std(),
-                e[:, 2].mean(), e[:, 2].std(), np.ptp(e[:, 2]), np.ptp(e[:, :2], axis=0).max(), ratio))
+                e[:, 2].mean(), e[:, 2].std(), np.ptp(e[:, 2]), np.ptp(e[:, :2], axis=0).max(), ratio,
+                '%.2f / %.2f, %.4f' % tuple(reported) if name == 'ours' else ''))
     yaw_sigma = {n: np.array([r['ours'][n][2] for r in runs]).std() for n in lengths}
     lines += ['', 'Ours, sigma yaw x sqrt(scan pairs): ' + ', '.join(
         '%.2f deg (%d cycles)' % (yaw_sigma[n] * math.sqrt(n * scans), n) for n in lengths) +
         ': the yaw is set by the overlap of the two scanners near the dock\'s corner and the range noise, '
         'and falls as 1 / sqrt(time).']
+    if defaults:
+        cal = config('calibration.yaml')
+        saved = [d for d in defaults if d[3] is not None]
+        e = np.array([d[3] for d in saved]) if saved else np.zeros((0, 3))
+        lines += ['', '## At the default length', '',
+                  'The node\'s ~cycles 0: averaging until an accepted cycle\'s 1-sigma is at the target (%.2f mm, '
+                  '%.4f deg; config/calibration.yaml), at most %d cycles; same seeds, calibrated again '
+                  '(laser_node.calibration.calibrate_to_target).' % (
+                      cal['target_sigma_xy'] * 1e3, math.degrees(cal['target_sigma_yaw']), cal['max_cycles']), '',
+                  '- saved: %d of %d; cycles run: %s' % (len(saved), len(defaults),
+                                                       ', '.join(str(d[2]) for d in defaults))]
+        if saved:
+            lines += [
+                '- largest error: %.2f mm, %.4f deg (target: within 2 mm and 0.05 deg)' % (
+                    np.hypot(e[:, 0], e[:, 1]).max(), np.abs(e[:, 2]).max()),
+                '- %d in a row agree within: x %.2f mm, y %.2f mm, yaw %.4f deg (spread, largest minus smallest; '
+                'target 1 mm and 0.05 deg)' % (len(saved), np.ptp(e[:, 0]), np.ptp(e[:, 1]), np.ptp(e[:, 2])),
+                '- scatter (1 sigma) x %.3f / y %.3f mm, yaw %.4f deg; reported 1-sigma (mean) %s' % (
+                    e[:, 0].std(), e[:, 1].std(), e[:, 2].std(),
+                    '%.3f / %.3f mm, %.4f deg' % tuple(np.mean([d[4] for d in saved], axis=0)))]
+        lines += ['- refused: ' + '; '.join(d[1] for d in defaults if d[3] is None) if len(saved) < len(defaults)
+                  else '- refused: none']
     text = '\n'.join(lines) + '\n'
     print(text)
     with open(args.results, 'w') as f:

@@ -1,15 +1,19 @@
 #!/usr/bin/python3
 """Calibration over a matrix of docks, mountings, clutter and noise: right, or refused?
 
-  ./run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py [--seeds 3] [--cycles 10] [--quick]
+  ./run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py [--seeds 2] [--jobs 2] [--cycles N]
 
 Each case is one seeded calibration in the simulator core, fed cycle by cycle
-as the node feeds it (config/calibration.yaml: cycles of 100 scan pairs; the
-last accepted cycle is what the node would have saved). Every cycle averages
-all scans since the robot stood still and aligns from the initial guesses
-(the last result is one more start), so only the last `--judged` cycles (2)
-are run through Calibrator.cycle: the earlier ones would be refused as
-uncertain at the default gate, and judging them costs ~2 s each. Errors are against the simulator's actual scanner poses
+as the node feeds it (config/calibration.yaml: cycles of 100 scan pairs). By
+default at the default length, as the node runs with ~cycles 0
+(laser_node.calibration.calibrate_to_target, stopping_decision): averaging
+until an accepted cycle's 1-sigma is at the target, saved then, or refused
+(after ~max_cycles, when the 1/sqrt(time) outlook cannot reach the target,
+or after ~target_patience cycles at the target refused). The cycles the
+outlook puts above the target are not run through Calibrator.cycle (~2 s
+each; they would be refused as uncertain and the run goes on either way).
+With --cycles N: a fixed count, the last --judged cycles judged, the last
+accepted one saved. Errors are against the simulator's actual scanner poses
 (Simulation.scanner(...).mount), never against the nominal numbers.
 
 Matrix:
@@ -23,7 +27,9 @@ Matrix:
 * noise: datasheet (10 mm / 1 %), and pessimistic (30 mm / 3 %, raw error
   codes, the right scanner's sweeps 49 ms after the left's);
 * mode: single pose (the thesis), and turns (~poses 5: the operator turns
-  the robot in place by a few degrees every 2 cycles).
+  the robot in place by a few degrees every 4 cycles, 0, 3, -3, 6 deg,
+  and puts it back at the goal, where it stays: the goal's pose has the
+  largest overlap, and the longest average).
 
 Reported per case: accepted or refused (and why), error of the saved
 transform, its reported 1-sigma, and whether 2-sigma covers the error (per
@@ -31,6 +37,7 @@ component). Writes bench/results_calibration_matrix.md.
 """
 import argparse
 import math
+import multiprocessing
 import os
 import platform
 import sys
@@ -47,7 +54,7 @@ sys.path.insert(0, str(PACKAGE / 'test'))
 
 from docking_fixtures import CONFIG, config, icp_settings  # noqa: E402
 from laser_node import geometry, icp  # noqa: E402
-from laser_node.calibration import CalibrationParams, Calibrator  # noqa: E402
+from laser_node.calibration import CalibrationParams, Calibrator, calibrate_to_target  # noqa: E402
 from laser_node.sim import loop  # noqa: E402
 from laser_node.sim.simulation import Simulation  # noqa: E402
 from laser_node.sim.world import load_world  # noqa: E402
@@ -66,8 +73,8 @@ NOISE = {
                     'laser_right_phase': 0.049},
 }
 MODES = {'single pose': 1, 'turns': 5}
-TURN_EVERY = 2                          # cycles between turns in the 'turns' mode
-TURNS = (0.0, 3.0, -3.0, 6.0, -6.0)    # [deg] robot yaw at each pose, relative to the goal
+TURN_EVERY = 4                         # cycles between turns in the 'turns' mode (40 s a pose) ...
+TURNS = (0.0, 3.0, -3.0, 6.0, 0.0)    # [deg] robot yaw at each pose, relative to the goal; back at the goal last
 
 
 def true_right_to_left(sim):
@@ -75,7 +82,8 @@ def true_right_to_left(sim):
     return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
 
 
-def one_calibration(dock, mounting, noise, mode, seed, cycles, judged=2):
+def one_calibration(dock, mounting, noise, mode, seed, cycles=0, judged=2):
+    """One seeded calibration: at the default length (cycles 0: the stopping rule), or a fixed count."""
     true_left, true_right, told = MOUNTINGS[mounting]
     world = load_world(str(CONFIG / 'worlds' / (dock + '.yaml')))
     cfg = {'initial_pose': list(world.goal), 'seed': seed, 'laser_left_pose': true_left,
@@ -88,30 +96,44 @@ def one_calibration(dock, mounting, noise, mode, seed, cycles, judged=2):
     cal['poses'] = MODES[mode]
     calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
                             icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
-    started = time.process_time()
-    for cycle in range(cycles):
-        if MODES[mode] > 1 and cycle and cycle % TURN_EVERY == 0:
-            turn = TURNS[(cycle // TURN_EVERY) % len(TURNS)]
-            sim.set_pose(sim.time, *geometry.compose_se2(world.goal, (0.0, 0.0, math.radians(turn))))
+
+    def next_batch(number):
+        cycle = number - 1
+        pose = min(cycle // TURN_EVERY, len(TURNS) - 1)
+        if MODES[mode] > 1 and cycle and cycle % TURN_EVERY == 0 and cycle // TURN_EVERY < len(TURNS):
+            sim.set_pose(sim.time, *geometry.compose_se2(world.goal, (0.0, 0.0, math.radians(TURNS[pose]))))
             sim.advance_to(sim.time + 0.3)  # the sweep under way when it was put down
-        left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
-        calibrator.add_scans(left, right)
-        if cycle >= cycles - judged:
-            calibrator.cycle()
+        return loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
+
+    started = time.process_time()
+    if cycles:
+        for number in range(1, cycles + 1):
+            calibrator.add_scans(*next_batch(number))
+            if number > cycles - judged:
+                calibrator.cycle()
+        accepted = [c for c in calibrator.history if c.accepted]
+        saved, run_cycles, reason = (accepted[-1] if accepted else None), cycles, calibrator.history[-1].reason
+    else:
+        decision, reason, run_cycles, saved = calibrate_to_target(
+            calibrator, next_batch, cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
     cpu = time.process_time() - started
-    accepted = [c for c in calibrator.history if c.accepted]
     last = calibrator.history[-1]
     out = {'dock': dock, 'mounting': mounting, 'noise': noise, 'mode': mode, 'seed': seed, 'cpu': cpu,
-           'accepted': bool(accepted), 'reason': last.reason, 'poses': last.poses}
-    if accepted:
-        saved = accepted[-1]
+           'accepted': saved is not None, 'reason': reason, 'poses': last.poses, 'cycles': run_cycles,
+           'judged': len(calibrator.history), 'inflation': last.inflation}
+    if saved is not None:
         dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ saved.right_to_left)
         # The error in laser_left's axes, as the covariance is.
         err = np.array([saved.right_to_left[0, 3] - truth[0, 3], saved.right_to_left[1, 3] - truth[1, 3], dyaw])
         out.update(err_xy=math.hypot(err[0], err[1]) * 1e3, err_yaw=math.degrees(err[2]),
                    sigma=saved.sigma, covered=np.abs(err) <= 2.0 * saved.sigma, err=err,
-                   cycle=saved.cycle + cycles - min(judged, cycles), last_accepted=last.accepted)
+                   cycle=run_cycles if not cycles else saved.cycle + cycles - min(judged, cycles))
     return out
+
+
+def run_case(job):
+    case, seed, cycles, judged = job
+    return one_calibration(*case, seed=seed, cycles=cycles, judged=judged)
 
 
 def summarise(runs, key):
@@ -134,8 +156,11 @@ def summarise(runs, key):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--seeds', type=int, default=2, help='calibrations per case (default 2)')
-    parser.add_argument('--cycles', type=int, default=10, help='cycles of 100 scan pairs (default 10, 100 s)')
-    parser.add_argument('--judged', type=int, default=2, help='last cycles run through Calibrator.cycle (default 2)')
+    parser.add_argument('--cycles', type=int, default=0, help='a fixed count of cycles of 100 scan pairs; '
+                        '0 (default): the default length (stopping rule, config/calibration.yaml max_cycles)')
+    parser.add_argument('--judged', type=int, default=2, help='with --cycles: last cycles run through '
+                        'Calibrator.cycle (default 2)')
+    parser.add_argument('--jobs', type=int, default=1, help='calibrations run at once (processes)')
     parser.add_argument('--docks', default=','.join(DOCKS))
     parser.add_argument('--mountings', default=','.join(MOUNTINGS))
     parser.add_argument('--noise', default=','.join(NOISE))
@@ -145,37 +170,53 @@ def main():
     # Datasheet noise first, the wrong guesses last: a cut-short run still has the main cases.
     cases = [(d, m, n, mode) for n in args.noise.split(',') for m in args.mountings.split(',')
              for d in args.docks.split(',') for mode in args.modes.split(',')]
+    jobs = [(case, 2000 + s, args.cycles, args.judged) for case in cases for s in range(args.seeds)]
     started = time.time()
     runs = []
-    for case in cases:
-        for s in range(args.seeds):
-            run = one_calibration(*case, seed=2000 + s, cycles=args.cycles, judged=args.judged)
+    with multiprocessing.Pool(args.jobs) as pool:
+        for run in pool.imap(run_case, jobs):
             runs.append(run)
-            print('%-20s %-11s %-11s %-11s seed %d: %s' % (case + (run['seed'],) + (
-                'accepted %.2f mm %.3f deg (1-sigma %.2f / %.2f mm %.4f deg) cycle %d' % (
+            print('%-20s %-11s %-11s %-11s seed %d: %s' % ((run['dock'], run['mounting'], run['noise'], run['mode'],
+                                                            run['seed']) + (
+                'saved %.2f mm %.3f deg (1-sigma %.2f / %.2f mm %.4f deg) cycle %d' % (
                     run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
                     math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
-                'refused: ' + run['reason'][:110],)), flush=True)
-            write_results(args, runs, started, len(cases) * args.seeds)
-    write_results(args, runs, started, len(cases) * args.seeds, final=True)
+                'refused (cycle %d): %s' % (run['cycles'], run['reason'][:110]),)), flush=True)
+            write_results(args, runs, started, len(jobs))
+    write_results(args, runs, started, len(jobs), final=True)
 
 
 def write_results(args, runs, started, planned, final=False):
     wall = time.time() - started
     acc = [r for r in runs if r['accepted']]
-    command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d --cycles %d --judged %d' % (
-        args.seeds, args.cycles, args.judged)
+    command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d' % args.seeds
+    if args.cycles:
+        command += ' --cycles %d --judged %d' % (args.cycles, args.judged)
+    if args.jobs > 1:
+        command += ' --jobs %d' % args.jobs
     for flag, value, default in (('--docks', args.docks, DOCKS), ('--mountings', args.mountings, list(MOUNTINGS)),
                                  ('--noise', args.noise, list(NOISE)), ('--modes', args.modes, list(MODES))):
         if value.split(',') != list(default):
             command += " %s '%s'" % (flag, value)
+    cal = config('calibration.yaml')
+    if args.cycles:
+        length = '%d cycles of 100 scan pairs, the last %d judged' % (args.cycles, args.judged)
+    else:
+        used = [r['cycles'] for r in runs]
+        length = ('the default length: cycles of %d scan pairs until an accepted cycle\'s 1-sigma is at the '
+                  'target (%.2f mm, %.4f deg), refused after %d or when out of reach; cycles run: median %.0f, '
+                  'max %d; the cycles the outlook puts above the target are not judged (Calibrator.cycle: '
+                  'they are refused as uncertain), %.0f judged on average' % (
+                      cal['scans_per_cycle'], cal['target_sigma_xy'] * 1e3, math.degrees(cal['target_sigma_yaw']),
+                      cal['max_cycles'], float(np.median(used)), max(used),
+                      float(np.mean([r['judged'] for r in runs]))))
     lines = ['# Calibration over docks, mountings, clutter and noise', '',
              'Command: `%s`' % command, '',
              ('' if len(runs) == planned else '**Partial: %d of the %d planned calibrations so far.**' % (len(runs), planned)),
              'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %.0f s wall, '
-             'median %.1f s CPU per calibration (%d cycles of 100 scan pairs, the last %d judged).' % (
+             'median %.1f s CPU per calibration (%s).' % (
                  platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall,
-                 float(np.median([r['cpu'] for r in runs])), args.cycles, args.judged), '',
+                 float(np.median([r['cpu'] for r in runs])), length), '',
              'Errors against the simulator\'s actual scanner poses. "saved" = the last accepted cycle (what '
              'the node would have written). Targets: saved within 2 mm / 0.05 deg, never outside 3 mm / 0.1 deg '
              '(a false accept), 2-sigma covers the error in >= 95 %.', '',
@@ -212,8 +253,9 @@ def write_results(args, runs, started, planned, final=False):
                 r['dock'], r['mounting'], r['noise'], r['mode'], r['seed'], r['cycle'], r['err_xy'], r['err_yaw'],
                 r['sigma'][0] * 1e3, r['sigma'][1] * 1e3, math.degrees(r['sigma'][2])))
         else:
-            lines.append('| %s | %s | %s | %s | %d | refused: %s | | |' % (
-                r['dock'], r['mounting'], r['noise'], r['mode'], r['seed'], r['reason'].replace('|', '/')))
+            lines.append('| %s | %s | %s | %s | %d | refused (cycle %d): %s | | |' % (
+                r['dock'], r['mounting'], r['noise'], r['mode'], r['seed'], r['cycles'],
+                r['reason'].replace('|', '/')))
     text = '\n'.join(lines) + '\n'
     if final:
         print(text)

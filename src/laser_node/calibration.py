@@ -476,7 +476,7 @@ def _predicted_pair_variance(pairs, source_var, target_var, target_pieces, cosin
     return source_var * cosines ** 2 + target_var * (1.0 / count + target_pieces.along[tgt] ** 2 / spread)
 
 
-def _covariance(poses, blocks, se2, lags=0):
+def _covariance(poses, blocks, se2, lags=0, weights=None):
     """(3x3 covariance of (x, y, yaw), inflation) by first-order propagation of every point's noise.
 
     The estimate solves sum J^T r = 0 over both directions; each point's noise
@@ -497,6 +497,7 @@ def _covariance(poses, blocks, se2, lags=0):
       scaled by the ratio, the reduced chi-square of the fit (Birge ratio),
       and never shrunk by it.
     `inflation`: {'correlation_left', 'correlation_right', 'model_error'}, each >= 1.
+    `weights`: each pose's least-squares weight (_pose_weights; None: all 1).
     """
     yaw = se2[2]
     rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
@@ -504,15 +505,19 @@ def _covariance(poses, blocks, se2, lags=0):
     middle = np.zeros((3, 3))
     observed = predicted = 0.0
     worst = {'left': 1.0, 'right': 1.0}
-    for pose, (onto_left, onto_right) in zip(poses, blocks):
+    weights = np.ones(len(poses)) if weights is None else weights
+    for pose, (onto_left, onto_right), weight in zip(poses, blocks, weights):
         for _, jac, _, _ in (onto_left, onto_right):
-            hessian += jac.T @ jac
+            hessian += weight * jac.T @ jac
+        # The fit solves sum weight J^T r = 0: each point moves it by weight times its unweighted sensitivity.
+        onto_left_w = (onto_left[0], weight * onto_left[1], onto_left[2], onto_left[3])
+        onto_right_w = (onto_right[0], weight * onto_right[1], onto_right[2], onto_right[3])
         var = {'left': _line_noise(pose.left, pose.left_model), 'right': _line_noise(pose.right, pose.right_model)}
         # right points: sources onto the left model, members of the right model's lines;
         # left points: sources onto the right model, members of the left model's lines
         for name, points, model, other, source_pairs, model_pairs in (
-                ('right', pose.right, pose.right_model, pose.left_model, onto_left, onto_right),
-                ('left', pose.left, pose.left_model, pose.right_model, onto_right, onto_left)):
+                ('right', pose.right, pose.right_model, pose.left_model, onto_left_w, onto_right_w),
+                ('left', pose.left, pose.left_model, pose.right_model, onto_right_w, onto_left_w)):
             src, tgt = source_pairs[2], source_pairs[3]
             own, theirs = model[1][src], other[1][tgt]
             if name == 'right':
@@ -561,34 +566,55 @@ class FineResult:
         return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
 
 
+def _pose_weights(poses):
+    """Least-squares weight of each pose's pairs: 1 / (left + right scanner's noise variance), mean 1.
+
+    A pair's residual carries the noise of both scanners' averaged points at
+    that pose (_line_noise, which falls as 1 / scans averaged). With one pose,
+    or poses averaged alike, the weights are all 1.
+    """
+    total = np.array([_line_noise(p.left, p.left_model) + _line_noise(p.right, p.right_model) for p in poses])
+    ok = np.isfinite(total) & (total > 0.0)
+    if not ok.any():
+        return np.ones(len(poses))
+    total[~ok] = total[ok].max()  # a pose whose noise is unknown counts as the noisiest
+    weights = 1.0 / total
+    return weights / weights.mean()
+
+
 def fine_alignment(poses, right_to_left, windows, max_iterations, correlation_lags=0):
     """The fine stage: one right -> left transform fitted to the line-model pairs of every pose.
 
     Gauss-Newton on (x, y, yaw), correspondences found again each step, in
     windows that shrink (the first, wide ones bring a start within a couple
     of cm into the right basin; the last keeps only the true overlap).
+    Each pose's pairs are weighted by the inverse of their noise (_pose_weights):
+    a pose averaged ten times longer is ten times more precise, and an
+    unweighted fit let the short poses of a turn hold the 1-sigma up.
     """
     se2 = np.array(geometry.matrix_to_se2(right_to_left), dtype=float)
+    weights = _pose_weights(poses)
     converged = False
     for window in windows:
         converged = False
         for _ in range(max_iterations):
-            blocks = [b for pose in poses for b in _pairs(pose, se2, window)]
-            jac = np.vstack([b[1] for b in blocks])
-            res = np.concatenate([b[0] for b in blocks])
+            blocks = [(b, w) for pose, w in zip(poses, weights) for b in _pairs(pose, se2, window)]
+            jac = np.vstack([b[1] for b, _ in blocks])
+            res = np.concatenate([b[0] for b, _ in blocks])
+            weight = np.concatenate([np.full(len(b[0]), w) for b, w in blocks])
             if len(res) < 3:
                 raise ValueError('fewer than 3 point-to-line pairs within %.0f mm' % (window * 1e3))
-            hessian = jac.T @ jac
+            hessian = jac.T @ (jac * weight[:, None])
             if np.linalg.cond(hessian) > 1e12:
                 raise ValueError('the pairs within %.0f mm do not fix x, y and yaw' % (window * 1e3))
-            step = -np.linalg.solve(hessian, jac.T @ res)
+            step = -np.linalg.solve(hessian, jac.T @ (res * weight))
             se2 += step
             if math.hypot(step[0], step[1]) < 1e-6 and abs(step[2]) < 1e-6:  # 1 um, 1 urad
                 converged = True
                 break
     window = windows[-1]
     blocks = [_pairs(pose, se2, window) for pose in poses]
-    covariance, inflation = _covariance(poses, blocks, se2, correlation_lags)
+    covariance, inflation = _covariance(poses, blocks, se2, correlation_lags, weights)
     squares = sum(float(b[0] @ b[0]) for pair in blocks for b in pair)
     count = sum(len(b[0]) for pair in blocks for b in pair)
     cost = 0.0

@@ -221,6 +221,8 @@ def test_the_default_length_saves_at_the_target_and_refuses_what_it_cannot_reach
     assert stopping_decision(stuck[:2], 51, 120, 100, p)[0] == 'continue'
     decision, reason = stopping_decision(stuck, 52, 120, 100, p)
     assert decision == 'refuse' and 'ambiguous' in reason
+    # The report says why the run ended, not only what its last cycle said.
+    assert report(stuck, p, 0.0, 1.0, refusal=reason)['reason'] == reason
 
 
 @pytest.mark.slow

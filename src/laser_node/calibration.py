@@ -1113,17 +1113,20 @@ def _utc(seconds):
     return datetime.datetime.fromtimestamp(float(seconds), datetime.timezone.utc).isoformat(timespec='seconds')
 
 
-def report(history, params, started, finished, transform_file=None, reference_file=None, saved=None):
+def report(history, params, started, finished, transform_file=None, reference_file=None, saved=None,
+           refusal=None):
     """The calibration report (a dict for YAML): the saved (or last) result, its uncertainty and how it was got.
 
     `history`: the Calibrator's CycleResults; `saved`: the CycleResult that was
-    written (None when none was); `started`, `finished`: [s] wall or ROS time.
+    written (None when none was); `started`, `finished`: [s] wall or ROS time;
+    `refusal`: why the run ended without saving (stopping_decision), when it
+    is more than the last cycle's reason.
     """
     last = history[-1] if history else None
     shown = saved or last
     out = {
         'result': 'saved' if saved is not None else 'refused',
-        'reason': 'ok' if saved is not None else (last.reason if last else 'no cycle ran'),
+        'reason': 'ok' if saved is not None else (refusal or (last.reason if last else 'no cycle ran')),
         'time': {'started_utc': _utc(started), 'finished_utc': _utc(finished),
                  'duration_s': round(float(finished - started), 3)},
         'files': {'transform': transform_file, 'reference': reference_file},

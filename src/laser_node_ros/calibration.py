@@ -187,7 +187,7 @@ class CalibrationNode:
         mode = 'reference only (transform kept from %s)' % self.transform_file if not self.save_transform \
             else 'transform and reference'
         rospy.loginfo('laser_calibration: %s; %s cycles of %d scan pairs; writing %s',
-                      mode, self.cycles or ('up to %d (until the target 1-sigma)' % self.max_cycles
+                      mode, self.cycles or ('until the target 1-sigma, at most %d' % self.max_cycles
                                             if self.fixed_transform is None else 'unlimited'), self.scans_per_cycle,
                       ', '.join(outputs))
 
@@ -249,7 +249,7 @@ class CalibrationNode:
             self.save(result)
             self.finish(None)
         elif decision == 'refuse':
-            self.finish('refused: %s' % reason)
+            self.finish(reason)
         elif result.accepted:
             xy, yaw = target_sigma(self.params)
             rospy.loginfo('laser_calibration: accepted but not yet at the target 1-sigma (%.2f mm, %.4f deg): '
@@ -293,7 +293,7 @@ class CalibrationNode:
     def report(self):
         return report(self.calibrator.history, self.params, self.wall_started, time.time(),
                       self.transform_file if self.fixed_transform is None else None, self.reference_file,
-                      self.saved_cycle)
+                      self.saved_cycle, None if self.saved else self.exit_reason)
 
     def write_report(self, path):
         data = self.report()

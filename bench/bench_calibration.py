@@ -16,8 +16,8 @@ clouds are also aligned by two peers, from the same coarse result:
 Reported per length: mean error and scatter (1 sigma, and the spread of all
 seeds) of x, y and yaw against the simulated mounting, the reported 1-sigma,
 and the ratio of our yaw scatter to each peer's. Then the default length
-(the node's ~cycles 0, laser_node.calibration.calibrate_to_target): each
-seed calibrated again until the 1-sigma is at the target: saved or refused,
+(the node's ~cycles 0, laser_node.calibration.DefaultLength): each seed's
+scans also fed to a second calibrator until its 1-sigma is at the target: saved or refused,
 the cycles it took, and how the saved transforms agree (the issue: ten in a
 row within 1 mm and 0.05 deg). Writes bench/results_calibration.md.
 """
@@ -38,7 +38,7 @@ sys.path.insert(0, str(PACKAGE / 'test'))
 
 from docking_fixtures import CONFIG, config, icp_settings, true_right_to_left  # noqa: E402
 from laser_node import geometry, icp  # noqa: E402
-from laser_node.calibration import CalibrationParams, Calibrator, calibrate_to_target  # noqa: E402
+from laser_node.calibration import CalibrationParams, Calibrator, DefaultLength  # noqa: E402
 from laser_node.sim import loop  # noqa: E402
 from laser_node.sim.simulation import Simulation  # noqa: E402
 from laser_node.sim.world import load_world  # noqa: E402
@@ -63,47 +63,51 @@ def error_of(transform):
     return dx * 1e3, dy * 1e3, math.degrees(dyaw)
 
 
-def one_calibration(seed, lengths):
-    """{method: {cycles: (x mm, y mm, yaw deg)}} of one seeded calibration."""
+def one_calibration(seed, lengths, default=True):
+    """({method: {cycles: (x mm, y mm, yaw deg)}, 'sigma': {cycles: 1-sigma}}, default length) of one seed.
+
+    One simulated run feeds two calibrators cycle by cycle: one judged at `lengths` (with the peers), one
+    at the default length (DefaultLength; None when `default` is false)."""
     cal = config('calibration.yaml')
     world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
     sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
-    calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
-                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+
+    def calibrator():
+        return Calibrator(loop.dataclass_from(CalibrationParams, cal), icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+    judged = calibrator()
+    length = DefaultLength(calibrator(), cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True) \
+        if default else None
     others = peers(PEER_FINE)
     out = {name: {} for name in ['ours'] + list(others)}
     out['sigma'] = {}
-    for cycle in range(1, max(lengths) + 1):
+    cycle = 0
+    while cycle < max(lengths) or (length is not None and length.outcome is None):
+        cycle += 1
         left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
-        calibrator.add_scans(left, right)
+        if length is not None:
+            length.add(left, right)
+        if cycle > max(lengths):
+            continue
+        judged.add_scans(left, right)
         if cycle not in lengths:
             continue
-        result = calibrator.cycle()
+        result = judged.cycle()
         out['ours'][cycle] = error_of(result.right_to_left)
         out['sigma'][cycle] = result.sigma * np.array([1e3, 1e3, math.degrees(1.0)])
         # The peers start where our coarse stage ends on the same averaged clouds.
-        left_points, right_points = calibrator.left.points(), calibrator.right.points()
-        left_sel = calibrator.alignment_points(left_points, np.eye(4))
-        right_sel = calibrator.alignment_points(right_points, result.right_to_left)
-        start = calibrator.coarse.align(right_sel, left_sel, result.right_to_left, warm_start=True).transform
+        left_points, right_points = judged.left.points(), judged.right.points()
+        left_sel = judged.alignment_points(left_points, np.eye(4))
+        right_sel = judged.alignment_points(right_points, result.right_to_left)
+        start = judged.coarse.align(right_sel, left_sel, result.right_to_left, warm_start=True).transform
         for name, aligner in others.items():
             out[name][cycle] = error_of(aligner.align(right_sel, left_sel, start, warm_start=True).transform)
-    return out
-
-
-def default_length(seed):
-    """(decision, reason, cycles run, (x mm, y mm, yaw deg) or None, 1-sigma) of one calibration at the default length."""
-    cal = config('calibration.yaml')
-    world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
-    sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
-    calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
-                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
-    decision, reason, cycles, saved = calibrate_to_target(
-        calibrator, lambda _: loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05)),
-        cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
+    if length is None:
+        return out, None
+    decision, reason, cycles, saved = length.outcome
     if saved is None:
-        return decision, reason, cycles, None, None
-    return decision, reason, cycles, error_of(saved.right_to_left), saved.sigma * np.array([1e3, 1e3, math.degrees(1.0)])
+        return out, (decision, reason, cycles, None, None)
+    return out, (decision, reason, cycles, error_of(saved.right_to_left),
+                 saved.sigma * np.array([1e3, 1e3, math.degrees(1.0)]))
 
 
 def main():
@@ -116,8 +120,9 @@ def main():
     lengths = tuple(n for n in LENGTHS if not args.quick or n <= 10)
 
     started = time.time()
-    runs = [one_calibration(1000 + s, lengths) for s in range(seeds)]
-    defaults = [] if args.quick else [default_length(1000 + s) for s in range(seeds)]
+    both = [one_calibration(1000 + s, lengths, default=not args.quick) for s in range(seeds)]
+    runs = [b[0] for b in both]
+    defaults = [b[1] for b in both if b[1] is not None]
     wall = time.time() - started
     methods = [m for m in runs[0] if m != 'sigma']
     scans = config('calibration.yaml')['scans_per_cycle']
@@ -156,7 +161,7 @@ def main():
         lines += ['', '## At the default length', '',
                   'The node\'s ~cycles 0: averaging until an accepted cycle\'s 1-sigma is at the target (%.2f mm, '
                   '%.4f deg; config/calibration.yaml), at most %d cycles; same seeds, calibrated again '
-                  '(laser_node.calibration.calibrate_to_target).' % (
+                  '(laser_node.calibration.DefaultLength).' % (
                       cal['target_sigma_xy'] * 1e3, math.degrees(cal['target_sigma_yaw']), cal['max_cycles']), '',
                   '- saved: %d of %d; cycles run: %s' % (len(saved), len(defaults),
                                                        ', '.join(str(d[2]) for d in defaults))]

@@ -6,7 +6,7 @@
 Each case is one seeded calibration in the simulator core, fed cycle by cycle
 as the node feeds it (config/calibration.yaml: cycles of 100 scan pairs). By
 default at the default length, as the node runs with ~cycles 0
-(laser_node.calibration.calibrate_to_target, stopping_decision): averaging
+(laser_node.calibration.DefaultLength, stopping_decision): averaging
 until an accepted cycle's 1-sigma is at the target, saved then, or refused
 (after ~max_cycles, when the 1/sqrt(time) outlook cannot reach the target,
 or after ~target_patience cycles at the target refused). The cycles the
@@ -54,7 +54,7 @@ sys.path.insert(0, str(PACKAGE / 'test'))
 
 from docking_fixtures import CONFIG, config, icp_settings  # noqa: E402
 from laser_node import geometry, icp  # noqa: E402
-from laser_node.calibration import CalibrationParams, Calibrator, calibrate_to_target  # noqa: E402
+from laser_node.calibration import CalibrationParams, Calibrator, DefaultLength  # noqa: E402
 from laser_node.sim import loop  # noqa: E402
 from laser_node.sim.simulation import Simulation  # noqa: E402
 from laser_node.sim.world import load_world  # noqa: E402
@@ -82,9 +82,11 @@ def true_right_to_left(sim):
     return geometry.invert(geometry.se2_to_matrix(*left)) @ geometry.se2_to_matrix(*right)
 
 
-def one_calibration(dock, mounting, noise, mode, seed, cycles=0, judged=2):
-    """One seeded calibration: at the default length (cycles 0: the stopping rule), or a fixed count."""
-    true_left, true_right, told = MOUNTINGS[mounting]
+def calibrations(dock, noise, mode, seed, mountings, cycles=0, judged=2):
+    """Seeded calibrations of `mountings` (all with the same true mounting: one simulated run feeds them all,
+    cycle by cycle), at the default length (cycles 0: the stopping rule) or a fixed count."""
+    true_left, true_right, _ = MOUNTINGS[mountings[0]]
+    assert all(MOUNTINGS[m][:2] == (true_left, true_right) for m in mountings)
     world = load_world(str(CONFIG / 'worlds' / (dock + '.yaml')))
     cfg = {'initial_pose': list(world.goal), 'seed': seed, 'laser_left_pose': true_left,
            'laser_right_pose': true_right}
@@ -92,48 +94,59 @@ def one_calibration(dock, mounting, noise, mode, seed, cycles=0, judged=2):
     sim = Simulation(world, cfg)
     truth = true_right_to_left(sim)
     cal = config('calibration.yaml')
-    cal['left_to_base'] = told
-    cal['poses'] = MODES[mode]
-    calibrator = Calibrator(loop.dataclass_from(CalibrationParams, cal),
-                            icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
-
-    def next_batch(number):
+    runs = []
+    for mounting in mountings:
+        told = dict(cal, left_to_base=MOUNTINGS[mounting][2], poses=MODES[mode])
+        calibrator = Calibrator(loop.dataclass_from(CalibrationParams, told),
+                                icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
+        runs.append({'mounting': mounting, 'calibrator': calibrator, 'cpu': 0.0,
+                     'length': DefaultLength(calibrator, cal['max_cycles'], cal['scans_per_cycle'],
+                                             skip_forecast=True)})
+    limit = cycles or cal['max_cycles']
+    for number in range(1, limit + 1):
         cycle = number - 1
-        pose = min(cycle // TURN_EVERY, len(TURNS) - 1)
         if MODES[mode] > 1 and cycle and cycle % TURN_EVERY == 0 and cycle // TURN_EVERY < len(TURNS):
-            sim.set_pose(sim.time, *geometry.compose_se2(world.goal, (0.0, 0.0, math.radians(TURNS[pose]))))
+            turn = TURNS[cycle // TURN_EVERY]
+            sim.set_pose(sim.time, *geometry.compose_se2(world.goal, (0.0, 0.0, math.radians(turn))))
             sim.advance_to(sim.time + 0.3)  # the sweep under way when it was put down
-        return loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
-
-    started = time.process_time()
-    if cycles:
-        for number in range(1, cycles + 1):
-            calibrator.add_scans(*next_batch(number))
-            if number > cycles - judged:
-                calibrator.cycle()
-        accepted = [c for c in calibrator.history if c.accepted]
-        saved, run_cycles, reason = (accepted[-1] if accepted else None), cycles, calibrator.history[-1].reason
-    else:
-        decision, reason, run_cycles, saved = calibrate_to_target(
-            calibrator, next_batch, cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
-    cpu = time.process_time() - started
-    last = calibrator.history[-1]
-    out = {'dock': dock, 'mounting': mounting, 'noise': noise, 'mode': mode, 'seed': seed, 'cpu': cpu,
-           'accepted': saved is not None, 'reason': reason, 'poses': last.poses, 'cycles': run_cycles,
-           'judged': len(calibrator.history), 'inflation': last.inflation}
-    if saved is not None:
-        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ saved.right_to_left)
-        # The error in laser_left's axes, as the covariance is.
-        err = np.array([saved.right_to_left[0, 3] - truth[0, 3], saved.right_to_left[1, 3] - truth[1, 3], dyaw])
-        out.update(err_xy=math.hypot(err[0], err[1]) * 1e3, err_yaw=math.degrees(err[2]),
-                   sigma=saved.sigma, covered=np.abs(err) <= 2.0 * saved.sigma, err=err,
-                   cycle=run_cycles if not cycles else saved.cycle + cycles - min(judged, cycles))
+        left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
+        going = [r for r in runs if cycles or r['length'].outcome is None]
+        if not going:
+            break
+        for r in going:
+            started = time.process_time()
+            if cycles:
+                r['calibrator'].add_scans(left, right)
+                if number > cycles - judged:
+                    r['calibrator'].cycle()
+            else:
+                r['length'].add(left, right)
+            r['cpu'] += time.process_time() - started
+    out = []
+    for r in runs:
+        calibrator = r['calibrator']
+        if cycles:
+            accepted = [c for c in calibrator.history if c.accepted]
+            saved, run_cycles, reason = (accepted[-1] if accepted else None), cycles, calibrator.history[-1].reason
+        else:
+            _, reason, run_cycles, saved = r['length'].outcome
+        last = calibrator.history[-1]
+        one = {'dock': dock, 'mounting': r['mounting'], 'noise': noise, 'mode': mode, 'seed': seed,
+               'cpu': r['cpu'], 'accepted': saved is not None, 'reason': reason, 'poses': last.poses,
+               'cycles': run_cycles, 'judged': len(calibrator.history), 'inflation': last.inflation}
+        if saved is not None:
+            dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ saved.right_to_left)
+            # The error in laser_left's axes, as the covariance is.
+            err = np.array([saved.right_to_left[0, 3] - truth[0, 3], saved.right_to_left[1, 3] - truth[1, 3], dyaw])
+            one.update(err_xy=math.hypot(err[0], err[1]) * 1e3, err_yaw=math.degrees(err[2]),
+                       sigma=saved.sigma, covered=np.abs(err) <= 2.0 * saved.sigma, err=err,
+                       cycle=run_cycles if not cycles else saved.cycle + cycles - min(judged, cycles))
+        out.append(one)
     return out
 
 
 def run_case(job):
-    case, seed, cycles, judged = job
-    return one_calibration(*case, seed=seed, cycles=cycles, judged=judged)
+    return calibrations(*job)
 
 
 def summarise(runs, key):
@@ -165,25 +178,41 @@ def main():
     parser.add_argument('--mountings', default=','.join(MOUNTINGS))
     parser.add_argument('--noise', default=','.join(NOISE))
     parser.add_argument('--modes', default=','.join(MODES))
+    parser.add_argument('--turn-docks', default='', help="docks the 'turns' mode runs on (default: every dock)")
     parser.add_argument('--results', default=str(HERE / 'results_calibration_matrix.md'))
     args = parser.parse_args()
-    # Datasheet noise first, the wrong guesses last: a cut-short run still has the main cases.
-    cases = [(d, m, n, mode) for n in args.noise.split(',') for m in args.mountings.split(',')
-             for d in args.docks.split(',') for mode in args.modes.split(',')]
-    jobs = [(case, 2000 + s, args.cycles, args.judged) for case in cases for s in range(args.seeds)]
+    # Datasheet noise first: a cut-short run still has the main cases. Mountings with the same true
+    # mounting (asymmetric, wrong guess) share one simulated run: the same scans, told differently.
+    mountings = args.mountings.split(',')
+    groups = []
+    for m in mountings:
+        for g in groups:
+            if MOUNTINGS[g[0]][:2] == MOUNTINGS[m][:2]:
+                g.append(m)
+                break
+        else:
+            groups.append([m])
+    turn_docks = args.turn_docks.split(',') if args.turn_docks else args.docks.split(',')
+    jobs = [(d, n, mode, 2000 + s, g, args.cycles, args.judged)
+            for n in args.noise.split(',') for g in groups for d in args.docks.split(',')
+            for mode in args.modes.split(',') if MODES[mode] == 1 or d in turn_docks for s in range(args.seeds)]
+    planned = sum(len(j[4]) for j in jobs)
     started = time.time()
     runs = []
     with multiprocessing.Pool(args.jobs) as pool:
-        for run in pool.imap(run_case, jobs):
-            runs.append(run)
-            print('%-20s %-11s %-11s %-11s seed %d: %s' % ((run['dock'], run['mounting'], run['noise'], run['mode'],
-                                                            run['seed']) + (
-                'saved %.2f mm %.3f deg (1-sigma %.2f / %.2f mm %.4f deg) cycle %d' % (
-                    run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
-                    math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
-                'refused (cycle %d): %s' % (run['cycles'], run['reason'][:110]),)), flush=True)
-            write_results(args, runs, started, len(jobs))
-    write_results(args, runs, started, len(jobs), final=True)
+        for group in pool.imap_unordered(run_case, jobs):
+            for run in group:
+                runs.append(run)
+                print('%-20s %-11s %-11s %-11s seed %d: %s' % (
+                    (run['dock'], run['mounting'], run['noise'], run['mode'], run['seed']) + (
+                        'saved %.2f mm %.3f deg (1-sigma %.2f / %.2f mm %.4f deg) cycle %d' % (
+                            run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
+                            math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
+                        'refused (cycle %d): %s' % (run['cycles'], run['reason'][:110]),)), flush=True)
+            runs.sort(key=lambda r: (list(NOISE).index(r['noise']), list(MOUNTINGS).index(r['mounting']),
+                                     DOCKS.index(r['dock']) if r['dock'] in DOCKS else 0, r['mode'], r['seed']))
+            write_results(args, runs, started, planned)
+    write_results(args, runs, started, planned, final=True)
 
 
 def write_results(args, runs, started, planned, final=False):
@@ -195,7 +224,8 @@ def write_results(args, runs, started, planned, final=False):
     if args.jobs > 1:
         command += ' --jobs %d' % args.jobs
     for flag, value, default in (('--docks', args.docks, DOCKS), ('--mountings', args.mountings, list(MOUNTINGS)),
-                                 ('--noise', args.noise, list(NOISE)), ('--modes', args.modes, list(MODES))):
+                                 ('--noise', args.noise, list(NOISE)), ('--modes', args.modes, list(MODES)),
+                                 ('--turn-docks', args.turn_docks or args.docks, args.docks.split(','))):
         if value.split(',') != list(default):
             command += " %s '%s'" % (flag, value)
     cal = config('calibration.yaml')
@@ -214,7 +244,7 @@ def write_results(args, runs, started, planned, final=False):
              'Command: `%s`' % command, '',
              ('' if len(runs) == planned else '**Partial: %d of the %d planned calibrations so far.**' % (len(runs), planned)),
              'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %.0f s wall, '
-             'median %.1f s CPU per calibration (%s).' % (
+             'median %.1f s CPU per calibration (aligning; the simulator not counted: mountings with the same true mounting share its scans) (%s).' % (
                  platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall,
                  float(np.median([r['cpu'] for r in runs])), length), '',
              'Errors against the simulator\'s actual scanner poses. "saved" = the last accepted cycle (what '

@@ -1079,33 +1079,57 @@ def stopping_decision(history, cycles_run, max_cycles, scans_per_cycle, params):
     return 'continue', ''
 
 
-def calibrate_to_target(calibrator, next_batch, max_cycles, scans_per_cycle, skip_forecast=False):
-    """The default length offline (the simulator, a recording): (decision, reason, cycles run, saved or None).
+class DefaultLength:
+    """The default length offline (the simulator, a recording), one cycle of scans at a time.
 
-    `next_batch(cycle)` -> (left scans, right scans) of cycle 1, 2, ... The
-    node does the same from its callbacks: Calibrator.cycle on every cycle,
-    then stopping_decision. `skip_forecast` (benchmarks): Calibrator.cycle
-    is not run on the cycles before the first outlook (OUTLOOK_CYCLES) nor on
-    those the outlook puts above the target: they are refused as uncertain
-    and the default length goes on either way. Only the last judged cycle
-    is then the node's "previous cycle".
+    The node does the same from its callbacks: Calibrator.cycle on every
+    cycle, then stopping_decision. `skip_forecast` (benchmarks):
+    Calibrator.cycle is not run on the cycles before the first outlook
+    (OUTLOOK_CYCLES) nor on those the outlook puts above the target: they
+    are refused as uncertain and the default length goes on either way. Only
+    the last judged cycle is then the node's "previous cycle".
     """
-    judge_at = OUTLOOK_CYCLES if skip_forecast else 1
-    for number in range(1, max_cycles + 1):
-        calibrator.add_scans(*next_batch(number))
-        if number < judge_at and number < max_cycles:
-            continue
+
+    def __init__(self, calibrator, max_cycles, scans_per_cycle, skip_forecast=False):
+        self.calibrator, self.max_cycles, self.scans_per_cycle = calibrator, max_cycles, scans_per_cycle
+        self.skip_forecast = skip_forecast
+        self.judge_at = OUTLOOK_CYCLES if skip_forecast else 1
+        self.number = 0
+        self.outcome = None   # (decision, reason, cycles run, saved CycleResult or None) once decided
+
+    def add(self, left_scans, right_scans):
+        """Feed one cycle's scans; returns self.outcome (None while the calibration goes on)."""
+        if self.outcome is not None:
+            return self.outcome
+        self.number += 1
+        calibrator, number = self.calibrator, self.number
+        calibrator.add_scans(left_scans, right_scans)
+        if number < self.judge_at and number < self.max_cycles:
+            return None
         calibrator.cycle()
-        decision, reason = stopping_decision(calibrator.history, number, max_cycles, scans_per_cycle,
+        decision, reason = stopping_decision(calibrator.history, number, self.max_cycles, self.scans_per_cycle,
                                              calibrator.params)
         if decision != 'continue':
-            return decision, reason, number, calibrator.history[-1] if decision == 'save' else None
+            self.outcome = (decision, reason, number, calibrator.history[-1] if decision == 'save' else None)
+            return self.outcome
         needed = scans_to_target(calibrator.history[-1], calibrator.params)
-        if skip_forecast and math.isfinite(needed):
-            ahead = (needed - calibrator.history[-1].scans) / float(scans_per_cycle)
-            judge_at = min(max_cycles, max(number + 1, number + int(math.ceil(ahead)) - 1))
-        else:
-            judge_at = number + 1
+        self.judge_at = number + 1
+        if self.skip_forecast and math.isfinite(needed):
+            ahead = (needed - calibrator.history[-1].scans) / float(self.scans_per_cycle)
+            self.judge_at = min(self.max_cycles, max(number + 1, number + int(math.ceil(ahead)) - 1))
+        return None
+
+
+def calibrate_to_target(calibrator, next_batch, max_cycles, scans_per_cycle, skip_forecast=False):
+    """DefaultLength fed by `next_batch(cycle)` -> (left scans, right scans) of cycle 1, 2, ...
+
+    Returns (decision, reason, cycles run, saved CycleResult or None).
+    """
+    run = DefaultLength(calibrator, max_cycles, scans_per_cycle, skip_forecast)
+    for number in range(1, max_cycles + 1):
+        outcome = run.add(*next_batch(number))
+        if outcome is not None:
+            return outcome
     return 'refuse', 'no cycle ran', max_cycles, None
 
 

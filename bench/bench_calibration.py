@@ -58,8 +58,10 @@ def peers(fine_cfg):
     }
 
 
-def error_of(transform):
-    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ transform)
+def error_of(transform, truth):
+    """(x mm, y mm, yaw deg) of a right -> left transform against `truth` (the simulator's actual mounting:
+    its robot errors differ from the contract's numbers)."""
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ transform)
     return dx * 1e3, dy * 1e3, math.degrees(dyaw)
 
 
@@ -71,6 +73,7 @@ def one_calibration(seed, lengths, default=True):
     cal = config('calibration.yaml')
     world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
     sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
+    truth = true_right_to_left(sim)
 
     def calibrator():
         return Calibrator(loop.dataclass_from(CalibrationParams, cal), icp.IcpAligner(**icp_settings(cal['icp_coarse'])))
@@ -92,7 +95,7 @@ def one_calibration(seed, lengths, default=True):
         if cycle not in lengths:
             continue
         result = judged.cycle()
-        out['ours'][cycle] = error_of(result.right_to_left)
+        out['ours'][cycle] = error_of(result.right_to_left, truth)
         out['sigma'][cycle] = result.sigma * np.array([1e3, 1e3, math.degrees(1.0)])
         # The peers start where our coarse stage ends on the same averaged clouds.
         left_points, right_points = judged.left.points(), judged.right.points()
@@ -100,13 +103,13 @@ def one_calibration(seed, lengths, default=True):
         right_sel = judged.alignment_points(right_points, result.right_to_left)
         start = judged.coarse.align(right_sel, left_sel, result.right_to_left, warm_start=True).transform
         for name, aligner in others.items():
-            out[name][cycle] = error_of(aligner.align(right_sel, left_sel, start, warm_start=True).transform)
+            out[name][cycle] = error_of(aligner.align(right_sel, left_sel, start, warm_start=True).transform, truth)
     if length is None:
         return out, None
     decision, reason, cycles, saved = length.outcome
     if saved is None:
         return out, (decision, reason, cycles, None, None)
-    return out, (decision, reason, cycles, error_of(saved.right_to_left),
+    return out, (decision, reason, cycles, error_of(saved.right_to_left, truth),
                  saved.sigma * np.array([1e3, 1e3, math.degrees(1.0)]))
 
 
@@ -133,7 +136,7 @@ def main():
              'Machine: %s, %d cores; %d calibrations per length (seeds 1000-%d), %.0f s wall.' % (
                  platform.processor() or platform.machine(), os.cpu_count(), seeds, 999 + seeds, wall), '',
              'Simulator with datasheet noise (10 mm), the thesis dock, the contract mounting; errors of the '
-             'right -> left transform against the simulated mounting. sigma: standard deviation over the '
+             'right -> left transform against the simulator\'s actual mounting (its robot errors). sigma: standard deviation over the '
              'calibrations; spread: largest minus smallest (the issue: ten agree within 1 mm and 0.05 deg).', '',
              '| cycles (scan pairs, time) | method | mean x / y mm | sigma x / y mm | mean yaw deg | '
              'sigma yaw deg | spread yaw deg | spread xy mm | ours / peer (sigma yaw) | reported 1-sigma x / y mm, '

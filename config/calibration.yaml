@@ -8,12 +8,12 @@ cycles: 0                 # (0, or >= 2) exit after this many cycles, saving eve
                           # 1/sqrt(time), cannot reach the target within 1.5 x max_cycles, or when target_patience
                           # cycles at the target were all refused. (With save_transform false: until shutdown.)
 max_cycles: 120           # (>= 2) the default length's limit: 120 cycles of 100 pairs = 20 min still. The
-                          # thesis' dock needs ~55 cycles (9 min) to the target, an 80 deg dock ~100
+                          # thesis' dock needs ~80 cycles (13 min) to the target, an 80 deg dock ~100 (17 min)
 scans_per_cycle: 100      # (>= 1) scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
                           # are averaged beam by beam: range noise falls with sqrt(n), nothing blurs.
                           # With URG-04LX noise (10 mm) and the thesis' mounting at the thesis' dock the
-                          # yaw scatters by 0.82 deg / sqrt(scans) (1 sigma): 10 cycles (100 s) 0.025 deg,
-                          # 60 cycles (10 min) 0.011 deg (README, "Calibration precision")
+                          # yaw scatters by ~1 deg / sqrt(scans) (1 sigma): 10 cycles (100 s) ~0.03 deg,
+                          # 80 cycles ~0.011 deg (bench/results_calibration.md)
 save_transform: true      # false: keep transform.txt, take only a new reference (a new goal)
 left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] measured mounting of laser_left in base_footprint
 initial_yaw: 3.92699      # [rad] ICP initial guess of the right -> left rotation (225 deg, thesis)
@@ -50,8 +50,9 @@ fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] (numbers, each > 0.0) t
                           # be 1-2 cm off at a corner that is not square; a 1 cm window alone has wrong minima ~8 mm apart
 fine_max_iterations: 30   # (>= 1) Gauss-Newton steps per window at most (each finds the pairs again)
 # Right or refused: the result's covariance (x, y, yaw) from the pairs' geometry and residuals.
-# The defaults put 3 sigma at the issue's never-exceed 3 mm / 0.1 deg. At one pose of the thesis' dock the yaw's
-# 1-sigma is ~0.028 deg after 1000 scan pairs (the default 10 cycles): shorter calibrations are refused.
+# These are refusal limits for any cycle (a fixed ~cycles saves every cycle within them): 3 sigma at the issue's
+# never-exceed 3 mm / 0.1 deg. At one pose of the thesis' dock the yaw's 1-sigma is ~0.03 deg after 1000 scan
+# pairs (10 cycles) and falls as 1/sqrt(time): shorter calibrations are refused.
 max_sigma_xy: 0.001       # [m] (> 0.0) refuse when the 1-sigma along the least constrained translation is above this
 max_sigma_yaw: 0.000582   # [rad] (> 0.0) (0.0333 deg) refuse when the yaw's 1-sigma is above this
 # The default length (cycles 0) averages on until the 1-sigma is at these targets. Why these: the issue wants

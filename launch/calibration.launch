@@ -13,7 +13,7 @@
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
   <arg name="initial_yaw" default="3.92699"/>                <!-- [rad] 225 deg -->
   <arg name="reference_radius" default="0.8"/>               <!-- [m] -->
-  <arg name="cycles" default="0"/>                           <!-- 0: until Ctrl-C -->
+  <arg name="cycles" default="0"/>                           <!-- 0: the default length (until the target 1-sigma, then exits) -->
   <arg name="save_transform" default="true"/>
   <arg name="report_file" default=""/>                       <!-- '': calibration_report.yaml next to transform_file -->
   <arg name="poses" default="1"/>                            <!-- static poses fitted together; 1: the thesis' single pose -->
@@ -29,7 +29,7 @@
   </include>
 
   <node pkg="laser_node" type="calibration" name="laser_calibration" output="$(arg output)"
-        required="$(eval cycles != 0)">
+        required="true">
     <rosparam file="$(find laser_node)/config/calibration.yaml" command="load"/>
     <param name="transform_file" value="$(arg transform_file)"/>
     <param name="reference_file" value="$(arg reference_file)"/>

@@ -41,9 +41,24 @@ on that line. So the two directions' correlation and the lines' own fit
 errors are counted: cov = H^-1 (sum sigma^2 g g^T) H^-1, H = J^T J. Over 10
 seeds at the thesis' dock (1000 scan pairs) the reported 1-sigma was 0.094 /
 0.090 mm and 0.0282 deg against a scatter of 0.090 / 0.096 mm and 0.0278
-deg. A cycle whose 1-sigma exceeds
+deg. What independent noise does not explain scales it up, never down
+(_covariance): the residuals' correlation along each scanner's lines, and
+the pairs' residuals against the noise's prediction (the reduced
+chi-square). With several poses each pose's pairs are weighted by the
+inverse of their noise. A cycle whose 1-sigma exceeds
 ~max_sigma_xy (along the weakest direction) or ~max_sigma_yaw is refused with
 that direction named.
+
+The default length (issue 11: every saved transform within 2 mm / 0.05 deg,
+ten in a row agreeing within 1 mm / 0.05 deg). A fixed count of cycles saves
+whatever its last accepted cycle says, and at 10 cycles the yaw's 1-sigma is
+~0.03 deg: 0.05 deg is then 1.7 sigma, luck. stopping_decision instead goes
+on averaging until an accepted cycle's 1-sigma is at ~target_sigma_xy /
+~target_sigma_yaw (0.2 mm, 0.0115 deg: 0.05 deg is 4.4 sigma, and ten draws
+spread less than that 95 % of the time), and refuses, saying why, when the
+1-sigma's 1/sqrt(time) outlook cannot get there within ~max_cycles, at
+~max_cycles, or when cycles at the target stay refused (an ambiguous scene
+does not average away). DefaultLength runs it offline.
 
 Several poses (~poses > 1). The operator (or a command) turns the robot in
 place a few degrees between static batches; each batch is averaged on its

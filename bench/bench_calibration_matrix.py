@@ -145,6 +145,23 @@ def calibrations(dock, noise, mode, seed, mountings, cycles=0, judged=2):
     return out
 
 
+def priority(job):
+    """Order of the default-length jobs: cheap and telling first, so that a run cut short by its time budget
+    (the simulator is ~0.5 s CPU a cycle, and a calibration at the target takes ~100 cycles) has covered every
+    dock, mounting and noise. Noisy scanners are refused within a few cycles (out of reach); the flat face is
+    refused (ambiguous) or saved (turns) within ~20; the others run ~100."""
+    dock, noise, mode, seed, group = job[:5]
+    if noise == 'pessimistic':
+        rank = 0 if dock != 'flat_notch' else 5
+    elif dock == 'flat_notch':
+        rank = 1
+    elif MODES[mode] > 1:
+        rank = 4
+    else:
+        rank = 2 if len(group) > 1 else 3
+    return rank, DOCKS.index(dock) if dock in DOCKS else 0, seed
+
+
 def run_case(job):
     return calibrations(*job)
 
@@ -196,6 +213,8 @@ def main():
     jobs = [(d, n, mode, 2000 + s, g, args.cycles, args.judged)
             for n in args.noise.split(',') for g in groups for d in args.docks.split(',')
             for mode in args.modes.split(',') if MODES[mode] == 1 or d in turn_docks for s in range(args.seeds)]
+    if not args.cycles:
+        jobs.sort(key=priority)
     planned = sum(len(j[4]) for j in jobs)
     started = time.time()
     runs = []

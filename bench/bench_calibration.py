@@ -23,6 +23,7 @@ row within 1 mm and 0.05 deg). Writes bench/results_calibration.md.
 """
 import argparse
 import math
+import multiprocessing
 import os
 import platform
 import sys
@@ -117,13 +118,25 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--seeds', type=int, default=10, help='calibrations per length (default 10)')
     parser.add_argument('--quick', action='store_true', help='3 seeds, up to 10 cycles')
+    parser.add_argument('--jobs', type=int, default=1, help='seeds run at once (processes)')
     parser.add_argument('--results', default=str(HERE / 'results_calibration.md'))
     args = parser.parse_args()
     seeds = 3 if args.quick else args.seeds
     lengths = tuple(n for n in LENGTHS if not args.quick or n <= 10)
 
     started = time.time()
-    both = [one_calibration(1000 + s, lengths, default=not args.quick) for s in range(seeds)]
+    both = []
+    with multiprocessing.Pool(args.jobs) as pool:
+        for one in pool.imap_unordered(run_seed, [(1000 + s, lengths, not args.quick) for s in range(seeds)]):
+            both.append(one)
+            write_results(args, seeds, lengths, both, started)
+
+
+def run_seed(job):
+    return one_calibration(*job)
+
+
+def write_results(args, seeds, lengths, both, started):
     runs = [b[0] for b in both]
     defaults = [b[1] for b in both if b[1] is not None]
     wall = time.time() - started
@@ -131,10 +144,11 @@ def main():
     scans = config('calibration.yaml')['scans_per_cycle']
 
     lines = ['# Calibration precision against its length', '',
-             'Command: `./run.sh shell /usr/bin/python3 bench/bench_calibration.py%s`' % (
-                 ' --quick' if args.quick else ' --seeds %d' % seeds),
+             'Command: `./run.sh shell /usr/bin/python3 bench/bench_calibration.py%s%s`' % (
+                 ' --quick' if args.quick else ' --seeds %d' % seeds, ' --jobs %d' % args.jobs if args.jobs > 1 else ''),
+             '' if len(both) == seeds else '**Partial: %d of the %d seeds so far.**' % (len(both), seeds),
              'Machine: %s, %d cores; %d calibrations per length (seeds 1000-%d), %.0f s wall.' % (
-                 platform.processor() or platform.machine(), os.cpu_count(), seeds, 999 + seeds, wall), '',
+                 platform.processor() or platform.machine(), os.cpu_count(), len(both), 999 + seeds, wall), '',
              'Simulator with datasheet noise (10 mm), the thesis dock, the contract mounting; errors of the '
              'right -> left transform against the simulator\'s actual mounting (its robot errors). sigma: standard deviation over the '
              'calibrations; spread: largest minus smallest (the issue: ten agree within 1 mm and 0.05 deg).', '',

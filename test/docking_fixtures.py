@@ -12,8 +12,3 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config'
 def config(name):
     with open(str(CONFIG / name)) as f:
         return yaml.safe_load(f)
-
-
-def icp_settings(section):
-    """IcpAligner keyword arguments of a config section (lists as tuples, no 'enabled')."""
-    return {k: (tuple(v) if isinstance(v, list) else v) for k, v in section.items() if k != 'enabled'}

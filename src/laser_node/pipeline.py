@@ -91,8 +91,11 @@ CALIBRATION_COARSE_ICP = {'metric': 'point_to_line', 'max_iterations': 100, 'tra
                           'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
 CALIBRATION = ([
     # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
-    Param('cycles', 0, '', 'exit after this many cycles (0: until shutdown); a cycle is accepted only when it '
-          'agrees with the one before it, so 1 can never succeed', low=2, also=(0,)),
+    Param('cycles', 0, '', 'exit after this many cycles (0: the default length, until the target 1-sigma); a '
+          'cycle is accepted only when it agrees with the one before it, so 1 can never succeed',
+          low=2, also=(0,)),
+    Param('max_cycles', 120, '', 'the default length (~cycles 0) refuses after this many cycles without reaching '
+          'the target 1-sigma', low=2),
     Param('scans_per_cycle', 100, '', 'scan pairs per cycle', low=1),
     Param('save_transform', True, '', 'false: keep the transform file, take only a new reference'),
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'the right -> left 4x4 written (or kept)'),

@@ -35,6 +35,12 @@ Published topics (latched)
   /tf_static (tf2_msgs/TFMessage)  with ~publish_tf: base_footprint -> laser_right (and -> laser_left
       unless ~use_tf), from the saved calibration
 
+With ~cycles 0 (the default length) it averages until an accepted cycle's 1-sigma is at
+~target_sigma_xy / ~target_sigma_yaw, saves it once and exits; it refuses (exit 1, saving nothing)
+after ~max_cycles, earlier when the 1/sqrt(time) outlook cannot get there, or when ~target_patience
+cycles at the target were refused (laser_node.calibration.stopping_decision). With ~save_transform
+false, 0 runs until shutdown.
+
 Parameters (laser_node.pipeline.CALIBRATION; config/calibration.yaml; ~icp_coarse/... is the coarse
 ICP stage before the calibration's own fine stage)
 %s
@@ -56,7 +62,7 @@ from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp, mounting, pipeline
-from laser_node.calibration import CycleResult, report, report_text
+from laser_node.calibration import CycleResult, report, report_text, stopping_decision, target_sigma
 from laser_node.scan import check_scan
 from laser_node_ros.common import ParameterError, ThrottledLog, left_mounting, path_value, read_params, run_node
 
@@ -68,6 +74,7 @@ class CalibrationNode:
     def __init__(self):
         values = read_params(pipeline.CALIBRATION)
         self.cycles = values['cycles']
+        self.max_cycles = values['max_cycles']
         self.scans_per_cycle = values['scans_per_cycle']
         self.save_transform = values['save_transform']
         self.transform_file = path_value(values, 'transform_file')
@@ -127,7 +134,8 @@ class CalibrationNode:
         mode = 'reference only (transform kept from %s)' % self.transform_file if not self.save_transform \
             else 'transform and reference'
         rospy.loginfo('laser_calibration: %s; %s cycles of %d scan pairs; writing %s',
-                      mode, self.cycles or 'unlimited', self.scans_per_cycle,
+                      mode, self.cycles or ('until the target 1-sigma, at most %d' % self.max_cycles
+                                            if self.fixed_transform is None else 'unlimited'), self.scans_per_cycle,
                       ', '.join(outputs))
 
     def _count(self, which):
@@ -173,10 +181,26 @@ class CalibrationNode:
         log = rospy.loginfo if result.accepted else rospy.logwarn
         log('laser_calibration: %s', result.describe())
         self.publish(left_points, right_points, result)
-        if result.accepted:
+        if self.cycles or self.fixed_transform is not None:
+            # A fixed count (or a new reference only): every accepted cycle is saved, the last one stays.
+            if result.accepted:
+                self.save(result)
+            if self.cycles and len(self.calibrator.history) >= self.cycles:
+                self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
+            return
+        # The default length: until the uncertainty is good enough, then save once; or refuse, saying why.
+        history = self.calibrator.history
+        decision, reason = stopping_decision(history, len(history), self.max_cycles, self.scans_per_cycle,
+                                             self.params)
+        if decision == 'save':
             self.save(result)
-        if self.cycles and len(self.calibrator.history) >= self.cycles:
-            self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
+            self.finish(None)
+        elif decision == 'refuse':
+            self.finish(reason)
+        elif result.accepted:
+            xy, yaw = target_sigma(self.params)
+            rospy.loginfo('laser_calibration: accepted but not yet at the target 1-sigma (%.2f mm, %.4f deg): '
+                          'averaging on (~max_cycles %d)', xy * 1e3, math.degrees(yaw), self.max_cycles)
 
     def reference_only_cycle(self, left_points, right_points):
         moved = geometry.transform_points(self.fixed_transform, right_points)
@@ -242,7 +266,7 @@ class CalibrationNode:
     def report(self):
         return report(self.calibrator.history, self.params, self.wall_started, time.time(),
                       self.transform_file if self.fixed_transform is None else None, self.reference_file,
-                      self.saved_cycle)
+                      self.saved_cycle, None if self.saved else self.exit_reason)
 
     def write_report(self, path):
         data = self.report()

@@ -12,7 +12,7 @@ It is for fast, deterministic tests and for tuning; the ROS closed loop
 hypothesis search runs in line here, in a thread beside the stream in the node.
 """
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import List
 
 from laser_node import geometry, pipeline
@@ -25,12 +25,6 @@ from laser_node.sim.simulation import GroundTruthOutput, OdomOutput, ScanOutput
 def _stamp(t):
     import genpy
     return genpy.Time.from_sec(max(t, 0.0) + 1.0)
-
-
-def dataclass_from(cls, values):
-    """`cls` built from the keys of `values` it knows (a YAML file may hold more)."""
-    names = {f.name for f in fields(cls)}
-    return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in (values or {}).items() if k in names})
 
 
 def scans_of(outputs):

@@ -7,22 +7,26 @@ fitness_threshold: 0.0001 # [m^2] (> 0.0) no motion while the Target's fitness i
 stale_timeout: 0.35       # [s] (> 0.0) a Target older than this stops the robot (zero Twist)
 rate: 50.0                # [Hz] (> 0.0 and <= 1000.0) control loop
 turn_tolerance: 0.02      # [rad] (> 0.0) bearing error that ends the turn to the goal
-turn_kp: 1.2              # [1/s] (> 0.0) PI on the angle
+turn_kp: 2.0              # [1/s] (> 0.0) PI on the angle (the goal is held in odom between clouds: the
+                          # laser's ~0.1 s latency does not limit the gain)
 turn_ki: 0.3              # [1/s^2] (>= 0.0)
 turn_integral_limit: 0.3  # [rad s] (>= 0.0) anti-windup
-odometry_turn_kp: 3.0     # [1/s] (> 0.0) the fine stage's turns on odometry (no laser latency to wait for)
-odometry_drive_kp: 2.0    # [1/s] (> 0.0) and its straight moves, slowing into the point (at least fine_speed / 2)
-max_angular_speed: 0.6    # [rad/s](> 0.0)
+odometry_turn_kp: 4.0     # [1/s] (> 0.0) the fine stage's turns on odometry (no laser latency to wait for)
+odometry_drive_kp: 4.0    # [1/s] (> 0.0) and its straight moves, slowing into the point (at least fine_speed / 2)
+max_angular_speed: 0.8    # [rad/s](> 0.0) (the Kobuki turns 3.1 rad/s; the aligner trusts goal motion up to 1.5)
 min_angular_speed: 0.06   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller turn commands are raised to this: above the wheel dead band (5 mm/s = 0.043 rad/s)
-drive_speed: 0.07         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis)
-far_drive_speed: 0.15     # [m/s] (> 0.0 and <= 0.3) approach speed farther out (motion skew of the clouds is then
-                          # ~1.5 cm per sweep; the fit stays under the gate and latency is bridged
-                          # by odometry)
-slow_distance: 0.3        # [m] (>= 0.0) where the approach slows to drive_speed
+drive_speed: 0.12         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis: 0.07;
+                          # 1 m/s^2 and 0.04 s latency stop it within ~1 cm, inside approach_tolerance)
+far_drive_speed: 0.25     # [m/s] (> 0.0 and <= 0.3) approach speed farther out (TurtleBot 2: 0.7 top; motion
+                          # skew of the clouds is then ~1.7 cm over a 240 deg sweep, the fit stays under
+                          # the gate, latency is bridged by odometry; the aligner calls goal motion
+                          # faster than 0.3 m/s a jump)
+slow_distance: 0.2        # [m] (>= 0.0) where the approach slows to drive_speed
 drive_heading_kp: 1.0     # [1/s] (>= 0.0) steering on the bearing while driving
 retarget_bearing: 0.2     # [rad] (> 0.0) a bearing error beyond this stops the drive for a new turn
-approach_tolerance: 0.02  # [m] (> 0.0) distance that ends the approach (thesis: 2 cm)
-fine_speed: 0.02          # [m/s] (> 0.0) creep speed of the fine moves (above the wheel dead band)
+approach_tolerance: 0.03  # [m] (> 0.0) distance that ends the approach (thesis: 2 cm; 3 cm: the few mm the
+                          # moving estimate is off sideways need a smaller turn, not a back-off)
+fine_speed: 0.04          # [m/s] (> 0.0) creep speed of the fine moves (above the wheel dead band)
 fine_tolerance: 0.001     # [m] (> 0.0) position error that ends the fine stage (a still measurement
                           # averages 10 alignments: ~0.3 mm; the issue allows 2 mm at most)
 approach_staging_distance: 0.25  # [m] (>= 0.0) a robot outside the corridor first drives to the dock's axis this far
@@ -32,15 +36,16 @@ approach_corridor: 0.05   # [rad] (>= 0.0 and <= 1.5) half-angle, seen from the 
 max_direct_turn: 0.2      # [rad] (> 0.0 and <= 1.5) a fine correction whose straight line needs a larger turn backs off
                           # along the dock axis and comes in again instead (turned far at the goal,
                           # the robot sees less of the dock, and each turn costs position)
-backoff_distance: 0.08    # [m] (> 0.0) how far behind the goal a back-off goes
-backoff_speed: 0.04       # [m/s] (> 0.0) speed of the back-off and of fine moves longer than approach_tolerance
+backoff_distance: 0.06    # [m] (> 0.0) how far behind the goal a back-off goes (6 cm at 11 deg corrects 1 cm sideways)
+backoff_speed: 0.1        # [m/s] (> 0.0) speed of the back-off and of fine moves longer than approach_tolerance
 max_fine_turn_total: 1.5  # [rad] (> 0.0) turn budget of the fine stage; beyond it, it gives up at the goal heading
 turning_centre: [0.0, 0.0]        # [m] prior of the point the base turns about, in base_footprint
 turning_centre_prior_sigma: 0.01  # [m] (> 0.0) 1 sigma of that prior; each still measurement refines it
 still_measurement_sigma: 0.0007   # [m] (> 0.0) 1 sigma of a still measurement (averaged alignments)
 max_turning_centre: 0.05  # [m] (> 0.0) an estimate farther than this from base_footprint is refused
 final_tolerance: 0.003    # [rad] (> 0.0) heading error that ends the final turn (0.17 deg; the issue allows 0.3)
-settle_time: 0.3          # [s] (>= 0.0) wait after stopping before a still measurement
+settle_time: 0.2          # [s] (>= 0.0) wait after stopping before a still measurement (the moves end at
+                          # rest on odometry; 0.2 s covers the 0.04 s latency and the frame's sway)
 measure_frames: 10        # (>= 1) alignments averaged per still measurement
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency

@@ -69,38 +69,38 @@ class ControllerParams:
     stale_timeout: float = param_field(0.35, 's', 'a Target older than this stops the robot', low=0.0, low_open=True)
     turn_tolerance: float = param_field(0.02, 'rad', 'bearing error that ends the turn to the goal',
                                         low=0.0, low_open=True)
-    turn_kp: float = param_field(1.2, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
+    turn_kp: float = param_field(2.0, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
     turn_ki: float = param_field(0.3, '1/s^2', 'integral gain', low=0.0)
     turn_integral_limit: float = param_field(0.3, 'rad s', 'anti-windup bound of the integral', low=0.0)
-    odometry_turn_kp: float = param_field(3.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
+    odometry_turn_kp: float = param_field(4.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
                                           low=0.0, low_open=True)
-    odometry_drive_kp: float = param_field(2.0, '1/s', "gain of the fine stage's straight moves on odometry "
+    odometry_drive_kp: float = param_field(4.0, '1/s', "gain of the fine stage's straight moves on odometry "
                                            '(between fine_speed / 2 and the move\'s top speed)', low=0.0, low_open=True)
-    max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
+    max_angular_speed: float = param_field(0.8, 'rad/s', 'fastest turn', low=0.0, low_open=True)
     min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
                                            low=0.0, below='max_angular_speed')
-    drive_speed: float = param_field(0.07, 'm/s', 'approach speed near where it aims (the thesis\' speed)',
+    drive_speed: float = param_field(0.12, 'm/s', 'approach speed near where it aims (the thesis: 0.07)',
                                      low=0.0, low_open=True)
-    far_drive_speed: float = param_field(0.15, 'm/s', 'approach speed farther than slow_distance from where it aims',
+    far_drive_speed: float = param_field(0.25, 'm/s', 'approach speed farther than slow_distance from where it aims',
                                          low=0.0, low_open=True, high=0.3)
-    slow_distance: float = param_field(0.3, 'm', 'where the approach slows to drive_speed', low=0.0)
+    slow_distance: float = param_field(0.2, 'm', 'where the approach slows to drive_speed', low=0.0)
     drive_heading_kp: float = param_field(1.0, '1/s', 'steering on the bearing while driving (0: none)', low=0.0)
     retarget_bearing: float = param_field(0.2, 'rad', 'bearing error that stops the drive for a new turn',
                                           low=0.0, low_open=True)
-    approach_tolerance: float = param_field(0.02, 'm', 'distance that ends the approach', low=0.0, low_open=True)
+    approach_tolerance: float = param_field(0.03, 'm', 'distance that ends the approach', low=0.0, low_open=True)
     approach_staging_distance: float = param_field(
         0.25, 'm', 'outside the corridor, aim first at the dock axis this far behind the goal (0: at the goal)',
         low=0.0)
     approach_corridor: float = param_field(0.05, 'rad', 'half-angle, seen from the goal, of the corridor along its axis',
                                            low=0.0, high=1.5)
-    fine_speed: float = param_field(0.02, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
+    fine_speed: float = param_field(0.04, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
     fine_tolerance: float = param_field(0.001, 'm', 'position error that ends the fine stage',
                                         low=0.0, low_open=True)
     max_direct_turn: float = param_field(0.2, 'rad', 'a fine correction needing a larger turn backs off instead',
                                          low=0.0, low_open=True, high=1.5)
-    backoff_distance: float = param_field(0.08, 'm', 'how far behind the goal, on its axis, a back-off goes',
+    backoff_distance: float = param_field(0.06, 'm', 'how far behind the goal, on its axis, a back-off goes',
                                           low=0.0, low_open=True)
-    backoff_speed: float = param_field(0.04, 'm/s', 'speed of the back-off and of fine moves longer than '
+    backoff_speed: float = param_field(0.1, 'm/s', 'speed of the back-off and of fine moves longer than '
                                        'approach_tolerance', low=0.0, low_open=True)
     max_fine_turn_total: float = param_field(1.5, 'rad', 'turn budget of the fine stage (all its turns added up)',
                                              low=0.0, low_open=True)
@@ -113,7 +113,7 @@ class ControllerParams:
                                             low=0.0, low_open=True)
     final_tolerance: float = param_field(0.003, 'rad', 'heading error that ends the final turn',
                                          low=0.0, low_open=True)
-    settle_time: float = param_field(0.3, 's', 'wait after stopping before measuring (precise)', low=0.0)
+    settle_time: float = param_field(0.2, 's', 'wait after stopping before measuring (precise)', low=0.0)
     measure_frames: int = param_field(10, '', 'alignments averaged per still measurement (precise)', low=1)
     max_fine_iterations: int = param_field(8, '', 'measure / move rounds before giving up (precise)', low=1)
     stop_lead_time: float = param_field(0.05, 's', "stop this early on odometry: the base's actuation latency",

@@ -7,13 +7,13 @@ fitness_threshold: 0.0001 # [m^2] (> 0.0) no motion while the Target's fitness i
 stale_timeout: 0.35       # [s] (> 0.0) a Target older than this stops the robot (zero Twist)
 rate: 50.0                # [Hz] (> 0.0 and <= 1000.0) control loop
 turn_tolerance: 0.02      # [rad] (> 0.0) bearing error that ends the turn to the goal
-turn_kp: 2.0              # [1/s] (> 0.0) PI on the angle (the goal is held in odom between clouds: the
-                          # laser's ~0.1 s latency does not limit the gain)
+turn_kp: 1.2              # [1/s] (> 0.0) PI on the angle (2.0 overshoots the turn towards the staging
+                          # point by ~15 deg: the base's latency and deceleration)
 turn_ki: 0.3              # [1/s^2] (>= 0.0)
 turn_integral_limit: 0.3  # [rad s] (>= 0.0) anti-windup
 odometry_turn_kp: 4.0     # [1/s] (> 0.0) the fine stage's turns on odometry (no laser latency to wait for)
 odometry_drive_kp: 4.0    # [1/s] (> 0.0) and its straight moves, slowing into the point (at least fine_speed / 2)
-max_angular_speed: 0.8    # [rad/s](> 0.0) (the Kobuki turns 3.1 rad/s; the aligner trusts goal motion up to 1.5)
+max_angular_speed: 0.6    # [rad/s](> 0.0)
 min_angular_speed: 0.06   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller turn commands are raised to this: above the wheel dead band (5 mm/s = 0.043 rad/s)
 drive_speed: 0.12         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis: 0.07;
                           # 1 m/s^2 and 0.04 s latency stop it within ~1 cm, inside approach_tolerance)

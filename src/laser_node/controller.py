@@ -69,14 +69,14 @@ class ControllerParams:
     stale_timeout: float = param_field(0.35, 's', 'a Target older than this stops the robot', low=0.0, low_open=True)
     turn_tolerance: float = param_field(0.02, 'rad', 'bearing error that ends the turn to the goal',
                                         low=0.0, low_open=True)
-    turn_kp: float = param_field(2.0, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
+    turn_kp: float = param_field(1.2, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
     turn_ki: float = param_field(0.3, '1/s^2', 'integral gain', low=0.0)
     turn_integral_limit: float = param_field(0.3, 'rad s', 'anti-windup bound of the integral', low=0.0)
     odometry_turn_kp: float = param_field(4.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
                                           low=0.0, low_open=True)
     odometry_drive_kp: float = param_field(4.0, '1/s', "gain of the fine stage's straight moves on odometry "
                                            '(between fine_speed / 2 and the move\'s top speed)', low=0.0, low_open=True)
-    max_angular_speed: float = param_field(0.8, 'rad/s', 'fastest turn', low=0.0, low_open=True)
+    max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
     min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
                                            low=0.0, below='max_angular_speed')
     drive_speed: float = param_field(0.12, 'm/s', 'approach speed near where it aims (the thesis: 0.07)',

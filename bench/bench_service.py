@@ -55,7 +55,7 @@ AROUND_AXIS = math.radians(30.0)     # [rad] the start's bearing off the dock's 
 HEADING_OFF = math.radians(10.0)     # [rad] the start's heading off facing the goal
 GOALS = {'failures': 0, 'mean_mm': 1.0, 'max_mm': 2.0, 'median_time_s': 15.0}
 # The controller's values before this benchmark's tuning (main at c384eb6): the peer.
-TODAY_TUNING = {'far_drive_speed': 0.15, 'slow_distance': 0.3, 'drive_speed': 0.07, 'settle_time': 0.3,
+TODAY_TUNING = {'far_drive_speed': 0.15, 'slow_distance': 0.3, 'settle_time': 0.3,
                 'fine_speed': 0.02, 'backoff_speed': 0.04, 'backoff_distance': 0.08, 'approach_tolerance': 0.02,
                 'odometry_turn_kp': 3.0, 'odometry_drive_kp': 2.0}
 FIELDS = ('cycle', 'retreat_m', 'bearing_deg', 'heading_off_deg', 'undock_ok', 'success', 'error', 'retries',

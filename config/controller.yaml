@@ -15,8 +15,9 @@ odometry_turn_kp: 4.0     # [1/s] (> 0.0) the fine stage's turns on odometry (no
 odometry_drive_kp: 4.0    # [1/s] (> 0.0) and its straight moves, slowing into the point (at least fine_speed / 2)
 max_angular_speed: 0.6    # [rad/s](> 0.0)
 min_angular_speed: 0.06   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller turn commands are raised to this: above the wheel dead band (5 mm/s = 0.043 rad/s)
-drive_speed: 0.12         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis: 0.07;
-                          # 1 m/s^2 and 0.04 s latency stop it within ~1 cm, inside approach_tolerance)
+drive_speed: 0.07         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis; faster,
+                          # the bearing to the staging point swings as the robot nears it and the turn
+                          # there overshoots: 0.12 m/s turned 70 deg from the goal heading, 0.07 63)
 far_drive_speed: 0.25     # [m/s] (> 0.0 and <= 0.3) approach speed farther out (TurtleBot 2: 0.7 top; motion
                           # skew of the clouds is then ~1.7 cm over a 240 deg sweep, the fit stays under
                           # the gate, latency is bridged by odometry; the aligner calls goal motion

@@ -79,7 +79,7 @@ class ControllerParams:
     max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
     min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
                                            low=0.0, below='max_angular_speed')
-    drive_speed: float = param_field(0.12, 'm/s', 'approach speed near where it aims (the thesis: 0.07)',
+    drive_speed: float = param_field(0.07, 'm/s', 'approach speed near where it aims (the thesis\' speed)',
                                      low=0.0, low_open=True)
     far_drive_speed: float = param_field(0.25, 'm/s', 'approach speed farther than slow_distance from where it aims',
                                          low=0.0, low_open=True, high=0.3)

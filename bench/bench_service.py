@@ -155,7 +155,8 @@ def run_ros(plan, seed, port, out_dir, max_wall):
         for name, action in (('dock', DockAction), ('undock', UndockAction)):
             clients[name] = actionlib.SimpleActionClient('controller/' + name, action)
             if not clients[name].wait_for_server(rospy.Duration(120.0)):
-                raise RuntimeError('no controller/%s action server: see %s' % (name, os.path.join(logs, 'pipeline.log')))
+                raise RuntimeError('no controller/%s action server: see %s'
+                                   % (name, os.path.join(logs, 'pipeline.log')))
 
         def send(name, goal_msg, timeout):
             client = clients[name]
@@ -233,9 +234,10 @@ def report(command, runs, ours, peer, wall, stopped, results):
             s['median_time_far_s'], s['p90_time_s'], s['max_time_s']))
     if ours in summaries and peer in summaries:
         a, b = summaries[ours], summaries[peer]
-        lines += ['', 'Ratios %s / %s (same cycles): mean error %.2f, max error %.2f, median time %.2f, median time '
-                  'from >= 0.8 m %.2f.' % (ours, peer, a['mean_mm'] / b['mean_mm'], a['max_mm'] / b['max_mm'],
-                                          a['median_time_s'] / b['median_time_s'],
+        lines += ['', 'Ratios %s / %s (the peer ran the first %d cycles of the same plan): mean error %.2f, '
+                  'max error %.2f, median time %.2f, median time '
+                  'from >= 0.8 m %.2f.' % (ours, peer, b['cycles'], a['mean_mm'] / b['mean_mm'],
+                                          a['max_mm'] / b['max_mm'], a['median_time_s'] / b['median_time_s'],
                                           a['median_time_far_s'] / b['median_time_far_s'])]
     s = summaries[ours]
     met = {'failures': s['failures'] <= GOALS['failures'], 'mean_mm': s['mean_mm'] <= GOALS['mean_mm'],

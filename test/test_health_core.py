@@ -168,11 +168,13 @@ def test_a_value_inside_the_range_is_taken():
 
 def test_a_value_the_clamp_lets_through_but_the_range_refuses_keeps_the_old_one():
     # dynamic_reconfigure clamps to min 0, which '> 0' excludes.
-    accepted, refusals = tuning.apply(controller_rows(), current_controller(), {'fine_speed': 0.0, 'turn_kp': 2.0})
-    assert accepted['fine_speed'] == 0.02 and accepted['turn_kp'] == 2.0
-    assert len(refusals) == 1 and '~fine_speed must be > 0.0' in refusals[0] and 'keeping 0.02' in refusals[0]
-    accepted, refusals = tuning.apply(controller_rows(), current_controller(), {'far_drive_speed': 0.5})
-    assert accepted['far_drive_speed'] == 0.15 and '<= 0.3' in refusals[0]
+    current = current_controller()
+    accepted, refusals = tuning.apply(controller_rows(), current, {'fine_speed': 0.0, 'turn_kp': 2.0})
+    assert accepted['fine_speed'] == current['fine_speed'] and accepted['turn_kp'] == 2.0
+    assert len(refusals) == 1 and '~fine_speed must be > 0.0' in refusals[0]
+    assert 'keeping %r' % current['fine_speed'] in refusals[0]
+    accepted, refusals = tuning.apply(controller_rows(), current, {'far_drive_speed': 0.5})
+    assert accepted['far_drive_speed'] == current['far_drive_speed'] and '<= 0.3' in refusals[0]
 
 
 def test_a_pair_breaking_its_order_keeps_both_old_values():

@@ -37,9 +37,10 @@ class CalibratedAtTheGoal(unittest.TestCase):
         cls.transform = os.path.join(cls.out, 'transform.txt')
         cls.reference = os.path.join(cls.out, 'reference.pcd')
         cls.h.place(GOAL)
-        # 6 cycles of 100 pairs give a yaw 1-sigma of ~0.036 deg, above the default gate (a calibration kept
-        # for good); docking shares the transform with its reference and does not need it.
-        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6, ['_max_sigma_yaw:=0.005'])
+        # 6 short cycles (50 pairs, 5 s each; the experiments calibrate as briefly): their yaw 1-sigma is above
+        # the default gate (a calibration kept for good), but docking shares the transform with its reference
+        # and does not need it: the looser gate.
+        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6, ['_max_sigma_yaw:=0.005', '_scans_per_cycle:=50'])
 
     def wait_state(self, wanted, timeout):
         """The controller's last state of those `wanted`, once it has said one within `timeout` [s ROS], or None."""

@@ -98,21 +98,24 @@ class HealthCheck(CalibratedAtTheGoal):
         self.wait_level(RIGHT, DiagnosticStatus.OK, 30.0)
 
     def test_3_controller_speeds_tuned_live_within_their_ranges(self):
+        from laser_node import pipeline
+        fine_speed = pipeline.node_values('controller')['fine_speed']   # the precise profile's, in force
         client = dynamic_reconfigure.client.Client('controller', timeout=30.0)
         # In range: taken.
-        config = client.update_configuration({'drive_speed': 0.05, 'far_drive_speed': 0.08})
-        self.assertEqual((config['drive_speed'], config['far_drive_speed']), (0.05, 0.08))
+        config = client.update_configuration({'drive_speed': 0.05, 'far_drive_speed': 0.08, 'backoff_speed': 0.08})
+        self.assertEqual((config['drive_speed'], config['far_drive_speed'], config['backoff_speed']),
+                         (0.05, 0.08, 0.08))
         self.assertEqual(rospy.get_param('/controller/far_drive_speed'), 0.08)
         # Above the cfg's max (the table's <= 0.3): clamped to it by dynamic_reconfigure, which is in range.
         self.assertEqual(client.update_configuration({'far_drive_speed': 1.0})['far_drive_speed'], 0.3)
         # Clamped to the cfg's min 0, which '> 0' excludes: refused, the old value kept.
-        self.assertEqual(client.update_configuration({'fine_speed': -1.0})['fine_speed'], 0.02)
+        self.assertEqual(client.update_configuration({'fine_speed': -1.0})['fine_speed'], fine_speed)
         # Against the table's order (min_angular_speed < max_angular_speed): both kept.
         config = client.update_configuration({'min_angular_speed': 0.7})
         self.assertEqual((config['min_angular_speed'], config['max_angular_speed']), (0.06, 0.6))
         # The server answers still, and the parameter server holds what is in force.
         self.assertEqual(client.update_configuration({'far_drive_speed': 0.08})['far_drive_speed'], 0.08)
-        self.assertEqual(rospy.get_param('/controller/fine_speed'), 0.02)
+        self.assertEqual(rospy.get_param('/controller/fine_speed'), fine_speed)
         self.assertEqual(rospy.get_param('/controller/min_angular_speed'), 0.06)
         aligner = dynamic_reconfigure.client.Client('aligner', timeout=30.0)
         self.assertEqual(aligner.update_configuration({'min_inlier_fraction': 0.7})['min_inlier_fraction'], 0.7)
@@ -121,7 +124,7 @@ class HealthCheck(CalibratedAtTheGoal):
         self.assertIsNone(self.pipeline.poll(), 'the pipeline stopped after a refused reconfigure')
 
         # The next goal docks with the speeds now in force: never faster forward than 0.08 m/s
-        # (the default far_drive_speed, 0.15 m/s, drives from 0.7 m out).
+        # (the default far_drive_speed, faster, drives from 0.7 m out).
         commands = []
         sub = rospy.Subscriber('mobile_base/commands/velocity', Twist, lambda m: commands.append(m.linear.x),
                                queue_size=50)

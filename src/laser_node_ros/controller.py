@@ -279,12 +279,17 @@ class ControllerNode:
                             num_retries=outcome.num_retries, final_x=outcome.final[0], final_y=outcome.final[1],
                             final_yaw=outcome.final[2], final_spread=outcome.final_spread,
                             docking_time=outcome.docking_time)
+        self.end_goal(self.servers['dock'], finished, outcome.success, result, outcome.error_msg)
+
+    @staticmethod
+    def end_goal(server, finished, success, result, message):
+        """A session's goal ended: preempted when cancelled, else succeeded or aborted."""
         if not finished:
-            self.servers['dock'].set_preempted(result, outcome.error_msg)
-        elif outcome.success:
-            self.servers['dock'].set_succeeded(result, outcome.error_msg)
+            server.set_preempted(result, message)
+        elif success:
+            server.set_succeeded(result, message)
         else:
-            self.servers['dock'].set_aborted(result, outcome.error_msg)
+            server.set_aborted(result, message)
 
     def start_session(self, session):
         with self.lock:
@@ -315,12 +320,7 @@ class ControllerNode:
                                      lambda s: UndockFeedback(distance=s.driven))
         ok, code, message, driven = session.result
         result = UndockResult(success=ok, error_code=code, error_msg=message, distance=driven)
-        if not finished:
-            self.servers['undock'].set_preempted(result, message)
-        elif ok:
-            self.servers['undock'].set_succeeded(result, message)
-        else:
-            self.servers['undock'].set_aborted(result, message)
+        self.end_goal(self.servers['undock'], finished, ok, result, message)
 
     def execute_teach(self, goal):
         server, result = self.servers['teach'], TeachResult()
@@ -343,7 +343,8 @@ class ControllerNode:
         values = pipeline.node_values('laser_calibration', {'left_to_base': list(self.values['left_to_base'])})
         teacher = docks.Teacher(pipeline.make_calibrator(values), right_to_left)
         wanted = goal.scans or self.values['teach_scans']
-        pairing = pipeline.make_pairing({'pair_slop': 0.06, 'single_timeout': 1e9})
+        # Pairs only (averaging wants both scanners): a scan alone never goes.
+        pairing = pipeline.make_pairing({'pair_slop': values['pair_slop'], 'single_timeout': float('inf')})
         batch = []
         lock = threading.Lock()
 

@@ -52,7 +52,7 @@ in_env() {
 cmd="${1:-test}"; shift || true
 case "$cmd" in
   build) install_deps; build ;;
-  test)  install_deps; build; in_env /usr/bin/python3 -m pytest -p no:cacheprovider -ra "$here/test" "$@" ;;
+  test)  install_deps; build; in_env /usr/bin/python3 -m pytest -p no:cacheprovider -ra --durations=25 "$here/test" "$@" ;;
   demo)  install_deps; build
          # A master of its own (started by experiments), apart from any the user runs.
          export ROS_MASTER_URI="${LASER_NODE_DEMO_MASTER:-http://localhost:11411}"

@@ -19,10 +19,12 @@ min_angular_speed: 0.06   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller tu
 drive_speed: 0.07         # [m/s] (> 0.0) approach speed within slow_distance of where it aims (thesis; faster,
                           # the bearing to the staging point swings as the robot nears it and the turn
                           # there overshoots: 0.12 m/s turned 70 deg from the goal heading, 0.07 63)
-far_drive_speed: 0.25     # [m/s] (> 0.0 and <= 0.3) approach speed farther out (TurtleBot 2: 0.7 top; motion
-                          # skew of the clouds is then ~1.7 cm over a 240 deg sweep, the fit stays under
-                          # the gate, latency is bridged by odometry; the aligner calls goal motion
-                          # faster than 0.3 m/s a jump)
+far_drive_speed: 0.2      # [m/s] (> 0.0 and <= 0.3) approach speed farther out (TurtleBot 2: 0.7 top). Bounded
+                          # by stopping: a dead scanner is known ~0.3 s late at worst (the next scan of the
+                          # other one plus ~single_timeout), the base brakes at ~1 m/s^2 after 0.04 s, and
+                          # the robot must be at rest within 0.5 s: 0.25 m/s overran that by 60 ms. Motion
+                          # skew of the clouds is ~1.4 cm over a 240 deg sweep, under the gate; the aligner
+                          # calls goal motion faster than 0.3 m/s a jump
 slow_distance: 0.2        # [m] (>= 0.0) where the approach slows to drive_speed
 drive_heading_kp: 1.0     # [1/s] (>= 0.0) steering on the bearing while driving
 retarget_bearing: 0.2     # [rad] (> 0.0) a bearing error beyond this stops the drive for a new turn

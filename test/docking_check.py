@@ -12,6 +12,7 @@ import unittest
 
 import rospy
 import rostest
+from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool
 
 from laser_node.geometry import compose_se2, relative_se2
@@ -52,6 +53,9 @@ class DockingCheck(CalibratedAtTheGoal):
     def setUpClass(cls):
         super().setUpClass()
         cls.silence = rospy.Publisher('/simulator/laser_right_enabled', Bool, queue_size=1, latch=True)
+        cls.commands = []   # (ROS time of receipt, linear.x [m/s]): when the controller said stop
+        rospy.Subscriber('/mobile_base/commands/velocity', Twist,
+                         lambda m: cls.commands.append((rospy.get_time(), m.linear.x)), queue_size=50)
 
     def start_at(self, start_in_goal):
         start = compose_se2(self.goal, start_in_goal)
@@ -85,6 +89,7 @@ class DockingCheck(CalibratedAtTheGoal):
             wait_for(lambda: math.hypot(*relative_se2(driving_from, self.h.ground_truth[1])[:2]) > 0.05, 10.0,
                      'the robot to drive 5 cm', clock=self.h.now)
             self.silence.publish(Bool(data=False))
+            silenced = self.h.now()
             # What is checked: where the robot is 0.5 s after the silencing, and that it stays there 1.5 s more.
             self.h.watch(0.5)
             at_half_second = self.h.ground_truth[1]
@@ -94,8 +99,12 @@ class DockingCheck(CalibratedAtTheGoal):
             self.silence.publish(Bool(data=True))
             self.processes.stop(proc)
         dx, dy, dyaw = relative_se2(at_half_second, later)
+        stop = next((t for t, v in self.commands if t >= silenced and v == 0.0), None)
+        said = 'the first zero command %s' % ('%.3f s after the silencing' % (stop - silenced) if stop else 'never came')
+        rospy.loginfo('docking_check: silenced; %s; %.1f mm moved after 0.5 s', said, math.hypot(dx, dy) * 1e3)
         # 1.5 s more at the drive speed would be 10 cm; stopped means under a millimetre (ground-truth noise).
-        self.assertLess(math.hypot(dx, dy), 0.002, 'still moving %.1f mm after 0.5 s' % (math.hypot(dx, dy) * 1e3))
+        self.assertLess(math.hypot(dx, dy), 0.002, 'still moving %.1f mm after 0.5 s (%s)' % (
+            math.hypot(dx, dy) * 1e3, said))
         self.assertLess(abs(dyaw), 0.005)
 
 

@@ -48,7 +48,14 @@ def run_rostest(launch_file, results_dir, args=(), timeout=300, min_cases=1):
     cases = []
     node_cases = 0
     for xml in xmls:
-        root = ET.parse(str(xml)).getroot()
+        try:
+            root = ET.parse(str(xml)).getroot()
+        except ET.ParseError as e:
+            # rosunit opens its file when the test node starts and writes it when the
+            # node ends: an empty one is a node killed at its time-limit or crashed.
+            raise AssertionError('%s is not a result file (%s): its test node was killed at its time-limit '
+                                 'or died before writing it.\n--- rostest output ---\n%s\n%s' % (
+                                     xml.name, e, log[-6000:], node_log_tails(results_dir))) from None
         for case in root.iter('testcase'):
             problems = [c for c in case if c.tag in ('failure', 'error')]
             cases.append((case.get('name'), problems))
@@ -57,9 +64,28 @@ def run_rostest(launch_file, results_dir, args=(), timeout=300, min_cases=1):
         node_cases, min_cases, log[-6000:])
     bad = ['%s: %s' % (name, '; '.join((p.get('message') or '') + ' ' + (p.text or '') for p in problems))
            for name, problems in cases if problems]
-    assert not bad, 'rostest failures:\n%s\n--- rostest output ---\n%s' % ('\n'.join(bad), log[-8000:])
+    assert not bad, 'rostest failures:\n%s\n--- rostest output ---\n%s\n%s' % (
+        '\n'.join(bad), log[-8000:], node_log_tails(results_dir))
     assert proc.returncode == 0, 'rostest exit %d:\n%s' % (proc.returncode, log[-6000:])
     return cases, log
+
+
+def node_log_tails(results_dir, lines=15, max_files=12):
+    """The last lines of every node's log under results_dir (output=\"log\" nodes write there), newest first.
+
+    What the simulator or a pipeline node said before a check failed is what
+    explains it; CI keeps nothing but this message.
+    """
+    logs = sorted(Path(results_dir).rglob('*.log'), key=lambda f: f.stat().st_mtime, reverse=True)
+    out = []
+    for f in logs[:max_files]:
+        try:
+            text = f.read_text(errors='replace').splitlines()[-lines:]
+        except OSError:
+            continue
+        if text:
+            out.append('--- %s (last %d lines) ---\n%s' % (f.name, len(text), '\n'.join(text)))
+    return '\n'.join(out)
 
 
 def run_captured(cmd, timeout=60):

@@ -152,10 +152,14 @@ class DockAligner:
             if self.last is None and not acquire:
                 return self._lose('searching', SEARCHING)
             result = self._update(live, stamp)
-        if self.params.require_both_scanners and scanners is not None and len(scanners) < 2 and result.good:
+        if self.one_scanner_only(scanners) and result.good:
             result.good, result.status = False, ONE_SCANNER
             result.reason = 'the cloud holds one scanner only'
         return result
+
+    def one_scanner_only(self, scanners):
+        """True when a cloud of `scanners` (a set, or None: not known) is not to be trusted whatever it fits."""
+        return self.params.require_both_scanners and scanners is not None and len(scanners) < 2
 
     def _update(self, live, stamp):
         live = np.asarray(live, dtype=float)

@@ -81,7 +81,7 @@ class ControllerParams:
                                            low=0.0, below='max_angular_speed')
     drive_speed: float = param_field(0.07, 'm/s', 'approach speed near where it aims (the thesis\' speed)',
                                      low=0.0, low_open=True)
-    far_drive_speed: float = param_field(0.25, 'm/s', 'approach speed farther than slow_distance from where it aims',
+    far_drive_speed: float = param_field(0.2, 'm/s', 'approach speed farther than slow_distance from where it aims',
                                          low=0.0, low_open=True, high=0.3)
     slow_distance: float = param_field(0.2, 'm', 'where the approach slows to drive_speed', low=0.0)
     drive_heading_kp: float = param_field(1.0, '1/s', 'steering on the bearing while driving (0: none)', low=0.0)

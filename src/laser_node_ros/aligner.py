@@ -114,6 +114,11 @@ class AlignerNode:
             return
         stamp = msg.header.stamp.to_sec()
         aligner = self.aligner   # one reference for the whole frame (set_reference may swap it)
+        one_scanner = aligner.one_scanner_only(scanners)
+        if one_scanner:
+            # Untrusted whatever the ICP says: said before it runs, so that the controller
+            # stops a tracking ICP sooner (a dead scanner must stop the robot within 0.5 s).
+            self.pub_target.publish(Target(header=header, fitness_score=float('inf')))
         result = aligner.update(live, stamp, scanners, acquire=False)
         if aligner.searching and (self.search is None or self.search.done()):
             # The hypothesis search (27 starts) takes about 60 ms, more on a busy machine: in a thread, so that every
@@ -121,8 +126,9 @@ class AlignerNode:
             self.search = self.pool.submit(self.acquire, aligner, live, stamp)
 
         x, y, angle = result.pose
-        self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
-                                       fitness_score=result.fitness_score if result.good else float('inf')))
+        if not one_scanner:
+            self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
+                                           fitness_score=result.fitness_score if result.good else float('inf')))
         self.health.on_target(stamp, result)
         if result.good:
             self.pub_aligned.publish(cloud.points_to_cloud(

@@ -148,11 +148,16 @@ class ControllerNode:
                       'angle %r, fitness %r) counts as untrusted' % (msg.x, msg.y, msg.angle, fitness))
             msg.x, msg.y, msg.angle, fitness = 0.0, 0.0, 0.0, float('inf')
         target = Target(msg.x, msg.y, msg.angle, fitness, msg.header.stamp.to_sec())
-        if fitness <= self.controller_params.fitness_threshold:
+        trusted = fitness <= self.controller_params.fitness_threshold
+        if trusted:
             self.last_trusted = target
         with self.lock:
             if self.driver is not None:
                 self.driver.add_target(target)
+        if not trusted:
+            # Doubt stops the robot now, not at the next tick: a dead scanner must
+            # have it at rest within 0.5 s, and braking alone takes 0.2 s.
+            self.on_timer(None)
 
     def on_path(self, live_msg, reference_msg):
         """What stands in the path to the goal that the aligned reference does not explain."""
@@ -212,7 +217,8 @@ class ControllerNode:
             if ended:
                 self.driver, self.driver_ended = None, now
                 v, w = 0.0, 0.0
-        self.publish_cmd(v, w)
+            # Under the lock: a step on a Target (on_target) and one on the timer publish in the order they stepped.
+            self.publish_cmd(v, w)
 
     # ---------------------------------------------------------------- goals
     def busy(self, mine):

@@ -25,7 +25,8 @@ far_drive_speed: 0.2      # [m/s] (> 0.0 and <= 0.3) approach speed farther out 
                           # the robot must be at rest within 0.5 s: 0.25 m/s overran that by 60 ms. Motion
                           # skew of the clouds is ~1.4 cm over a 240 deg sweep, under the gate; the aligner
                           # calls goal motion faster than 0.3 m/s a jump
-slow_distance: 0.2        # [m] (>= 0.0) where the approach slows to drive_speed
+slow_distance: 0.2        # [m] (>= 0.0) where the approach begins to slow, in proportion to the distance
+                          # left, down to drive_speed (a step to drive_speed here took 1.3 s longer)
 drive_heading_kp: 1.0     # [1/s] (>= 0.0) steering on the bearing while driving
 retarget_bearing: 0.2     # [rad] (> 0.0) a bearing error beyond this stops the drive for a new turn
 approach_tolerance: 0.03  # [m] (> 0.0) distance that ends the approach (thesis: 2 cm; 3 cm: the few mm the
@@ -55,3 +56,34 @@ max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is d
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency
 max_docking_time: 180.0   # [s] (> 0.0) failed when not docked by then
 diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)
+
+# ---------------------------------------------------------------- the docking service (laser_node.docking)
+# Dock / Undock / Teach goals (action/*.action); with ~autostart these are not used.
+teach_scans: 100          # (>= 10) scan pairs Teach averages when its goal gives none
+max_retries: 3            # (>= 0) attempts after the first, each from the staging pose
+acquire_timeout: 10.0     # [s] (> 0.0) a trusted fit must come this soon after an attempt starts
+lost_timeout: 1.0         # [s] (> 0.0) no trusted Target this long while docking: the dock is lost
+                          # (the robot stands still until it is back)
+lost_wait: 10.0           # [s] (> 0.0) a lost dock not back within this fails the goal (LOST); back, it costs a retry
+approach_timeout: 60.0    # [s] (> 0.0) turning and driving to the fine stage at most
+fine_timeout: 60.0        # [s] (> 0.0) the fine stage at most
+final_turn_timeout: 20.0  # [s] (> 0.0) the final turn at most
+backoff_timeout: 30.0     # [s] (> 0.0) a back-off to the staging pose at most
+staging_distance: 0.5     # [m] (>= 0.05 and <= 1.5) retries start this far behind the goal, on the dock axis
+undock_distance: 0.5      # [m] (>= 0.05 and <= 1.5) Undock drives this far out when the goal gives none
+retreat_speed: 0.1        # [m/s] (> 0.0 and <= 0.3) backing off and undocking (backwards: slow)
+retreat_turn_speed: 0.5   # [rad/s] (> 0.0 and <= 1.5) turns of a back-off
+retreat_kp: 2.0           # [1/s] (> 0.0) gain of the back-off moves on odometry
+retreat_tolerance: 0.01   # [m] (> 0.0) a back-off move ends this close
+retreat_turn_tolerance: 0.03  # [rad] (> 0.0) a back-off turn ends this close
+docked_distance: 0.002    # [m] (> 0.0 and < ~surely_undocked) a still measurement this close to the goal is
+                          # docked (Dock succeeds with no motion; Undock refuses farther)
+docked_angle: 0.01        # [rad] (> 0.0) and this close to its heading
+undock_max_distance: 0.05 # [m] (> 0.0) Undock refuses a robot farther than this from the goal
+still_frames: 10          # (>= 1) trusted Targets averaged for the already-docked measurement (1 s at 10 Hz)
+surely_undocked: 0.02     # [m] (> 0.0) one trusted Target this far from the goal ends the already-docked
+                          # measurement at once (one frame is ~1 mm off): the approach starts 1 s sooner
+obstacle_wait: 10.0       # [s] (>= 0.0) something in the path this long fails the goal (OBSTRUCTED)
+path_half_width: 0.22     # [m] (> 0.0) the path's half width: the TurtleBot 2's radius (0.177 m) and a margin
+obstacle_distance: 0.03   # [m] (> 0.0) a live point farther than this from the aligned reference is not the dock
+obstacle_points: 3        # (>= 1) so many such points in the path are an obstacle (fewer: noise)

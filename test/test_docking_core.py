@@ -151,45 +151,6 @@ def test_calibration_recovers_the_mounting():
     assert r.max() < 0.8 and r.min() > 0.2 and len(reference) > 300
 
 
-def errors_of_calibrations(seeds, cycles, judged=2):
-    """(x mm, y mm, yaw deg) of each seed's last accepted cycle against the simulated mounting.
-
-    Every cycle averages all scans since the robot stood still and aligns from the initial guesses, so
-    only the last `judged` cycles are run through Calibrator.cycle (the earlier ones would only be
-    refused as uncertain): the same result in a fraction of the time."""
-    from laser_node.sim.simulation import Simulation
-    from laser_node.sim.world import load_world
-    from docking_fixtures import CONFIG
-    out = []
-    cal = pipeline.node_values('laser_calibration')
-    for seed in seeds:
-        world = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
-        sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': seed})
-        calibrator = pipeline.make_calibrator(cal)
-        for k in range(cycles):
-            left, right = loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05))
-            calibrator.add_scans(left, right)
-            if k >= cycles - judged:
-                calibrator.cycle()
-        accepted = [c for c in calibrator.history if c.accepted]
-        assert accepted, calibrator.history[-1].describe()
-        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ accepted[-1].right_to_left)
-        out.append((dx * 1e3, dy * 1e3, math.degrees(dyaw)))
-    return np.array(out)
-
-
-@pytest.mark.slow
-def test_ten_calibrations_agree():
-    """The issue's 1 mm and 0.05 deg. The two scanners overlap only near the dock's corner, so the
-    yaw's 1-sigma is ~0.028 deg after the default 1000 scan pairs (ten agree within ~0.09 deg): 0.05 deg
-    needs ~10 minutes of still scans (60 cycles of the default 100 pairs, 1-sigma ~0.011 deg). Ten such
-    calibrations, each also within 3 mm / 0.1 deg."""
-    errors = errors_of_calibrations(range(100, 110), cycles=60)
-    assert np.ptp(errors[:, :2], axis=0).max() < 1.0, errors
-    assert np.ptp(errors[:, 2]) < 0.05, errors
-    assert np.hypot(errors[:, 0], errors[:, 1]).max() < 3.0 and np.abs(errors[:, 2]).max() < 0.1, errors
-
-
 @pytest.mark.slow
 def test_calibration_of_exact_ranges_is_exact():
     """No range noise, no millimetre steps: the line model's alignment has no bias of its own

@@ -83,7 +83,8 @@ class ControllerParams:
                                      low=0.0, low_open=True)
     far_drive_speed: float = param_field(0.2, 'm/s', 'approach speed farther than slow_distance from where it aims',
                                          low=0.0, low_open=True, high=0.3)
-    slow_distance: float = param_field(0.2, 'm', 'where the approach slows to drive_speed', low=0.0)
+    slow_distance: float = param_field(0.2, 'm', 'where the approach begins to slow, in proportion to the '
+                                       'distance left, down to drive_speed', low=0.0)
     drive_heading_kp: float = param_field(1.0, '1/s', 'steering on the bearing while driving (0: none)', low=0.0)
     retarget_bearing: float = param_field(0.2, 'rad', 'bearing error that stops the drive for a new turn',
                                           low=0.0, low_open=True)
@@ -334,7 +335,10 @@ class DockingController:
                 self.state = TURNING
                 return 0.0, 0.0
             aim_distance = math.hypot(ax, ay)
-            speed = self.p.far_drive_speed if aim_distance > self.p.slow_distance else self.p.drive_speed
+            # Slowing in proportion to the distance left, not in one step: the last slow_distance took
+            # 2.9 s at drive_speed, the ramp takes 1.6 s, and the robot still arrives at drive_speed.
+            speed = max(self.p.drive_speed, min(self.p.far_drive_speed, self.p.far_drive_speed * aim_distance
+                                                / self.p.slow_distance if self.p.slow_distance > 0.0 else math.inf))
             return speed, self.clamp_w(self.p.drive_heading_kp * bearing, allow_small=True)
         if self.state in (FINE, FINAL_TURN):
             if self.p.profile == 'thesis':

@@ -72,11 +72,14 @@ class DockingParams:
                                                 low_open=True)
     docked_distance: float = param_field(0.002, 'm', 'a still measurement this close to the goal is docked '
                                          '(Dock succeeds with no motion; Undock refuses farther)', low=0.0,
-                                         low_open=True)
+                                         low_open=True, below='surely_undocked')
     docked_angle: float = param_field(0.01, 'rad', 'and this close to its heading', low=0.0, low_open=True)
     undock_max_distance: float = param_field(0.05, 'm', 'Undock refuses a robot farther than this from the goal',
                                              low=0.0, low_open=True)
     still_frames: int = param_field(10, '', 'trusted Targets averaged for the already-docked measurement', low=1)
+    surely_undocked: float = param_field(0.02, 'm', 'one trusted Target this far from the goal ends the '
+                                         'already-docked measurement at once (the approach starts a second '
+                                         'sooner)', low=0.0, low_open=True)
     obstacle_wait: float = param_field(10.0, 's', 'something in the path this long fails the goal (OBSTRUCTED)',
                                        low=0.0)
     path_half_width: float = param_field(0.22, 'm', "the path's half width: the TurtleBot 2's radius (0.177 m) "
@@ -293,7 +296,10 @@ class DockingSession:
                              '%.0f s: clear the way to the dock and send the goal again' % self.p.obstacle_wait)
             return 0.0, 0.0
         if not self.checked_docked:
-            if len(self.still) < self.p.still_frames:
+            if any(math.hypot(x, y) > self.p.surely_undocked for x, y, _ in self.still):
+                # One frame's noise is a millimetre: no average of frames this far off can be docked.
+                self.checked_docked = True
+            elif len(self.still) < self.p.still_frames:
                 if now - self.attempt_started > self.p.acquire_timeout:
                     self.checked_docked = True
                 else:

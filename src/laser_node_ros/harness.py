@@ -315,7 +315,10 @@ class Harness:
             return self.last_state(FINISHED)
 
         result = wait_until(outcome, timeout, clock=self.now, period=0.05) or 'timeout'
-        ended = self.now()
+        with self.lock:
+            # When the controller said it, as a replay of the bag sees it: not when this poll woke
+            # (up to a period later, three times that in ROS time at speed factor 3).
+            ended = next((t for t, state in self.states if state in FINISHED), self.now())
         self.wait_at_rest()  # measured at rest; a base still moving after a timeout is measured where it is
         final = self.mean_pose()
         # before stopping the pipeline, which takes seconds: a replay averages the window before this marker

@@ -138,8 +138,11 @@ class ScriptedDrive(unittest.TestCase):
             lambda m: applied.append((m.header.stamp, m.twist.linear.x, m.twist.angular.z)), queue_size=100)
         cmd = rospy.Publisher('/mobile_base/commands/velocity', Twist, queue_size=10)
         place = rospy.Publisher('/simulator/set_pose', Pose2D, queue_size=1)
+        # /clock too: before its first message rospy.Time.now() is 0, and a script timed from 0 would be
+        # timed from the epoch (the prediction below then integrated 57 years at 200 Hz, until killed).
         wait_for(lambda: ('truth' in latest and cmd.get_num_connections() and place.get_num_connections()
-                          and applied_sub.get_num_connections()), 20.0, 'the simulator to be up')
+                          and applied_sub.get_num_connections() and not rospy.Time.now().is_zero()),
+                 20.0, 'the simulator to be up and its /clock received')
 
         def truth_at(pose):
             p = latest['truth'].pose
@@ -194,6 +197,8 @@ class ScriptedDrive(unittest.TestCase):
         self.assertTrue(params['exact'], 'simulator.test runs the ideal robot: the prediction assumes it')
         took_effect = [((stamp - t0).to_sec(), v, w) for stamp, v, w in applied if stamp >= t0]
         self.assertEqual(len(took_effect), len(sent), 'every command sent took effect once')
+        self.assertTrue(all(0.0 <= t <= total + SETTLE for t, _, _ in took_effect),
+                        'commands took effect outside the script: %r' % (took_effect[:3],))
         expected = predicted_end_pose(world, params, took_effect, total + SETTLE)
         z = scan_noise_z(world, pose, scan)
         lateness = max(s[0] - c[0] for s, c in zip(sent, commands + [(total, 0.0, 0.0)]))

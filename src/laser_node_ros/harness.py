@@ -232,7 +232,9 @@ class Harness:
             time.sleep(0.01)
 
     def wait_ground_truth(self, timeout=30.0):
-        wait_for(lambda: self.ground_truth is not None, timeout, 'ground_truth/pose from the simulator (see %s)'
+        # The ROS time too: until the first /clock message it reads 0, and every deadline on it would be wrong.
+        wait_for(lambda: self.ground_truth is not None and self.now() > 0.0, timeout,
+                 'ground_truth/pose and /clock from the simulator (see %s)'
                  % os.path.join(self.out_dir, 'logs', 'simulator.log'), period=0.05)
 
     def mean_pose(self, seconds=FINAL_WINDOW):

@@ -87,29 +87,6 @@ def scan_noise_z(world, pose, scan):
     return (r[ok] - exact[ok]) / sigma
 
 
-def watch_the_clock(stall=10.0):
-    """An event set, and the node shut down, if /clock stops for `stall` wall seconds.
-
-    The script sleeps on simulated time: without this a simulator that died
-    would leave it asleep until rostest's time-limit kills it, with no result.
-    """
-    stalled = threading.Event()
-
-    def watch():
-        last, since = rospy.Time.now(), time.monotonic()
-        while not rospy.is_shutdown():
-            time.sleep(0.5)
-            now = rospy.Time.now()
-            if now != last:
-                last, since = now, time.monotonic()
-            elif time.monotonic() - since > stall:
-                stalled.set()
-                rospy.signal_shutdown('the simulated clock stopped for %g s' % stall)
-                return
-    threading.Thread(target=watch, daemon=True).start()
-    return stalled
-
-
 def yaw_of(q):
     return 2.0 * math.atan2(q.z, q.w)
 
@@ -153,18 +130,13 @@ class ScriptedDrive(unittest.TestCase):
         wait_for(lambda: truth_at(START), 10.0, 'the ground truth at the start %s' % (START,))
 
         commands, total = command_times()
-        stalled = watch_the_clock()
         t0 = rospy.Time.now()
         wall0 = time.time()
         sent = []
         for t, v, w in commands + [(total, 0.0, 0.0)]:
             wait = (t0 + rospy.Duration(t) - rospy.Time.now()).to_sec()
             if wait > 0.0:
-                try:
-                    rospy.sleep(wait)  # the script's own timing, on simulated time
-                except rospy.ROSInterruptException:
-                    self.fail('the simulated clock stopped mid-script (see the simulator log)'
-                              if stalled.is_set() else 'shut down mid-script')
+                rospy.sleep(wait)  # the script's own timing, on simulated time
             msg = Twist()
             msg.linear.x, msg.angular.z = v, w
             # The clock is read before publishing: read after, it may already show
@@ -174,10 +146,7 @@ class ScriptedDrive(unittest.TestCase):
             cmd.publish(msg)
             sent.append((now, v, w))
         # The script's last SETTLE s, without commands: the core is predicted to total + SETTLE too.
-        try:
-            rospy.sleep(SETTLE)
-        except rospy.ROSInterruptException:
-            self.fail('the simulated clock stopped while settling (see the simulator log)')
+        rospy.sleep(SETTLE)
         settled = rospy.Time.now()
         sim_elapsed = (settled - t0).to_sec()
         achieved = sim_elapsed / (time.time() - wall0)

@@ -337,8 +337,10 @@ class DockingController:
             aim_distance = math.hypot(ax, ay)
             # Slowing in proportion to the distance left, not in one step: the last slow_distance took
             # 2.9 s at drive_speed, the ramp takes 1.6 s, and the robot still arrives at drive_speed.
-            speed = max(self.p.drive_speed, min(self.p.far_drive_speed, self.p.far_drive_speed * aim_distance
-                                                / self.p.slow_distance if self.p.slow_distance > 0.0 else math.inf))
+            if aim_distance >= self.p.slow_distance:
+                speed = self.p.far_drive_speed
+            else:
+                speed = max(self.p.drive_speed, self.p.far_drive_speed * aim_distance / self.p.slow_distance)
             return speed, self.clamp_w(self.p.drive_heading_kp * bearing, allow_small=True)
         if self.state in (FINE, FINAL_TURN):
             if self.p.profile == 'thesis':

@@ -157,7 +157,7 @@ class ControllerNode:
         if not trusted:
             # Doubt stops the robot now, not at the next tick: a dead scanner must
             # have it at rest within 0.5 s, and braking alone takes 0.2 s.
-            self.on_timer(None)
+            self.step_and_publish()
 
     def on_path(self, live_msg, reference_msg):
         """What stands in the path to the goal that the aligned reference does not explain."""
@@ -195,6 +195,10 @@ class ControllerNode:
             self.last_state = state
 
     def on_timer(self, _event):
+        self.step_and_publish()
+
+    def step_and_publish(self):
+        """The driver's command for now, published; its state said."""
         now = rospy.get_time()
         with self.lock:
             driver = self.driver

@@ -11,7 +11,7 @@ import yaml
 
 from laser_node import evaluation
 from laser_node.geometry import quaternion_yaw
-from laser_node_ros.trial_outcome import FINAL_WINDOW, average_pose, record_outcome
+from laser_node_ros.trial_outcome import FINAL_WINDOW, average_pose, finished_at, record_outcome
 
 REPLAY_TOPICS = ('/ground_truth/pose', '/controller/state', '/experiments/trial')
 
@@ -62,8 +62,8 @@ def replay(bag_file, out_dir):
                     start = current[1]
                     final = average_pose([pose for _, pose in recent])
                     trial = evaluation.Trial(profile, family, int(index), *start)
-                    end = next((s_t for s_t, s in states if s in ('docked', 'failed')), now)
-                    record_outcome(trial, goal, final, states, current[2], end, ' '.join(words[4:]))
+                    record_outcome(trial, goal, final, states, current[2], finished_at(states, now),
+                                   ' '.join(words[4:]))
                     trials.append(trial)
                     current = None
     if not trials:

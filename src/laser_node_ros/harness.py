@@ -28,10 +28,9 @@ from urllib.parse import urlparse
 
 from laser_node import evaluation
 from laser_node.geometry import quaternion_yaw, relative_se2
-from laser_node_ros.trial_outcome import FINAL_WINDOW, average_pose, record_outcome
+from laser_node_ros.trial_outcome import FINAL_WINDOW, FINISHED, average_pose, finished_at, record_outcome
 
 SCAN_TOPICS = ('laser_left/scan', 'laser_right/scan')
-FINISHED = ('docked', 'failed')   # the controller's states that end a docking
 REST_WINDOW = 0.2   # [s] of ROS time of odometry without motion that say the base is at rest
 
 
@@ -320,7 +319,7 @@ class Harness:
         with self.lock:
             # When the controller said it, as a replay of the bag sees it: not when this poll woke
             # (up to a period later, three times that in ROS time at speed factor 3).
-            ended = next((t for t, state in self.states if state in FINISHED), self.now())
+            ended = finished_at(self.states, self.now())
         self.wait_at_rest()  # measured at rest; a base still moving after a timeout is measured where it is
         final = self.mean_pose()
         # before stopping the pipeline, which takes seconds: a replay averages the window before this marker

@@ -8,6 +8,7 @@ import math
 from laser_node import evaluation
 
 FINAL_WINDOW = 0.5  # [s] of ROS time the final pose is averaged over: the ground truth is noisy, as Vicon is
+FINISHED = ('docked', 'failed')   # the controller's states that end a docking
 
 
 def average_pose(samples):
@@ -25,6 +26,11 @@ def docking_began(states, launched):
     speed factor above 1, and says nothing of the docking.
     """
     return states[0][0] if states else launched
+
+
+def finished_at(states, otherwise):
+    """When the controller first said a FINISHED state, from its (t, state) list; `otherwise` if it did not."""
+    return next((t for t, state in states if state in FINISHED), otherwise)
 
 
 def phase_durations(states, end):

@@ -20,9 +20,9 @@ drive_speed: 0.07         # [m/s] (> 0.0) approach speed within slow_distance of
                           # the bearing to the staging point swings as the robot nears it and the turn
                           # there overshoots: 0.12 m/s turned 70 deg from the goal heading, 0.07 63)
 far_drive_speed: 0.2      # [m/s] (> 0.0 and <= 0.3) approach speed farther out (TurtleBot 2: 0.7 top). Bounded
-                          # by stopping: a dead scanner is known ~0.3 s late at worst (the next scan of the
-                          # other one plus ~single_timeout), the base brakes at ~1 m/s^2 after 0.04 s, and
-                          # the robot must be at rest within 0.5 s: 0.25 m/s overran that by 60 ms. Motion
+                          # by stopping: a dead scanner is known ~single_timeout after its last scan, plus the
+                          # aligner and the control (~0.2 s on a loaded machine), the base brakes at ~1 m/s^2
+                          # after 0.04 s, and the robot must be at rest within 0.5 s: 0.25 m/s overran. Motion
                           # skew of the clouds is ~1.4 cm over a 240 deg sweep, under the gate; the aligner
                           # calls goal motion faster than 0.3 m/s a jump
 slow_distance: 0.2        # [m] (>= 0.0) where the approach begins to slow, in proportion to the distance

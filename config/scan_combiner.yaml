@@ -7,7 +7,9 @@ tf_timeout: 5.0           # [s] (> 0.0) use_tf: how long to wait for that transf
 crop_radius: 2.0          # [m] (> 0.0) points farther from the robot centre are room, not dock: dropped
 self_filter_radius: 0.2   # [m] (>= 0.0 and < ~crop_radius) points closer are the robot's own body
 pair_slop: 0.06           # [s] (> 0.0) the most two paired scans may differ in time (scanners run unsynchronised at 10 Hz)
-single_timeout: 0.15      # [s] (> 0.0) a scan waiting this long for its partner is published alone
+single_timeout: 0.15      # [s] (> 0.0) a scan waiting this long for its partner, or whose other scanner has been
+                          # silent this long (> its 0.1 s period), is published alone: a dead scanner is known
+                          # 50 ms after its next scan was due
 # Health on /diagnostics (laser_node.health): one status per scanner and one for the pairing.
 diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)
 rate_window: 2.0          # [s] (> 0.0) the scanners' rates are measured over this much of the recent past

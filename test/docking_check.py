@@ -91,16 +91,21 @@ class DockingCheck(CalibratedAtTheGoal):
             self.silence.publish(Bool(data=False))
             silenced = self.h.now()
             # What is checked: where the robot is 0.5 s after the silencing, and that it stays there 1.5 s more.
+            # Each a mean over the next 60 ms (3 ground-truth poses): one pose is 0.3 mm noisy per axis.
             self.h.watch(0.5)
-            at_half_second = self.h.ground_truth[1]
-            self.h.watch(1.5)
-            later = self.h.ground_truth[1]
+            at_half_second = self.h.mean_pose(0.06)
+            self.h.watch(1.4)
+            later = self.h.mean_pose(0.06)
         finally:
             self.silence.publish(Bool(data=True))
             self.processes.stop(proc)
         dx, dy, dyaw = relative_se2(at_half_second, later)
         stop = next((t for t, v in self.commands if t >= silenced and v == 0.0), None)
         said = 'the first zero command %s' % ('%.3f s after the silencing' % (stop - silenced) if stop else 'never came')
+        if stop:
+            moving = [t - silenced for t, v in self.commands if stop < t < silenced + 2.0 and v != 0.0]
+            if moving:
+                said += '; %d moving commands after it, from %.3f s' % (len(moving), moving[0])
         rospy.loginfo('docking_check: silenced; %s; %.1f mm moved after 0.5 s', said, math.hypot(dx, dy) * 1e3)
         # 1.5 s more at the drive speed would be 10 cm; stopped means under a millimetre (ground-truth noise).
         self.assertLess(math.hypot(dx, dy), 0.002, 'still moving %.1f mm after 0.5 s (%s)' % (

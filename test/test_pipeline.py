@@ -65,6 +65,20 @@ def test_while_a_scanner_is_dead_the_others_scans_go_on_alone_at_its_rate():
     assert pairing.take_notices() == [('missing', 'right', 'left')]
 
 
+def test_a_scanner_that_dies_is_known_when_its_next_scan_is_overdue_not_a_wait_later():
+    pairing = ScanPairing(pair_slop=0.06, single_timeout=0.15)
+    pairing.add('left', scan(1.0), 1.0, 1.01)
+    assert len(pairing.add('right', scan(1.01), 1.01, 1.02)) == 1   # the last pair; laser_right then dies
+    pairing.add('left', scan(1.1), 1.1, 1.11)
+    assert pairing.flush(1.16) == []          # laser_right 0.14 s silent: not yet overdue
+    out = pairing.flush(1.18)                 # 0.16 s: overdue, 0.07 s after the left scan came (not 0.15)
+    assert [(r.left.stamp, r.right) for r in out] == [(1.1, None)]
+    assert pairing.take_notices() == [('missing', 'right', 'left')]
+    # While it is dead, each left scan goes at the next flush, not single_timeout after it came.
+    pairing.add('left', scan(1.2), 1.2, 1.21)
+    assert [r.stamp for r in pairing.flush(1.22)] == [1.2]
+
+
 def test_a_refused_scan_leaves_its_partner_alone_at_once():
     pairing = ScanPairing(pair_slop=0.06, single_timeout=0.15)
     pairing.add('left', scan(1.0, angle_min=math.nan), 1.0, 1.0)

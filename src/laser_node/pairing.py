@@ -4,8 +4,11 @@ The two scanners run unsynchronised at 10 Hz. A scan is paired, as it
 arrives, with the nearest-in-time scan of the other scanner that is waiting
 and lies within `pair_slop` (the rule of message_filters'
 ApproximateTimeSynchronizer for two topics, queue of 4 per topic). A scan
-whose partner does not come within `single_timeout` of its arrival goes on
-alone, so that the aligner keeps seeing the dock while one scanner is late
+goes on alone when its partner does not come within `single_timeout` of its
+arrival, or sooner, when the other scanner's own last scan arrived more than
+`single_timeout` ago (it is overdue: a dead scanner is known half a period
+after its next scan was due, not after the other's next scan has waited its
+time too, which is 0.1 s more of driving blind), so that the aligner keeps seeing the dock while one scanner is late
 or dead (it does not trust such a cloud, but it keeps its track). A scan
 the checks refuse (laser_node.scan.check_scan) is left out of its pair.
 The scan_combiner node and the in-process loop (laser_node.sim.loop) both
@@ -34,6 +37,7 @@ class ScanPairing:
         self.queues = {side: {} for side in SIDES}     # stamp -> scan, waiting for a partner
         self.arrivals = {side: {} for side in SIDES}   # stamp -> arrival [s] of each waiting scan
         self.missing = {side: False for side in SIDES}  # said to be missing, not yet back
+        self.last_arrival = {side: None for side in SIDES}  # [s] of each scanner's newest scan
         self.last_stamp = None
         # For the caller to say: ('missing', side, other side), ('back', side), ('refused', side, problem).
         self.notices = []
@@ -41,6 +45,7 @@ class ScanPairing:
     def add(self, side, scan, stamp, now):
         """A scan of `side` stamped `stamp` arrived at `now`: the Releases it completes (0 or 1)."""
         other = 'right' if side == 'left' else 'left'
+        self.last_arrival[side] = now
         if self.missing[side]:
             self.missing[side] = False
             self.notices.append(('back', side))
@@ -61,15 +66,19 @@ class ScanPairing:
         return []
 
     def flush(self, now):
-        """The scans whose partner has not come within single_timeout of their arrival, each alone."""
+        """The scans whose partner has not come within single_timeout of their arrival, or whose
+        other scanner is overdue (its last scan single_timeout ago), each alone."""
         out = []
         for side in SIDES:
+            other = 'right' if side == 'left' else 'left'
+            heard = self.last_arrival[other]
+            overdue = heard is not None and now - heard > self.single_timeout
             # Every scan that has waited its time goes alone, oldest first: while a scanner is dead the
-            # other's stream goes on, single_timeout late (older ones than a pair already out are dropped).
-            for stamp in sorted(s for s, arrived in self.arrivals[side].items() if now - arrived > self.single_timeout):
+            # other's stream goes on (older ones than a pair already out are dropped).
+            for stamp in sorted(s for s, arrived in self.arrivals[side].items()
+                                if overdue or now - arrived > self.single_timeout):
                 scan = self.queues[side].pop(stamp)
                 del self.arrivals[side][stamp]
-                other = 'right' if side == 'left' else 'left'
                 if not self.missing[other]:
                     self.missing[other] = True
                     self.notices.append(('missing', other, side))

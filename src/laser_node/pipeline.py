@@ -50,7 +50,8 @@ TF_ROWS = [Param('use_tf', False, '', 'read ~left_to_base once at start from TF 
 SCAN_COMBINER = TF_ROWS + [
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'right -> left 4x4 from calibration'),
     Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
-    Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner is published alone',
+    Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner, or whose other scanner has '
+          'been silent this long (> its 0.1 s period), is published alone',
           low=0.0, low_open=True),
 ] + table(CombinerParams) + table(ScanHealthParams)
 

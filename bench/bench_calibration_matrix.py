@@ -33,9 +33,13 @@ Matrix:
 
 Reported per case: accepted or refused (and why), error of the saved
 transform, its reported 1-sigma, and whether 2-sigma covers the error (per
-component). Writes bench/results_calibration_matrix.md.
+component). Writes bench/results_calibration_matrix.md, and each finished
+calibration as a line of bench/results_calibration_matrix.jsonl as it ends:
+with --resume, a run cut short goes on where it stopped (the cases already
+in that file are not run again; the same options must be given).
 """
 import argparse
+import json
 import math
 import multiprocessing
 import os
@@ -154,7 +158,27 @@ def priority(job):
 
 
 def run_case(job):
-    return calibrations(*job)
+    started = time.time()
+    group = calibrations(*job)
+    for run in group:
+        run['wall'] = (time.time() - started) / len(group)
+    return group
+
+
+def case_key(dock, mounting, noise, mode, seed):
+    return dock, mounting, noise, mode, int(seed)
+
+
+def to_json(run):
+    return {k: (v.tolist() if isinstance(v, (np.ndarray, np.generic)) else v) for k, v in run.items()}
+
+
+def from_json(line):
+    run = json.loads(line)
+    for k in ('sigma', 'covered', 'err'):
+        if k in run:
+            run[k] = np.array(run[k])
+    return run
 
 
 def summarise(runs, key):
@@ -188,7 +212,10 @@ def main():
     parser.add_argument('--modes', default=','.join(MODES))
     parser.add_argument('--turn-docks', default='', help="docks the 'turns' mode runs on (default: every dock)")
     parser.add_argument('--results', default=str(HERE / 'results_calibration_matrix.md'))
+    parser.add_argument('--resume', action='store_true', help='keep the calibrations already in the .jsonl '
+                        'beside --results and run only the others')
     args = parser.parse_args()
+    record = os.path.splitext(args.results)[0] + '.jsonl'
     # Datasheet noise first: a cut-short run still has the main cases. Mountings with the same true
     # mounting (asymmetric, wrong guess) share one simulated run: the same scans, told differently.
     mountings = args.mountings.split(',')
@@ -209,8 +236,22 @@ def main():
     planned = sum(len(j[4]) for j in jobs)
     started = time.time()
     runs = []
+    if args.resume and os.path.exists(record):
+        wanted = {case_key(j[0], m, j[1], j[2], j[3]) for j in jobs for m in j[4]}
+        with open(record) as f:
+            done = [from_json(line) for line in f if line.strip()]
+        runs = [r for r in done if case_key(r['dock'], r['mounting'], r['noise'], r['mode'], r['seed']) in wanted]
+        started -= sum(r.get('wall', 0.0) for r in runs) / max(args.jobs, 1)
+        have = {case_key(r['dock'], r['mounting'], r['noise'], r['mode'], r['seed']) for r in runs}
+        jobs = [j for j in jobs if any(case_key(j[0], m, j[1], j[2], j[3]) not in have for m in j[4])]
+        print('resuming: %d calibrations from %s, %d jobs to run' % (len(runs), record, len(jobs)), flush=True)
+    elif os.path.exists(record):
+        os.remove(record)  # a new run: its record starts empty
     with multiprocessing.Pool(args.jobs) as pool:
         for group in pool.imap_unordered(run_case, jobs):
+            with open(record, 'a') as f:
+                for run in group:
+                    f.write(json.dumps(to_json(run)) + '\n')
             for run in group:
                 runs.append(run)
                 print('%-20s %-11s %-11s %-11s seed %d: %s' % (

@@ -102,6 +102,10 @@ class AlignerNode:
             rospy.loginfo('aligner: acquired (fitness %.3g m^2, %.0f %% of the reference seen)',
                           found.fitness_score, 100.0 * found.inlier_fraction)
 
+    def publish_untrusted(self, header):
+        # An untrusted Target at once, not silence: the controller stops now, not after its timeout.
+        self.pub_target.publish(Target(header=header, fitness_score=float('inf')))
+
     def on_cloud(self, msg):
         self.health.on_cloud()
         header = Header(stamp=msg.header.stamp, frame_id='base_footprint')
@@ -109,8 +113,7 @@ class AlignerNode:
             live, scanners = cloud.cloud_to_points(msg), cloud.cloud_scanners(msg)
         except ValueError as exc:
             self.error(rospy.logerr, str(exc), 'aligner: unusable combined cloud, its Target untrusted: %s' % exc)
-            # An untrusted Target at once, not silence: the controller stops now, not after its timeout.
-            self.pub_target.publish(Target(header=header, fitness_score=float('inf')))
+            self.publish_untrusted(header)
             return
         stamp = msg.header.stamp.to_sec()
         aligner = self.aligner   # one reference for the whole frame (set_reference may swap it)
@@ -118,7 +121,7 @@ class AlignerNode:
         if one_scanner:
             # Untrusted whatever the ICP says: said before it runs, so that the controller
             # stops a tracking ICP sooner (a dead scanner must stop the robot within 0.5 s).
-            self.pub_target.publish(Target(header=header, fitness_score=float('inf')))
+            self.publish_untrusted(header)
         result = aligner.update(live, stamp, scanners, acquire=False)
         if aligner.searching and (self.search is None or self.search.done()):
             # The hypothesis search (27 starts) takes about 60 ms, more on a busy machine: in a thread, so that every

@@ -236,12 +236,13 @@ def main():
     planned = sum(len(j[4]) for j in jobs)
     started = time.time()
     runs = []
+    args.resumed = 0
     if args.resume and os.path.exists(record):
         wanted = {case_key(j[0], m, j[1], j[2], j[3]) for j in jobs for m in j[4]}
         with open(record) as f:
             done = [from_json(line) for line in f if line.strip()]
         runs = [r for r in done if case_key(r['dock'], r['mounting'], r['noise'], r['mode'], r['seed']) in wanted]
-        started -= sum(r.get('wall', 0.0) for r in runs) / max(args.jobs, 1)
+        args.resumed = len(runs)
         have = {case_key(r['dock'], r['mounting'], r['noise'], r['mode'], r['seed']) for r in runs}
         jobs = [j for j in jobs if any(case_key(j[0], m, j[1], j[2], j[3]) not in have for m in j[4])]
         print('resuming: %d calibrations from %s, %d jobs to run' % (len(runs), record, len(jobs)), flush=True)
@@ -260,14 +261,19 @@ def main():
                             run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
                             math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
                         'refused (cycle %d): %s' % (run['cycles'], run['reason'][:110]),)), flush=True)
-            runs.sort(key=lambda r: (list(NOISE).index(r['noise']), list(MOUNTINGS).index(r['mounting']),
-                                     DOCKS.index(r['dock']) if r['dock'] in DOCKS else 0, r['mode'], r['seed']))
             write_results(args, runs, started, planned)
     write_results(args, runs, started, planned, final=True)
 
 
 def write_results(args, runs, started, planned, final=False):
     wall = time.time() - started
+    runs = sorted(runs, key=lambda r: (list(NOISE).index(r['noise']), list(MOUNTINGS).index(r['mounting']),
+                                       DOCKS.index(r['dock']) if r['dock'] in DOCKS else 0, r['mode'], r['seed']))
+    if args.resumed:
+        wall_said = '%.0f s wall in this invocation, %d of the calibrations from the record of an earlier one' % (
+            wall, args.resumed)
+    else:
+        wall_said = '%.0f s wall' % wall
     acc = [r for r in runs if r['accepted']]
     command = './run.sh shell /usr/bin/python3 bench/bench_calibration_matrix.py --seeds %d' % args.seeds
     if args.cycles:
@@ -294,9 +300,9 @@ def write_results(args, runs, started, planned, final=False):
     lines = ['# Calibration over docks, mountings, clutter and noise', '',
              'Command: `%s`' % command, '',
              ('' if len(runs) == planned else '**Partial: %d of the %d planned calibrations so far.**' % (len(runs), planned)),
-             'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %.0f s wall, '
+             'Machine: %s, %d cores; %d calibrations (seeds 2000-%d per case), %s, '
              'median %.1f s CPU per calibration (aligning; the simulator not counted: mountings with the same true mounting share its scans) (%s).' % (
-                 platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall,
+                 platform.processor() or platform.machine(), os.cpu_count(), len(runs), 1999 + args.seeds, wall_said,
                  float(np.median([r['cpu'] for r in runs])), length), '',
              'Errors against the simulator\'s actual scanner poses. "saved" = the last accepted cycle (what '
              'the node would have written). Targets: saved within 2 mm / 0.05 deg, never outside 3 mm / 0.1 deg '
@@ -306,13 +312,17 @@ def write_results(args, runs, started, planned, final=False):
     if acc:
         errs = np.array([[r['err_xy'], abs(r['err_yaw'])] for r in acc])
         cov = np.array([r['covered'] for r in acc])
+        z = np.array([np.asarray(r['err']) / np.asarray(r['sigma']) for r in acc])
         lines += [
             '- saved within 2 mm and 0.05 deg: %d / %d; outside 3 mm or 0.1 deg (false accepts): %d' % (
                 int(np.sum((errs[:, 0] <= 2.0) & (errs[:, 1] <= 0.05))), len(acc),
                 int(np.sum((errs[:, 0] > 3.0) | (errs[:, 1] > 0.1)))),
             '- largest error of a saved transform: %.2f mm, %.3f deg' % (errs[:, 0].max(), errs[:, 1].max()),
             '- 2-sigma covers the error: x %.0f %%, y %.0f %%, yaw %.0f %%, all three %.0f %%' % (
-                100 * cov[:, 0].mean(), 100 * cov[:, 1].mean(), 100 * cov[:, 2].mean(), 100 * cov.all(axis=1).mean())]
+                100 * cov[:, 0].mean(), 100 * cov[:, 1].mean(), 100 * cov[:, 2].mean(), 100 * cov.all(axis=1).mean()),
+            # Coverage alone rewards a sigma too large; the normalised error says whether it is the error's spread.
+            '- error / reported 1-sigma: RMS x %.2f, y %.2f, yaw %.2f; largest %.2f (1: the sigma is the error\'s '
+            'spread; below 1: cautious; above: overconfident)' % (tuple(np.sqrt((z ** 2).mean(axis=0))) + (np.abs(z).max(),))]
     reasons = Counter(r['reason'].split(':')[0] for r in runs if not r['accepted'])
     lines += ['- refusal reasons: ' + (', '.join('%s (%d)' % kv for kv in reasons.most_common()) or 'none'), '']
     for key in ('dock', 'mounting', 'noise', 'mode'):

@@ -8,7 +8,8 @@ goes on alone when its partner does not come within `single_timeout` of its
 arrival, or sooner, when the other scanner's own last scan arrived more than
 `single_timeout` ago (it is overdue: a dead scanner is known half a period
 after its next scan was due, not after the other's next scan has waited its
-time too, which is 0.1 s more of driving blind), so that the aligner keeps seeing the dock while one scanner is late
+time too, which is 0.1 s more of driving blind), so that the aligner keeps
+seeing the dock while one scanner is late
 or dead (it does not trust such a cloud, but it keeps its track). A scan
 the checks refuse (laser_node.scan.check_scan) is left out of its pair.
 The scan_combiner node and the in-process loop (laser_node.sim.loop) both
@@ -24,6 +25,7 @@ from collections import namedtuple
 from laser_node.scan import check_scan
 
 SIDES = ('left', 'right')
+OTHER = {'left': 'right', 'right': 'left'}
 QUEUE_SIZE = 4  # scans per scanner waiting for a partner: 0.4 s at 10 Hz, far beyond any pair_slop
 
 # left, right: the scans (either may be None: a scan alone); stamp [s]: the newer scan's.
@@ -44,7 +46,7 @@ class ScanPairing:
 
     def add(self, side, scan, stamp, now):
         """A scan of `side` stamped `stamp` arrived at `now`: the Releases it completes (0 or 1)."""
-        other = 'right' if side == 'left' else 'left'
+        other = OTHER[side]
         self.last_arrival[side] = now
         if self.missing[side]:
             self.missing[side] = False
@@ -70,7 +72,7 @@ class ScanPairing:
         other scanner is overdue (its last scan single_timeout ago), each alone."""
         out = []
         for side in SIDES:
-            other = 'right' if side == 'left' else 'left'
+            other = OTHER[side]
             heard = self.last_arrival[other]
             overdue = heard is not None and now - heard > self.single_timeout
             # Every scan that has waited its time goes alone, oldest first: while a scanner is dead the

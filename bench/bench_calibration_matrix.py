@@ -158,15 +158,15 @@ def priority(job):
 
 
 def run_case(job):
-    started = time.time()
-    group = calibrations(*job)
-    for run in group:
-        run['wall'] = (time.time() - started) / len(group)
-    return group
+    return calibrations(*job)
 
 
 def case_key(dock, mounting, noise, mode, seed):
     return dock, mounting, noise, mode, int(seed)
+
+
+def run_key(run):
+    return case_key(run['dock'], run['mounting'], run['noise'], run['mode'], run['seed'])
 
 
 def to_json(run):
@@ -235,15 +235,14 @@ def main():
         jobs.sort(key=priority)
     planned = sum(len(j[4]) for j in jobs)
     started = time.time()
-    runs = []
-    args.resumed = 0
+    runs, resumed = [], 0
     if args.resume and os.path.exists(record):
         wanted = {case_key(j[0], m, j[1], j[2], j[3]) for j in jobs for m in j[4]}
         with open(record) as f:
             done = [from_json(line) for line in f if line.strip()]
-        runs = [r for r in done if case_key(r['dock'], r['mounting'], r['noise'], r['mode'], r['seed']) in wanted]
-        args.resumed = len(runs)
-        have = {case_key(r['dock'], r['mounting'], r['noise'], r['mode'], r['seed']) for r in runs}
+        runs = [r for r in done if run_key(r) in wanted]
+        have = {run_key(r) for r in runs}
+        resumed = len(runs)
         jobs = [j for j in jobs if any(case_key(j[0], m, j[1], j[2], j[3]) not in have for m in j[4])]
         print('resuming: %d calibrations from %s, %d jobs to run' % (len(runs), record, len(jobs)), flush=True)
     elif os.path.exists(record):
@@ -261,17 +260,18 @@ def main():
                             run['err_xy'], run['err_yaw'], run['sigma'][0] * 1e3, run['sigma'][1] * 1e3,
                             math.degrees(run['sigma'][2]), run['cycle']) if run['accepted'] else
                         'refused (cycle %d): %s' % (run['cycles'], run['reason'][:110]),)), flush=True)
-            write_results(args, runs, started, planned)
-    write_results(args, runs, started, planned, final=True)
+            write_results(args, runs, started, planned, resumed)
+    write_results(args, runs, started, planned, resumed, final=True)
 
 
-def write_results(args, runs, started, planned, final=False):
+def write_results(args, runs, started, planned, resumed, final=False):
+    """The report; `resumed` of `runs` came from the record of an earlier invocation."""
     wall = time.time() - started
     runs = sorted(runs, key=lambda r: (list(NOISE).index(r['noise']), list(MOUNTINGS).index(r['mounting']),
                                        DOCKS.index(r['dock']) if r['dock'] in DOCKS else 0, r['mode'], r['seed']))
-    if args.resumed:
+    if resumed:
         wall_said = '%.0f s wall in this invocation, %d of the calibrations from the record of an earlier one' % (
-            wall, args.resumed)
+            wall, resumed)
     else:
         wall_said = '%.0f s wall' % wall
     acc = [r for r in runs if r['accepted']]

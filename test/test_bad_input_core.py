@@ -99,13 +99,14 @@ def test_a_mirrored_or_absurd_transform_is_never_written(tmp_path):
 # ------------------------------------------------------------------ parameter tables and ranges
 def node_tables():
     from laser_node import pipeline
+    from laser_node.sim.config import SIMULATOR
     return {'scan_combiner.yaml': pipeline.SCAN_COMBINER, 'aligner.yaml': pipeline.ALIGNER,
             'calibration.yaml': pipeline.CALIBRATION, 'controller.yaml': pipeline.controller_table('precise'),
-            'controller_thesis.yaml': pipeline.controller_table('thesis')}
+            'controller_thesis.yaml': pipeline.controller_table('thesis'), 'simulator.yaml': SIMULATOR}
 
 
 @pytest.mark.parametrize('yaml_name', ['scan_combiner.yaml', 'aligner.yaml', 'calibration.yaml', 'controller.yaml',
-                                       'controller_thesis.yaml'])
+                                       'controller_thesis.yaml', 'simulator.yaml'])
 def test_every_yaml_key_is_a_known_parameter_inside_its_range(yaml_name):
     rows = node_tables()[yaml_name]
     values = flatten(yaml.safe_load((CONFIG / yaml_name).read_text()))
@@ -113,7 +114,8 @@ def test_every_yaml_key_is_a_known_parameter_inside_its_range(yaml_name):
     check_values(rows, values)   # raises ParameterError naming the first value out of range
 
 
-@pytest.mark.parametrize('yaml_name', ['scan_combiner.yaml', 'aligner.yaml', 'calibration.yaml', 'controller.yaml'])
+@pytest.mark.parametrize('yaml_name', ['scan_combiner.yaml', 'aligner.yaml', 'calibration.yaml', 'controller.yaml',
+                                       'simulator.yaml'])
 def test_every_yaml_comment_states_the_range_of_the_table(yaml_name):
     rows = {r.name.rsplit('/', 1)[-1]: r for r in node_tables()[yaml_name]}
     for line in (CONFIG / yaml_name).read_text().splitlines():

@@ -1,5 +1,5 @@
 """The simulator's core (laser_node.sim) without a ROS master."""
-import ast
+import importlib
 import math
 from pathlib import Path
 
@@ -10,7 +10,7 @@ import yaml
 
 from laser_node import scan as scan_lib
 from laser_node.geometry import compose_se2, wrap_angle
-from laser_node.sim import DEFAULTS, PARAMETERS, Simulation, load_world, messages
+from laser_node.sim import DEFAULTS, SIMULATOR, Simulation, load_world, messages
 from laser_node.sim.clock import PacedClock
 from laser_node.sim.config import ConfigError, make_config
 from laser_node.sim.raycast import cast_rays, disc_hits, facing, segment_distances
@@ -78,25 +78,24 @@ def scan_world_points(sim, out, per_beam=True):
 
 
 # ---------------------------------------------------------------- configuration
-def test_simulator_yaml_holds_exactly_the_core_defaults():
+def test_simulator_yaml_holds_exactly_the_table_defaults():
+    """roslaunch (the YAML loaded) and an in-process Simulation (the table) simulate the same robot."""
     with open(str(PACKAGE / 'config' / 'simulator.yaml')) as f:
         data = yaml.safe_load(f)
-    assert set(data) == set(DEFAULTS), 'keys differ: %s' % (set(data) ^ set(DEFAULTS))
-    for key, default in DEFAULTS.items():
-        assert data[key] == default, '%s: yaml %r, core %r' % (key, data[key], default)
+    assert set(data) == {row.name for row in SIMULATOR}, 'keys differ: %s' % (set(data) ^ set(DEFAULTS))
+    for row in SIMULATOR:
+        assert data[row.name] == row.default, '%s: yaml %r, table %r' % (row.name, data[row.name], row.default)
+        assert row.check(data[row.name]) == row.default, row.name
 
 
-def test_node_docstring_documents_every_parameter_with_its_default():
-    source = (PACKAGE / 'src' / 'laser_node_ros' / 'simulator.py').read_text()
-    doc = ast.get_docstring(ast.parse(source))
-    for name, default, unit, _ in PARAMETERS:
-        line = next((l for l in doc.splitlines() if l.strip().startswith('~%s ' % name)), None)
-        assert line is not None, '~%s is not documented in the node docstring' % name
-        shown = line.split('default:')[1]
-        if isinstance(default, (bool, str)):
-            assert str(default).lower() in shown.lower(), (name, line)
-        elif isinstance(default, (int, float)):
-            assert ('%r' % default in shown) or ('%g' % default in shown), (name, line)
+def test_node_docstring_lists_every_parameter_of_the_table_with_its_default():
+    doc = importlib.import_module('laser_node_ros.simulator').__doc__
+    for row in SIMULATOR:
+        line = next((l for l in doc.splitlines() if l.strip().startswith('~%s (' % row.name)), None)
+        assert line is not None, '~%s is not documented in the node docstring' % row.name
+        assert repr(row.default) in line and row.doc in line, line
+        if row.range_text() != 'any' and not isinstance(row.default, (bool, str)):
+            assert row.range_text() in line, line
     for topic in ('laser_left/scan', 'laser_right/scan', 'odom', 'ground_truth/pose',
                   'mobile_base/commands/velocity', '~set_pose', '~laser_left_enabled',
                   '~laser_right_enabled', '~world_markers', '~applied_command', '/clock',
@@ -105,15 +104,53 @@ def test_node_docstring_documents_every_parameter_with_its_default():
 
 
 def test_config_rejects_unknown_names_and_wrong_types():
-    with pytest.raises(ConfigError, match='unknown'):
-        make_config({'max_speed': 1.0})
-    with pytest.raises(ConfigError, match='range_noise'):
+    with pytest.raises(ConfigError, match=r'unknown simulator parameters: ~max_linear_velocty \(did you mean '
+                                          r'~max_linear_velocity\?\)'):
+        make_config({'max_linear_velocty': 1.0})
+    with pytest.raises(ConfigError, match='~range_noise must be true or false, got 0'):
         make_config({'range_noise': 0})
-    with pytest.raises(ConfigError, match='base_type'):
+    with pytest.raises(ConfigError, match='~base_type'):
         make_config({'base_type': 'tank'})
-    with pytest.raises(ConfigError, match='error_code_values'):
+    with pytest.raises(ConfigError, match='~error_code_values'):
         make_config({'error_code_values': [0.0, 0.5], 'error_code_weights': [1.0, 1.0]})
+    with pytest.raises(ConfigError, match='~initial_pose must be a list'):
+        make_config({'initial_pose': [1.0, math.nan, 0.0]})
     assert make_config({'seed': 3.0})['seed'] == 3
+
+
+@pytest.mark.parametrize('values, words', [
+    ({'robot_radius': 0.0}, ['~robot_radius', '> 0.0', '0.0', '[m]']),
+    ({'physics_rate': -200.0}, ['~physics_rate', '> 0.0', '-200.0', '[Hz]']),
+    ({'base_type': 'tank'}, ['~base_type', "'diff', 'omni'", "'tank'"]),
+    ({'wheel_slip_sigma': 2.0}, ['~wheel_slip_sigma', '<= 0.5', '2.0']),
+    ({'wheel_scale_errors': [0.5, 0.0]}, ['~wheel_scale_errors', '> -0.5 and < 0.5', '[0.5, 0.0]']),
+    ({'wheel_scale_error_max': 0.5}, ['~wheel_scale_error_max', '< 0.5', '0.5']),
+    ({'initial_pose': [1.0, 2.0]}, ['~initial_pose', '0 or 3 numbers', '[1.0, 2.0]']),
+    ({'laser_left_pose': [0.1, 0.1]}, ['~laser_left_pose', '3 numbers', '[0.1, 0.1]']),
+    ({'mounting_error_max': [0.005, -0.005, 0.0]}, ['~mounting_error_max', '>= 0.0', '-0.005']),
+    ({'turning_centre': [0.01]}, ['~turning_centre', '0 or 2 numbers', '[0.01]']),
+    ({'angle_min': 2.5, 'angle_max': 2.0}, ['~angle_min', '~angle_max', '2.5', '2.0']),
+    ({'range_min': 6.0}, ['~range_min', '~range_max', '6.0', '5.6']),
+    ({'seed': -2}, ['~seed', '-1, or >= 0', '-2']),
+    ({'speed_factor': 0.0}, ['~speed_factor', '> 0.0', '0.0']),
+    ({'scan_jitter': 0.05}, ['~scan_jitter', '~scan_time', '0.05', '0.1']),
+    ({'time_increment': 0.001}, ['~time_increment', '~scan_time', '0.001']),
+    ({'error_code_values': [0.0, 0.03], 'error_code_weights': [1.0, 1.0]}, ['~error_code_values', '~range_min', '0.03', '0.02']),
+    ({'error_code_weights': [1.0]}, ['~error_code_weights', '~error_code_values', '[1.0]']),
+])
+def test_a_value_out_of_range_is_refused_in_one_line_naming_parameter_range_and_value(values, words):
+    with pytest.raises(ConfigError) as refused:
+        make_config(values)
+    message = str(refused.value)
+    assert '\n' not in message, message
+    for word in words:
+        assert word in message, message
+
+
+def test_every_default_and_the_widest_generous_values_are_accepted():
+    assert make_config() == DEFAULTS
+    make_config({'max_angular_acceleration': 100.0, 'range_resolution': 1e-7, 'mounting_error_max': [0.0, 0.0, 0.0],
+                 'turning_centre': [-0.05, 0.0], 'initial_pose': [3.5, 2.1, 0.0], 'speed_factor': 3})
 
 
 # ---------------------------------------------------------------- worlds

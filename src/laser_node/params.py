@@ -3,8 +3,8 @@
 A wrong type is a fault the user can fix (`_range_noise:=0` would otherwise
 be read as a number, `_cycles:=ten` would fail deep inside a callback), so it
 is reported with the parameter's name and what it must be, never guessed at.
-The nodes (laser_node_ros.common.read_params) and the simulator's
-configuration (laser_node.sim.config) both check their values here.
+The nodes (laser_node_ros.common.read_params) and the simulator
+(laser_node.sim.config) check their values here.
 
 A value of the right type can still be one that cannot work (`~rate` 0 or
 negative, `~crop_radius` -1, a share of 2): every parameter has a range, in
@@ -28,7 +28,7 @@ def coerce(name, value, default, error=ParameterError):
 
     bool: true or false only. float: any number, NaN refused, and inf refused
     unless the default is infinite (no limit). int: a whole number. str: a
-    string. list or tuple: numbers; a non-empty tuple default fixes the
+    string. list or tuple: finite numbers; a non-empty tuple default fixes the
     length (a pose), a list or () takes any length; the result has the
     default's type, of floats.
     """
@@ -53,8 +53,9 @@ def coerce(name, value, default, error=ParameterError):
     if isinstance(default, (list, tuple)):
         fixed = isinstance(default, tuple) and len(default) > 0
         if (not isinstance(value, (list, tuple)) or (fixed and len(value) != len(default))
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-            raise error('~%s must be a list of %s numbers like %r, got %r'
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                           for v in value)):
+            raise error('~%s must be a list of %s numbers like %r, each finite, got %r'
                         % (name, len(default) if fixed else 'any', list(default), value))
         return type(default)(float(v) for v in value)
     return value

@@ -58,89 +58,9 @@ Services
   ~remove_box (laser_node/RemoveBox)  take the box called name away; refused if there
       is none
 
-Parameters (defaults in config/simulator.yaml)
-  World and body
-  ~world_file (string, default: thesis_dock.yaml)  world YAML; relative paths are
-      looked up in laser_node's config/worlds/
-  ~initial_pose (list [m, m, rad], default: [] = the world file's initial_pose)
-  ~robot_radius (double, m, default: 0.178)   TurtleBot 2 body disc
-  ~self_occlusion (bool, default: true)       beams crossing the body return where
-      they leave it (consumers drop them by radius)
-  Base
-  ~base_type (string, default: diff)          diff (Kobuki) or omni
-  ~wheel_separation (double, m, default: 0.23)
-  ~max_linear_velocity (double, m/s, default: 0.7)
-  ~max_angular_velocity (double, rad/s, default: 3.14)
-  ~max_linear_acceleration (double, m/s^2, default: 1.0)
-  ~max_angular_acceleration (double, rad/s^2, default: 3.5)
-  ~command_timeout (double, s, default: 0.6)  stop when no command came for this long
-  ~actuation_latency (double, s, default: 0.04)
-  ~wheel_dead_band (double, m/s, default: 0.005)  smaller commanded wheel speeds give 0
-  ~wheel_slip_sigma (double, fraction, default: 0.01)  ground vs wheel speed error
-  ~wheel_slip_time_constant (double, s, default: 1.0)
-  ~physics_rate (double, Hz, default: 200.0)
-  The robot as built, not as told (drawn once per run from ~seed; logged at start and
-  set as ~true/laser_left_pose, ~true/laser_right_pose, ~true/turning_centre,
-  ~true/wheel_scale_errors for tests)
-  ~exact (bool, default: false)   true: the ideal robot (mountings as told, turns about
-      base_footprint, exact wheels)
-  ~mounting_error_max (list [m, m, rad], default: [0.005, 0.005, 0.01745])  each
-      scanner's true mounting is laser_*_pose plus up to this per component
-  ~laser_left_mounting_error (list [m, m, rad], default: [] = drawn)  true - told mounting
-  ~laser_right_mounting_error (list [m, m, rad], default: [] = drawn)
-  ~turning_centre_max (double, m, default: 0.005)  per axis
-  ~turning_centre (list [m, m], default: [] = drawn)  the point the base turns about,
-      in base_footprint
-  ~wheel_scale_error_max (double, fraction, default: 0.01)
-  ~wheel_scale_errors (list [left, right], default: [] = drawn)
-  Odometry, ground truth, TF
-  ~odom_rate (double, Hz, default: 50.0)
-  ~odom_frame (string, default: odom)
-  ~base_frame (string, default: base_footprint)
-  ~world_frame (string, default: world)
-  ~publish_odom_tf (bool, default: true)
-  ~publish_world_tf (bool, default: true)
-  ~ground_truth_rate (double, Hz, default: 50.0)
-  ~ground_truth_sigma_xy (double, m, default: 0.0003)
-  ~ground_truth_sigma_yaw (double, rad, default: 0.0005)
-  Scanners
-  ~laser_left_pose (list [m, m, rad], default: [0.10, 0.10, 1.1781])  in base_footprint
-  ~laser_right_pose (list [m, m, rad], default: [0.10, -0.10, -1.1781])
-  ~laser_left_frame (string, default: laser_left)
-  ~laser_right_frame (string, default: laser_right)
-  ~laser_left_phase (double, s, default: 0.0)    first sweep's start
-  ~laser_right_phase (double, s, default: 0.043)
-  ~scan_time (double, s, default: 0.1)
-  ~scan_jitter (double, s, default: 0.001)       std. dev. of each sweep period
-  ~angle_min (double, rad, default: -2.08621)
-  ~angle_max (double, rad, default: 2.09235)
-  ~angle_increment (double, rad, default: 0.00613592)
-  ~time_increment (double, s, default: 9.765625e-05)
-  ~range_min (double, m, default: 0.02)
-  ~range_max (double, m, default: 5.6)
-  ~range_resolution (double, m, default: 0.001)
-  ~range_noise (bool, default: true)             false: exact (quantised) ranges
-  ~noise_sigma_near (double, m, default: 0.01)   std. dev. up to ~noise_near_limit:
-      the datasheet's +-30 mm read as 3 sigma
-  ~noise_fraction_far (double, fraction, default: 0.01)  std. dev. / range beyond:
-      the datasheet's +-3 % read as 3 sigma
-  ~noise_near_limit (double, m, default: 1.0)
-  ~error_codes (bool, default: false)            no return as raw SCIP codes < range_min
-      (older hokuyo_node, urg_node) instead of +inf (hokuyo_node 1.7.8)
-  ~error_code_values (list, m, default: [0.0, 0.007, 0.006, 0.015])
-  ~error_code_weights (list, default: [12699, 436, 143, 62])  their frequencies in a
-      real URG-04LX bag
-  Time
-  ~publish_clock (bool, default: false)  publish /clock and run on the simulator's
-      clock (set /use_sim_time true for every node: simulator.launch does)
-  ~speed_factor (double, default: 1.0)   with ~publish_clock: simulated seconds per
-      wall second, as long as the machine keeps up (it slows down, never skips);
-      3 is recommended for docking runs on the 2-core machine (bench/results_simulator.md)
-  ~clock_rate (double, Hz, default: 100.0)  /clock messages per simulated second
-  ~seed (int, default: -1)               random seed; -1 draws one
-  ~synchronous_publish (bool, default: true)  publish from the loop itself instead of a
-      rospy send thread per subscriber: a third less CPU; a subscriber that stops
-      reading for seconds then stalls the simulator
+Parameters (laser_node.sim.config.SIMULATOR; config/simulator.yaml)
+%s
+A value outside its range refuses the node at start, naming it; an unknown private parameter is warned about.
 """
 import math
 import signal
@@ -159,13 +79,16 @@ from tf2_msgs.msg import TFMessage
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Bool, String
 
+from laser_node.pipeline import parameter_doc
 from laser_node.sim import messages
 from laser_node.sim.clock import PacedClock
-from laser_node.sim.config import DEFAULTS, ConfigError, make_config
+from laser_node.sim.config import GROUPS, SIMULATOR, check_config
 from laser_node.sim.simulation import ObstacleError, Simulation
 from laser_node.sim.world import WorldFileError, load_world, resolve_world_file
 from laser_node.srv import PutBox, PutBoxResponse, RemoveBox, RemoveBoxResponse
-from laser_node_ros.common import private_params, warn_unknown
+from laser_node_ros.common import ParameterError, read_params
+
+__doc__ %= '\n'.join('  %s\n%s' % (heading, parameter_doc(rows, '    ')) for heading, rows in GROUPS)
 
 # Longest the loop sleeps [wall s] before looking at the clock and shutdown again.
 _MAX_SLEEP = 0.05
@@ -187,10 +110,8 @@ class SimulatorNode(object):
 
     def __init__(self, stop):
         self.stop = stop
-        given = private_params()
-        warn_unknown(given, DEFAULTS)
-        overrides = {name: value for name, value in given.items() if name in DEFAULTS}
-        self.cfg = cfg = make_config(overrides)
+        self.cfg = cfg = read_params(SIMULATOR)
+        check_config(cfg)
         worlds_dir = rospkg.RosPack().get_path('laser_node') + '/config/worlds'
         self.world = load_world(resolve_world_file(cfg['world_file'], worlds_dir))
         self.sim = Simulation(self.world, cfg)
@@ -481,7 +402,7 @@ def main():
         signal.signal(sig, lambda *_: stop.set())
     try:
         node = SimulatorNode(stop)
-    except (ConfigError, WorldFileError, OSError, rospkg.ResourceNotFound) as exc:
+    except (ParameterError, WorldFileError, OSError, rospkg.ResourceNotFound) as exc:
         rospy.logfatal('%s: %s', rospy.get_name(), exc)
         rospy.signal_shutdown(str(exc))
         raise SystemExit(1)

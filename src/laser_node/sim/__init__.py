@@ -1,7 +1,7 @@
 """The simulator's core: world, scanners and base, without ROS.
 
 Modules:
-  config      every tunable with its default and unit (the one source of defaults)
+  config      the parameter table: every tunable with its default, unit, range and doc
   world       world YAML -> line segments (boxes become 4 segments)
   raycast     all beams x all segments in one numpy pass; the robot body disc
   scanner     URG-04LX under hokuyo_node: sweep timing, range noise, error codes
@@ -13,6 +13,6 @@ Modules:
 
 The ROS node is laser_node_ros.simulator.
 """
-from laser_node.sim.config import DEFAULTS, PARAMETERS, make_config  # noqa: F401
+from laser_node.sim.config import DEFAULTS, SIMULATOR, make_config  # noqa: F401
 from laser_node.sim.simulation import Simulation  # noqa: F401
 from laser_node.sim.world import World, load_world, resolve_world_file  # noqa: F401

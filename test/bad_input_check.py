@@ -257,6 +257,8 @@ class BadInputCheck(unittest.TestCase):
             (['aligner', '_lost_fitness:=-0.1', '_reference_file:=' + self.reference], '~lost_fitness'),
             (['calibration', '_cycles:=-1'], '~cycles'),
             (['calibration', '_cycles:=1'], '1 can never succeed'),
+            (['simulator', '_robot_radius:=0.0'], '~robot_radius must be > 0.0 and <= 5.0 [m], got 0.0'),
+            (['simulator', '_wheel_scale_errors:=[0.5, 0.0]'], '~wheel_scale_errors'),
         ]
         for i, (args, words) in enumerate(cases):
             status, output = run(['rosrun', 'laser_node', args[0], '__name:=refused_%d' % i] + args[1:])

@@ -194,3 +194,15 @@ def test_the_parameter_reference_is_generated_from_the_tables():
     written = (PACKAGE_ROOT / 'doc' / 'parameters.md').read_text()
     assert written == pipeline.parameter_reference(), (
         'doc/parameters.md is stale: ./run.sh shell /usr/bin/python3 -m laser_node.pipeline > doc/parameters.md')
+
+
+@pytest.mark.parametrize('package', ['laser_node', 'laser_node/sim', 'laser_node_ros'])
+def test_each_package_docstring_says_what_every_module_of_it_is_for(package):
+    """A newcomer reads the package's docstring first: each module (and subpackage) on a line of its own."""
+    folder = PACKAGE_ROOT / 'src' / package
+    doc = ast.get_docstring(ast.parse((folder / '__init__.py').read_text()))
+    listed = {line.split()[0] for line in doc.splitlines() if line.startswith('  ') and line.split()}
+    modules = {p.stem for p in folder.glob('*.py') if p.stem != '__init__'}
+    modules |= {p.name for p in folder.iterdir() if (p / '__init__.py').exists()}
+    assert modules <= listed, '%s/__init__.py does not list %s' % (package, sorted(modules - listed))
+    assert listed <= modules, '%s/__init__.py lists modules that do not exist: %s' % (package, sorted(listed - modules))

@@ -10,6 +10,7 @@ Modules:
   clock       simulated time paced against the wall clock (speed factor)
   messages    genpy messages of the outputs, shaped as the real drivers shape them
   loop        the docking pipeline's core objects wired to a Simulation in one process
+  scenarios   the scenes the tests and benchmarks start from: calibrated at the goal, put down to dock
 
 The ROS node is laser_node_ros.simulator.
 """

@@ -10,7 +10,7 @@ feeds it (config/calibration.yaml, 100 scan pairs per cycle), judged
 clouds are also aligned by two peers, from the same coarse result:
 
 * local line fits: PCL point-to-line onto normals fitted within 1.5 cm of
-  each target point, right onto left (this package before the line model);
+  each target point, right onto left (the usual point-to-line set-up);
 * point-to-point: plain PCL ICP, the thesis' metric, right onto left.
 
 Reported per length: mean error and scatter (1 sigma, and the spread of all
@@ -18,7 +18,7 @@ seeds) of x, y and yaw against the simulated mounting, the reported 1-sigma,
 and the ratio of our yaw scatter to each peer's. Then the default length
 (the node's ~cycles 0, laser_node.calibration.DefaultLength): each seed's
 scans also fed to a second calibrator until its 1-sigma is at the target: saved or refused,
-the cycles it took, and how the saved transforms agree (the issue: ten in a
+the cycles it took, and how the saved transforms agree (the goal: ten in a
 row within 1 mm and 0.05 deg). Writes bench/results_calibration.md.
 """
 import argparse

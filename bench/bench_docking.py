@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Docking benchmark (issue 5): the thesis' four start families, both profiles, one run.
+"""Docking benchmark: the thesis' four start families, both profiles, one run.
 
     ./run.sh shell /usr/bin/python3 bench/bench_docking.py              # 10 trials x 4 families x 2 profiles
     ./run.sh shell /usr/bin/python3 bench/bench_docking.py --trials 2   # a quick look
@@ -26,7 +26,7 @@ from laser_node import evaluation  # noqa: E402
 from laser_node.sim.clock import RECOMMENDED_SPEED_FACTOR  # noqa: E402
 from laser_node_ros.harness import master_running, wait_for  # noqa: E402
 
-GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_s': 25.0}  # issue 10, precise profile
+GOALS = {'mean_mm': 1.0, 'max_mm': 2.0, 'max_heading_deg': 0.3, 'median_time_s': 25.0}  # the precise profile's targets
 THESIS_REAL = {'mean_mm': 6.4, 'max_mm': 13.8}
 
 

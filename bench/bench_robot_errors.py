@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Docking on robots that are not as told, over many seeds of their errors (issue 10).
+"""Docking on robots that are not as told, over many seeds of their errors.
 
   ./run.sh shell /usr/bin/python3 bench/bench_robot_errors.py [--seeds 20] [--first 1]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Undock -> Dock cycles in a row from random starts, as a robot in service docks (issue 13's benchmark).
+"""Undock -> Dock cycles in a row from random starts, as a robot in service docks.
 
   ./run.sh shell /usr/bin/python3 bench/bench_service.py [--cycles 100] [--seed 1]        # in-process, fast
   ./run.sh shell /usr/bin/python3 bench/bench_service.py --ros [--cycles 100] [--max-wall 40]
@@ -17,8 +17,9 @@ Dock goal's time [s] (its result's docking_time).
 
 In-process (the default): laser_node.sim.loop.undock / dock_goal, the core
 objects the nodes run on the simulator's clock. The peer, in the same run:
-the same cycles (same robot, same starts) with the controller's tuning of
-before issue 13's benchmark (TODAY_TUNING).
+the same cycles (same robot, same starts) with the controller's tuning
+before the service tuning (TODAY_TUNING: far drive 0.15 m/s and the other
+values it lists), as a reference point.
 
 --ros: the real nodes (simulator.launch at speed factor 1 = real time with
 /clock, the calibration node, pipeline.launch without autostart) and

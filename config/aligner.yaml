@@ -5,9 +5,9 @@ lost_fitness: 0.0004      # [m^2] (> 0.0) PCL fitness (mean squared distance) ab
                           # alone brings a true fit near 0.0001 at 1 m; such frames stop the robot (the
                           # controller's gate) but should not throw the track away
 min_inlier_fraction: 0.6  # (>= 0.0 and <= 1.0) share of the reference that must lie within icp/fitness_max_range of the live cloud:
-                          # the starts see 90-100 %, the robot turned 60 deg at the goal 74 %; a straight
-                          # wall matching one board about 50 %. (One scanner alone is caught by
-                          # require_both_scanners, not here.)
+                          # a true fit sees most of it (from the starts nearly all, turned far at the goal
+                          # still three quarters), a straight wall matching one board only about half.
+                          # (One scanner alone is caught by require_both_scanners, not here.)
 max_linear_speed: 0.3     # [m/s] (> 0.0) apparent goal motion faster than this (plus the margin) is a jump, not trusted
 max_angular_speed: 1.5    # [rad/s] (> 0.0)
 jump_margin_linear: 0.03  # [m] (>= 0.0)
@@ -18,7 +18,7 @@ reacquire_after: 5        # (>= 1) untrusted frames in a row before the hypothes
 # Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
 # It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.
 # The ICP's point-to-point coarse stages pull in ~0.5 m / 30 deg from one start, so a coarse grid
-# suffices: 27 alignments, about 60 ms, in a thread beside the 10 Hz loop.
+# suffices: 27 alignments, in a thread beside the 10 Hz tracking.
 hypothesis_x: [0.0, 0.6, 1.2]
 hypothesis_y: [-0.6, 0.0, 0.6]
 hypothesis_yaw: [-0.5, 0.0, 0.5]  # (numbers, each >= -pi and <= pi)
@@ -31,10 +31,11 @@ icp:
   max_correspondence_distance: 0.1  # [m] (> 0.0) final stage
   coarse_distances: [1.0, 0.5]     # [m] (numbers, each > 0.0) point-to-point stages before it (acquisition only: tracking is
                                     # warm-started and runs the final stage alone). Not 2 m: a wall 1.5 m
-                                    # away then pulls the reference off the dock (0 of 20 acquisitions from
-                                    # the right-board starts; 20 of 20 with [1.0, 0.5])
+                                    # away then pulls the reference off the dock from the starts along the
+                                    # right board
   coarse_max_iterations: 10  # (>= 1)
-  voxel_size: 0.01        # [m] (>= 0.0) VoxelGrid leaf on the live cloud: 3x fewer points, same accuracy
+  voxel_size: 0.01        # [m] (>= 0.0) VoxelGrid leaf on the live cloud: fewer points to match, no loss of
+                          # accuracy (the scanner's noise is coarser; bench/results_icp.md runs with it)
   normal_radius: 0.04     # [m] (> 0.0) neighbourhood of the 2D line fits
   fitness_max_range: 0.03 # [m] (> 0.0) PCL's getFitnessScore(max_range): reference points without a live
                           # point this close are not seen (hidden), and do not count in the fitness

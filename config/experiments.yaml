@@ -23,9 +23,10 @@ seed: 2019                # of the start poses and of the simulated robot's erro
 trial_timeout: 150.0      # [s] of ROS time; a trial not docked by then counts as failed
 calibration_cycles: 6     # cycles of the unattended calibration at the goal (the first that agrees with
                           # its predecessor is saved: 2 at the earliest)
-calibration_scans_per_cycle: 30  # scan pairs per cycle: 18 s of scans give the transform to ~0.05 deg,
-                          # plenty for docking (reference and live cloud share the transform); the
-                          # calibration's own precision is measured in test/test_docking_core.py
+calibration_scans_per_cycle: 30  # scan pairs per cycle: a short calibration is plenty for docking
+                          # (reference and live cloud share the transform); the calibration's own
+                          # precision is checked in test/test_calibration_core.py and measured in
+                          # bench/results_calibration.md
 calibration_max_sigma_yaw: 0.005  # [rad] (0.29 deg) the calibration's uncertainty gate for these short runs:
-                          # 180 scan pairs give a yaw 1-sigma of ~0.07 deg, above the default ~max_sigma_yaw
+                          # 180 scan pairs leave the yaw 1-sigma above the default ~max_sigma_yaw
                           # (0.0333 deg, for a calibration kept for good); docking does not need more

@@ -49,8 +49,8 @@ class Index2D {
   std::unique_ptr<Tree> tree_;
 };
 
-// PCL's search interface over an Index2D: PCL's KdTreeFLANN costs ~6x
-// nanoflann per nearest-neighbour pass on these clouds. PCL 1.13's
+// PCL's search interface over an Index2D: PCL's KdTreeFLANN is several times
+// slower than nanoflann per nearest-neighbour pass on these small 2D clouds. PCL 1.13's
 // Registration takes a pcl::search::KdTree, not any Search, hence the base
 // class; its FLANN tree is never built. Cheap to make per call around a
 // shared index, so each call can set its own distance bound.

@@ -1,4 +1,4 @@
-"""The pipeline's health in words a person acts on (issue 13): OK / WARN / ERROR from numbers. No ROS.
+"""The pipeline's health in words a person acts on: OK / WARN / ERROR from numbers. No ROS.
 
 The nodes publish these on /diagnostics (laser_node_ros.health, through
 diagnostic_updater); here is only what the numbers mean:

@@ -1,4 +1,4 @@
-"""Live tuning (issue 13): which parameters dynamic_reconfigure may change, and how a change is checked. No ROS.
+"""Live tuning: which parameters dynamic_reconfigure may change, and how a change is checked. No ROS.
 
 The tunable parameters are rows of the nodes' tables (laser_node.pipeline);
 cfg/Controller.cfg and cfg/Aligner.cfg generate their dynamic_reconfigure

@@ -124,8 +124,8 @@ class AlignerNode:
             self.publish_untrusted(header)
         result = aligner.update(live, stamp, scanners, acquire=False)
         if aligner.searching and (self.search is None or self.search.done()):
-            # The hypothesis search (27 starts) takes about 60 ms, more on a busy machine: in a thread, so that every
-            # cloud still gets its (untrusted) Target within milliseconds.
+            # The hypothesis search (27 starts) can take longer than a frame on a busy machine: in a thread, so that
+            # every cloud still gets its (untrusted) Target within milliseconds.
             self.search = self.pool.submit(self.acquire, aligner, live, stamp)
 
         x, y, angle = result.pose

@@ -197,8 +197,8 @@ class SimulatorNode(object):
     def _drop_own_clock_subscription(self):
         """With /use_sim_time, rospy subscribes this node to the /clock it publishes.
 
-        Receiving its own 100 Hz clock over TCP costs about 3 % of a core per
-        1x of speed; instead the loop sets rospy's time directly, as that
+        Receiving its own 100 Hz clock over TCP costs CPU in proportion to the
+        speed and brings nothing; instead the loop sets rospy's time directly, as that
         subscription would (so log stamps are simulated time all the same).
         These are rospy internals: if they are not there, keep the subscription.
         """

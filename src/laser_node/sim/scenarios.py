@@ -22,8 +22,8 @@ def calibrated_sim(world='thesis_dock.yaml', seed=3, cycles=6, sim_overrides=Non
                    for_docking=False):
     """(sim, calibrator, goal) with the robot at the world's goal after an in-process calibration.
 
-    for_docking: with DOCKING_GATE (6 cycles of 100 pairs give a yaw 1-sigma of ~0.036 deg, above the
-    default 0.033 deg gate)."""
+    for_docking: with DOCKING_GATE (6 cycles of 100 pairs leave the yaw 1-sigma just above the default
+    gate)."""
     w = load_world(os.path.join(pipeline.config_dir(), 'worlds', world))
     cfg = {'initial_pose': list(w.goal), 'seed': seed}
     cfg.update(sim_overrides or {})

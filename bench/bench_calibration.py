@@ -148,7 +148,7 @@ def write_results(args, seeds, lengths, both, started):
                  platform.processor() or platform.machine(), os.cpu_count(), len(both), 999 + seeds, wall), '',
              'Simulator with datasheet noise (10 mm), the thesis dock, the contract mounting; errors of the '
              'right -> left transform against the simulator\'s actual mounting (its robot errors). sigma: standard deviation over the '
-             'calibrations; spread: largest minus smallest (the issue: ten agree within 1 mm and 0.05 deg).', '',
+             'calibrations; spread: largest minus smallest (the goal: ten agree within 1 mm and 0.05 deg).', '',
              '| cycles (scan pairs, time) | method | mean x / y mm | sigma x / y mm | mean yaw deg | '
              'sigma yaw deg | spread yaw deg | spread xy mm | ours / peer (sigma yaw) | reported 1-sigma x / y mm, '
              'yaw deg (mean) |',

@@ -87,7 +87,7 @@ def main():
         if rows:
             results[exact] = rows
     wall = time.time() - t0
-    lines = ['# Docking on robots that are not as told (issue 10)', '',
+    lines = ['# Docking on robots that are not as told', '',
              'Command: `./run.sh shell /usr/bin/python3 bench/bench_robot_errors.py --seeds %d --first %d'
              ' --peer-seeds %d`' % (args.seeds, args.first, peer_seeds),
              'on %s, %s, %.0f s wall. Each seed: its own robot errors (config/simulator.yaml), an in-process'
@@ -105,7 +105,7 @@ def main():
         a, b = summary(results[False]), summary(results[True])
         lines += ['', 'Ratios inexact / exact: mean %.2f, max %.2f, median time %.2f.' % (
             a['mean_mm'] / b['mean_mm'], a['max_mm'] / b['max_mm'], a['median_time_1m_s'] / b['median_time_1m_s'])]
-    lines += ['', 'Goals (issue 10, inexact robot): %s.' % ', '.join('%s <= %g' % kv for kv in GOALS.items()),
+    lines += ['', 'Goals (inexact robot): %s.' % ', '.join('%s <= %g' % kv for kv in GOALS.items()),
               'none fails, none ends turned away.', '', '## Every run', '',
               '| robot | seed | family | result | error mm | heading deg | time s | last state | robot errors |',
               '|---|---|---|---|---|---|---|---|---|']

@@ -214,7 +214,7 @@ def write_csv(path, rows):
 
 
 def report(command, runs, ours, peer, wall, stopped, results):
-    lines = ['# Undock -> Dock cycles from random starts (issue 13)', '', 'Command: `%s`' % command,
+    lines = ['# Undock -> Dock cycles from random starts', '', 'Command: `%s`' % command,
              'on %s, %s (2 cores shared with other work), %.0f s wall.' % (
                  platform.node(), platform.processor() or platform.machine(), wall),
              'One robot (its errors drawn with the seed), calibrated at the goal of %s (6 cycles of 30 scan pairs);'
@@ -243,7 +243,7 @@ def report(command, runs, ours, peer, wall, stopped, results):
     s = summaries[ours]
     met = {'failures': s['failures'] <= GOALS['failures'], 'mean_mm': s['mean_mm'] <= GOALS['mean_mm'],
            'max_mm': s['max_mm'] <= GOALS['max_mm'], 'median_time_s': s['median_time_far_s'] <= GOALS['median_time_s']}
-    lines += ['', 'Goals (issue 13, %s): %d failures, mean <= %g mm, max <= %g mm, median time from ~1 m (>= 0.8 m) '
+    lines += ['', 'Goals (%s): %d failures, mean <= %g mm, max <= %g mm, median time from ~1 m (>= 0.8 m) '
               '<= %g s: %s.' % (ours, GOALS['failures'], GOALS['mean_mm'], GOALS['max_mm'], GOALS['median_time_s'],
                                 ', '.join('%s %s' % (k, 'met' if v else 'NOT met') for k, v in met.items())),
               '', '## Retries per cycle', '', '| run | ' + ' | '.join('%d retries' % k for k in range(4)) + ' |',

@@ -60,6 +60,15 @@ diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (dia
 # ---------------------------------------------------------------- the docking service (laser_node.docking)
 # Dock / Undock / Teach goals (action/*.action); with ~autostart these are not used.
 teach_scans: 100          # (>= 10) scan pairs Teach averages when its goal gives none
+# Teach pairs, averages and cuts its reference as the calibration does (keep these equal to config/calibration.yaml's
+# rows of the same name): a reference taught with other settings is not the calibration's.
+teach:
+  pair_slop: 0.06         # [s] (> 0.0) scans further apart in time are not paired (pairs only: Teach averages both)
+  scene_change: 0.003     # [m] (> 0.0) a beam whose mean moved by more than this and 3 sigma of its scatter has moved
+  scene_change_share: 0.1 # (> 0.0 and <= 1.0) more than this share of moved beams: the scene changed, Teach refuses
+  reference_radius: 0.8   # [m] (> 0.0) the reference keeps points closer than this to the robot centre
+  self_filter_radius: 0.2 # [m] (>= 0.0 and < ~teach/reference_radius) closer points are the robot's own body
+  min_dock_points: 100    # (>= 1) refused when a scanner sees fewer points within reference_radius
 max_retries: 3            # (>= 0) attempts after the first, each from the staging pose
 acquire_timeout: 10.0     # [s] (> 0.0) a trusted fit must come this soon after an attempt starts
 lost_timeout: 1.0         # [s] (> 0.0) no trusted Target this long while docking: the dock is lost

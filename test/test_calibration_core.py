@@ -12,8 +12,9 @@ import pytest
 import yaml
 
 from laser_node import geometry, lines, pipeline
-from laser_node.calibration import (CalibrationParams, CycleResult, _noise_correlation,
-                                    calibrate_to_target, report, report_text, stopping_decision)
+from laser_node.calibration import (CalibrationParams, CycleResult, calibrate_to_target, report, report_text,
+                                    stopping_decision)
+from laser_node.calibration.fit import _noise_correlation
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world

@@ -172,7 +172,7 @@ def test_teaching_at_the_goal_gives_the_calibrations_reference_and_refuses_a_mov
     from laser_node import files, icp
     sim, calibrator, goal = calibrated_sim(for_docking=True)
     right_to_left = files.read_transform(transform_file)
-    teacher = docks.Teacher(pipeline.make_calibrator(pipeline.node_values('laser_calibration')), right_to_left)
+    teacher = pipeline.make_teacher(pipeline.node_values('controller'), right_to_left)
     for _ in range(3):
         teacher.add(*loop.scans_of(sim.advance_to(sim.time + 1.05)))
     reference, problem = teacher.reference()
@@ -181,7 +181,7 @@ def test_teaching_at_the_goal_gives_the_calibrations_reference_and_refuses_a_mov
     d = np.sqrt(((reference[:, None, :] - calibrated[None, :, :]) ** 2).sum(axis=2).min(axis=1))
     assert np.median(d) < 0.003
     # Moved in the middle of it: refused, naming why.
-    teacher = docks.Teacher(pipeline.make_calibrator(pipeline.node_values('laser_calibration')), right_to_left)
+    teacher = pipeline.make_teacher(pipeline.node_values('controller'), right_to_left)
     teacher.add(*loop.scans_of(sim.advance_to(sim.time + 1.05)))
     sim.set_pose(sim.time, *geometry.compose_se2(goal, (-0.1, 0.0, 0.05)))
     teacher.add(*loop.scans_of(sim.advance_to(sim.time + 1.05)))
@@ -190,7 +190,7 @@ def test_teaching_at_the_goal_gives_the_calibrations_reference_and_refuses_a_mov
     # A metre back: the dock is outside the reference radius.
     sim.set_pose(sim.time, *geometry.compose_se2(goal, (-1.2, 0.0, 0.0)))
     sim.advance_to(sim.time + 0.3)
-    teacher = docks.Teacher(pipeline.make_calibrator(pipeline.node_values('laser_calibration')), right_to_left)
+    teacher = pipeline.make_teacher(pipeline.node_values('controller'), right_to_left)
     teacher.add(*loop.scans_of(sim.advance_to(sim.time + 1.05)))
     _, problem = teacher.reference()
     assert problem[0] == docks.TEACH_DOCK_NOT_SEEN

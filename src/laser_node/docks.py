@@ -1,4 +1,4 @@
-"""Named docks (issue 13): a folder per taught dock, and teaching one. No ROS.
+"""Named docks: a folder per taught dock, and teaching one. No ROS.
 
 Layout (`~docks_dir`, default ~/.ros/laser_node/docks/): `<id>/reference.pcd`
 (as the calibration's, base_footprint, within the reference radius) and
@@ -24,6 +24,8 @@ import numpy as np
 import yaml
 
 from laser_node import files, geometry, icp
+from laser_node.calibration.averaging import ScanPairAverage
+from laser_node.calibration.reference import near_robot, reference_cloud
 
 ID_PATTERN = re.compile(r'^[A-Za-z0-9_-]{1,64}$')
 # A transform.txt read back is the same one to print precision (files.write_transform: %.9g).
@@ -132,34 +134,41 @@ class DockDatabase:
 class Teacher:
     """Averages still scans at the goal into a reference, with the calibration's transform kept.
 
-    `calibrator`: a laser_node.calibration.Calibrator (its averaging, scene-change
-    test and reference radius); `right_to_left`: the current transform.
+    `params`: a laser_node.calibration.CalibrationParams; Teach reads its
+    left_to_base, the averaging's scene-change test (scene_change,
+    scene_change_share) and the reference's cut (reference_radius,
+    self_filter_radius, min_dock_points), so a taught reference is cut as
+    the calibration's is. `right_to_left`: the current transform.
     """
 
-    def __init__(self, calibrator, right_to_left):
-        self.calibrator = calibrator
+    def __init__(self, params, right_to_left):
+        self.params = params
+        self.left_to_base = geometry.se2_to_matrix(*params.left_to_base)
         self.right_to_left = np.asarray(right_to_left, dtype=float)
+        self.average = ScanPairAverage(params.scene_change, params.scene_change_share)
         self.moved = False
         self.scans = 0
 
     def add(self, left_scans, right_scans):
-        if self.calibrator.add_scans(left_scans, right_scans):
+        if self.average.add(left_scans, right_scans):
             self.moved = True
-        self.scans = min(self.calibrator.left.scans, self.calibrator.right.scans)
+        self.scans = self.average.scans
 
     def reference(self):
         """(reference points, None) or (None, (code, message)) once the scans are in."""
-        c, p = self.calibrator, self.calibrator.params
+        p = self.params
         if self.moved:
             return None, (TEACH_NOT_STATIC, 'the scene changed while averaging (the robot or something in view '
                                             'moved): keep both still and teach again')
-        left, right = c.left.points(), c.right.points()
+        left, right = self.average.left.points(), self.average.right.points()
         right_in_left = geometry.transform_points(self.right_to_left, right)
-        seen = [int(np.count_nonzero(c._near(pts, c.left_to_base @ to_left, p.reference_radius)))
+        seen = [int(np.count_nonzero(near_robot(pts, self.left_to_base @ to_left, p.reference_radius,
+                                                p.self_filter_radius)))
                 for pts, to_left in ((left, np.eye(4)), (right, self.right_to_left))]
         for name, count in zip(('laser_left', 'laser_right'), seen):
             if count < p.min_dock_points:
                 return None, (TEACH_DOCK_NOT_SEEN, '%s sees %d points within %.2f m (need %d): stand the robot '
                               'at the goal with the dock in front of both scanners' % (
                                   name, count, p.reference_radius, p.min_dock_points))
-        return c.reference(left, right_in_left), None
+        return reference_cloud(left, right_in_left, self.left_to_base, p.reference_radius,
+                               p.self_filter_radius), None

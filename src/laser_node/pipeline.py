@@ -23,6 +23,7 @@ from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
 from laser_node.controller import ControllerParams, DockingController
+from laser_node.docks import Teacher
 from laser_node.docking import DockingParams
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
@@ -69,6 +70,24 @@ ALIGNER = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as see
            + table(AlignerHealthParams))
 
 # ---------------------------------------------------------------- controller
+# The most two paired scans may differ in time, where scans are paired only (the calibration, Teach).
+PAIR_SLOP = Param('pair_slop', 0.06, 's', 'scans further apart in time are not paired', low=0.0, low_open=True)
+# Teach averages its scans and cuts its reference as the calibration does: these rows of the calibration's
+# table, and the pairing's slop, under teach/ (cross-row rules kept among these rows).
+TEACH_CALIBRATION_ROWS = ('scene_change', 'scene_change_share', 'reference_radius', 'self_filter_radius',
+                          'min_dock_points')
+
+
+def _teach_rows():
+    rows = [PAIR_SLOP.renamed('teach/pair_slop', PAIR_SLOP.default)]
+    rows += [r for r in table(CalibrationParams, 'teach/') if r.name[len('teach/'):] in TEACH_CALIBRATION_ROWS]
+    names = {r.name for r in rows}
+    for row in rows:
+        row.below = tuple(b for b in row.below if b in names)
+    return rows
+
+
+TEACH_ROWS = _teach_rows()
 CONTROLLER_NODE = [
     Param('rate', 50.0, 'Hz', 'control loop rate', low=0.0, low_open=True, high=1000.0),
     Param('autostart', False, '', "dock to the default dock as soon as the pipeline runs (the thesis' "
@@ -81,7 +100,7 @@ CONTROLLER_NODE = [
     Param('teach_scans', 100, '', 'scan pairs Teach averages when its goal gives none', low=10),
     Param('marker_rate', 2.0, 'Hz', "~markers for rviz (goal, staging pose, dock outline, state)", low=0.0,
           low_open=True, high=30.0),
-] + table(DockingParams) + table(ControllerHealthParams)
+] + table(DockingParams) + table(ControllerHealthParams) + TEACH_ROWS
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}
 
@@ -103,7 +122,7 @@ CALIBRATION = ([
     Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the reference written'),
     Param('scan_timeout', 5.0, 's', 'a scanner silent this long is reported by topic name', low=0.0,
           low_open=True),
-    Param('pair_slop', 0.06, 's', 'scans further apart in time are not paired', low=0.0, low_open=True),
+    PAIR_SLOP,
     Param('report_file', '', '', "the report of the saved calibration; '': next to ~transform_file "
           '(with ~save_transform false, <reference>_report.yaml)'),
     Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
@@ -223,6 +242,12 @@ def make_docking_params(values=None):
 
 def make_calibrator(values):
     return Calibrator(build(CalibrationParams, values), icp.IcpAligner(**icp_settings(values, 'icp_coarse/')))
+
+
+def make_teacher(values, right_to_left):
+    """docks.Teacher from the controller node's values (its teach/ rows and ~left_to_base)."""
+    settings = {name: values['teach/' + name] for name in TEACH_CALIBRATION_ROWS}
+    return Teacher(CalibrationParams(left_to_base=tuple(values['left_to_base']), **settings), right_to_left)
 
 
 # ---------------------------------------------------------------- documentation

@@ -350,11 +350,10 @@ class ControllerNode:
             right_to_left = self.docks.current_transform()
         except docks.DockError as exc:
             return refuse(docks.TEACH_NOT_CALIBRATED, str(exc))
-        values = pipeline.node_values('laser_calibration', {'left_to_base': list(self.values['left_to_base'])})
-        teacher = docks.Teacher(pipeline.make_calibrator(values), right_to_left)
+        teacher = pipeline.make_teacher(self.values, right_to_left)
         wanted = goal.scans or self.values['teach_scans']
         # Pairs only (averaging wants both scanners): a scan alone never goes.
-        pairing = pipeline.make_pairing({'pair_slop': values['pair_slop'], 'single_timeout': float('inf')})
+        pairing = pipeline.make_pairing({'pair_slop': self.values['teach/pair_slop'], 'single_timeout': float('inf')})
         batch = []
         lock = threading.Lock()
 

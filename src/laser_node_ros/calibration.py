@@ -45,8 +45,9 @@ Parameters (laser_node.pipeline.CALIBRATION; config/calibration.yaml; ~icp_coars
 ICP stage before the calibration's own fine stage)
 %s
 A value outside its range refuses the node at start, an unknown private parameter is warned about.
-A scan that cannot be used (laser_node.scan.check_scan) drops its pair, said once per topic and fault
-every 10 s.
+Scans are paired by time as the combiner and Teach pair them (laser_node.pairing.ScanPairing, ~pair_slop),
+pairs only. A scan that cannot be used (laser_node.scan.check_scan) drops its pair, said once per topic and
+fault every 10 s.
 """
 import math
 import os
@@ -56,14 +57,12 @@ import time
 
 import yaml
 
-import message_filters
 import rospy
 from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp, mounting, pipeline
 from laser_node.calibration import CycleResult, report, report_text, stopping_decision, target_sigma
-from laser_node.scan import check_scan
 from laser_node_ros.common import ParameterError, ThrottledLog, left_mounting, path_value, read_params, run_node
 
 
@@ -122,13 +121,12 @@ class CalibrationNode:
         self.done = threading.Event()
         self.exit_reason = None
         self.warn = ThrottledLog()
-        left = message_filters.Subscriber('laser_left/scan', LaserScan)
-        right = message_filters.Subscriber('laser_right/scan', LaserScan)
-        self.left_topic, self.right_topic = left.name, right.name
-        left.registerCallback(lambda m: self._count('left'))
-        right.registerCallback(lambda m: self._count('right'))
-        sync = message_filters.ApproximateTimeSynchronizer([left, right], queue_size=10, slop=pair_slop)
-        sync.registerCallback(self.on_pair)
+        # Pairs only (the average wants both scanners at once): a scan alone never goes.
+        self.pairing = pipeline.make_pairing({'pair_slop': pair_slop, 'single_timeout': math.inf})
+        self.cycle_lock = threading.Lock()  # one cycle at a time, whichever scanner's callback completes it
+        subscribers = {side: rospy.Subscriber('laser_%s/scan' % side, LaserScan, self.on_scan, side)
+                       for side in ('left', 'right')}
+        self.topics = {side: sub.resolved_name for side, sub in subscribers.items()}
         self.started = rospy.get_time()
         rospy.Timer(rospy.Duration(1.0), self.check_silence)
         mode = 'reference only (transform kept from %s)' % self.transform_file if not self.save_transform \
@@ -138,37 +136,39 @@ class CalibrationNode:
                                             if self.fixed_transform is None else 'unlimited'), self.scans_per_cycle,
                       ', '.join(outputs))
 
-    def _count(self, which):
-        self.seen[which] += 1
-
     def check_silence(self, _event):
         waited = rospy.get_time() - self.started
         if waited < self.scan_timeout:
             return
-        silent = [topic for which, topic in (('left', self.left_topic), ('right', self.right_topic))
-                  if self.seen[which] == 0]
+        silent = [self.topics[side] for side in ('left', 'right') if self.seen[side] == 0]
         if silent and not self.done.is_set():
             self.finish('no scan received on %s for %.0f s: is the scanner connected and its driver '
                         'running (or the topic remapped)?' % (' and '.join(silent), waited))
 
-    def on_pair(self, left, right):
-        for scan, topic in ((left, self.left_topic), (right, self.right_topic)):
-            problem = check_scan(scan)
-            if problem:
-                self.warn(rospy.logwarn, (topic, problem), 'laser_calibration: dropping a scan pair, the scan '
-                          'from %s cannot be used: %s' % (topic, problem))
-                return
+    def on_scan(self, scan, side):
+        """A scan of `side`: paired (laser_node.pairing.ScanPairing); a cycle runs once scans_per_cycle pairs are in.
+
+        A pair one of whose scans the checks refuse (laser_node.scan.check_scan) is dropped whole.
+        """
         with self.lock:
+            self.seen[side] += 1
+            released = self.pairing.add(side, scan, scan.header.stamp.to_sec(), rospy.get_time())
+            for notice in self.pairing.take_notices():
+                if notice[0] == 'refused':
+                    topic, problem = self.topics[notice[1]], notice[2]
+                    self.warn(rospy.logwarn, (topic, problem), 'laser_calibration: dropping a scan pair, the scan '
+                              'from %s cannot be used: %s' % (topic, problem))
             if self.done.is_set():
                 return
-            self.pairs.append((left, right))
+            self.pairs += [(r.left, r.right) for r in released if r.left is not None and r.right is not None]
             if len(self.pairs) < self.scans_per_cycle:
                 return
             pairs, self.pairs = self.pairs, []
-        try:
-            self.run_cycle(pairs)
-        except Exception as exc:  # a fault in one cycle must not leave a half-done calibration
-            self.finish('calibration cycle failed: %s' % exc)
+        with self.cycle_lock:
+            try:
+                self.run_cycle(pairs)
+            except Exception as exc:  # a fault in one cycle must not leave a half-done calibration
+                self.finish('calibration cycle failed: %s' % exc)
 
     def run_cycle(self, pairs):
         if self.calibrator.add_scans([p[0] for p in pairs], [p[1] for p in pairs]):

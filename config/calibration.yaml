@@ -52,18 +52,18 @@ max_translation_offset: 0.1  # [m] (> 0.0) refuse a result that puts laser_right
 line_max_gap: 0.03        # [m] (> 0.0)
 line_tolerance: 0.006     # [m] (> 0.0) several times the averaged scans' noise, well under a batten's 35 mm
 line_min_points: 8        # (>= 2)
-# The fine stage (laser_node.calibration.fine_alignment): right points onto the left line model and left
+# The fine stage (laser_node.calibration.fit): right points onto the left line model and left
 # points onto the right one, every pose, in one Gauss-Newton fit; pairs beyond 3 robust sigma are trimmed.
 fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] (numbers, each > 0.0) three windows, widest first: the coarse result can
                           # be 1-2 cm off at a corner that is not square; a 1 cm window alone has wrong minima ~8 mm apart
 fine_max_iterations: 30   # (>= 1) Gauss-Newton steps per window at most (each finds the pairs again)
 # Right or refused: the result's covariance (x, y, yaw) from the pairs' geometry and residuals.
-# These are refusal limits for any cycle (a fixed ~cycles saves every cycle within them): 3 sigma at the issue's
+# These are refusal limits for any cycle (a fixed ~cycles saves every cycle within them): 3 sigma at the required
 # never-exceed 3 mm / 0.1 deg. At one pose of the thesis' dock the yaw's 1-sigma is ~0.03 deg after 1000 scan
 # pairs (10 cycles) and falls as 1/sqrt(time): shorter calibrations are refused.
 max_sigma_xy: 0.001       # [m] (> 0.0) refuse when the 1-sigma along the least constrained translation is above this
 max_sigma_yaw: 0.000582   # [rad] (> 0.0) (0.0333 deg) refuse when the yaw's 1-sigma is above this
-# The default length (cycles 0) averages on until the 1-sigma is at these targets. Why these: the issue wants
+# The default length (cycles 0) averages on until the 1-sigma is at these targets. Why these: the requirement is
 # every saved transform within 2 mm / 0.05 deg and ten calibrations in a row to agree within 1 mm / 0.05 deg.
 # The spread of ten normal draws is < 4.5 sigma 95 % of the time, so 0.05 deg / 4.5 = 0.011 deg: 0.0002 rad
 # (0.0115 deg) puts 0.05 deg at 4.4 sigma, and the 2 mm at 10 sigma for x, y (0.2 mm: 1 mm / 5).

@@ -1,4 +1,4 @@
-"""The calibration on docks and mountings it was not tuned for (issue 11): right, or refused with a reason.
+"""The calibration on docks and mountings it was not tuned for: right, or refused with a reason.
 
 In-process (the simulator core and the same Calibrator the node runs). Errors are against the
 simulator's actual scanner poses, never the nominal numbers. The long matrices are in
@@ -14,6 +14,7 @@ import yaml
 from laser_node import geometry, lines, pipeline
 from laser_node.calibration import (CalibrationParams, CycleResult, calibrate_to_target, report, report_text,
                                     stopping_decision)
+from laser_node.calibration.checks import RESULT_CHECKS, SCENE_CHECKS, ResultEvidence, SceneEvidence, first_refusal
 from laser_node.calibration.fit import _noise_correlation
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
@@ -65,8 +66,8 @@ OPEN_GATE = {'max_sigma_xy': 0.005, 'max_sigma_yaw': 0.005}
 @pytest.mark.slow
 @pytest.mark.parametrize('seed', [1, 3])
 def test_100deg_dock_with_asymmetric_mountings_stays_in_the_right_minimum(seed):
-    """The issue's case: before the fix, cycle 2 of these seeds jumped 7.7 / 15.6 mm and later cycles were
-    accepted there. Every cycle's result (accepted or not) must now stay at the truth."""
+    """A 100 deg dock with asymmetric mountings, whose trimmed cost has wrong minima mm apart that a cycle
+    warm-started from the last one can walk into: every cycle's result (accepted or not) stays at the truth."""
     calibrator, truth = run('dock_100deg.yaml', seed, cycles=4, **OPEN_GATE)
     for cycle in calibrator.history:
         mm, deg = error_of(truth, cycle.right_to_left)
@@ -150,7 +151,7 @@ def read_bag_pairs(path, slop=0.06):
 @pytest.mark.skipif(not BAG.exists(), reason='needs ../shared/data/calibration_cases/asymmetric_100deg_dock.bag '
                                              '(the shared data folder beside the repository)')
 def test_recorded_100deg_dock_bag():
-    """The recording of the issue's dock (another simulator, true mountings known), fed in cycles of 100
+    """The recording of the 100 deg dock (another simulator, true mountings known), fed in cycles of 100
     pairs as the node would: every cycle within 1 mm of the truth and its yaw within the reported 3 sigma;
     the last (600 pairs) within 0.1 deg."""
     pairs = read_bag_pairs(BAG)
@@ -226,7 +227,7 @@ def test_the_default_length_saves_at_the_target_and_refuses_what_it_cannot_reach
 
 @pytest.mark.slow
 def test_ten_calibrations_in_a_row_at_the_default_length_agree():
-    """The issue: ten calibrations in a row agree within 1 mm and 0.05 deg, each within 2 mm / 0.05 deg of the
+    """The requirement: ten calibrations in a row agree within 1 mm and 0.05 deg, each within 2 mm / 0.05 deg of the
     true mounting, at the default length (the stopping rule: until the 1-sigma is at the target). The thesis'
     dock and mounting, ten noise seeds."""
     cal = config('calibration.yaml')
@@ -247,3 +248,52 @@ def test_ten_calibrations_in_a_row_at_the_default_length_agree():
     assert np.hypot(errors[:, 0], errors[:, 1]).max() < 2.0 and np.abs(errors[:, 2]).max() < 0.05, errors
     assert np.ptp(errors[:, :2], axis=0).max() < 1.0, errors
     assert np.ptp(errors[:, 2]) < 0.05, (errors, cycles)
+
+
+class _Fit:
+    """The parts of a FineResult the checks read."""
+
+    def __init__(self, sigma_yaw=0.0001, cost=1.0, right_to_left=None):
+        self.sigma = np.array([0.0001, 0.0001, sigma_yaw])
+        self.cost = cost
+        self.right_to_left = np.eye(4) if right_to_left is None else right_to_left
+
+
+def evidence(**changes):
+    """ResultEvidence of a cycle that passes every check, with `changes`."""
+    fields = dict(params=CalibrationParams(), best=_Fit(), rival=None, right_dock=500, offset=0.001,
+                  violations=0.0, overlap_points=200, rms=0.001, weak_sigma=0.0001, weak_deg=10.0,
+                  change_xy=0.0001, change_yaw=0.0001)
+    fields.update(changes)
+    return ResultEvidence(**fields)
+
+
+def test_the_checks_are_named_and_the_first_failing_one_refuses():
+    """Each refusal is one named check; a cycle failing several is refused by the first in the list (a wrong
+    alignment is called wrong, not uncertain), and one passing all is accepted."""
+    names = [c.name for c in SCENE_CHECKS + RESULT_CHECKS]
+    assert len(names) == len(set(names)) and all(names)
+    assert first_refusal(RESULT_CHECKS, evidence()) == (None, 'ok')
+    name, reason = first_refusal(RESULT_CHECKS, evidence(violations=0.3, best=_Fit(sigma_yaw=0.01)))
+    assert name == 'free_space' and reason.startswith('30 % of the points lie where the other scanner'), reason
+    name, reason = first_refusal(RESULT_CHECKS, evidence(best=_Fit(sigma_yaw=0.01), change_xy=None))
+    assert name == 'certain_yaw' and 'turn the robot' in reason, reason
+    rival = _Fit(cost=1.1, right_to_left=geometry.se2_to_matrix(0.005, 0.0, 0.0))
+    name, reason = first_refusal(RESULT_CHECKS, evidence(rival=rival))
+    assert name == 'unambiguous' and reason.startswith('ambiguous: another alignment 5.0 mm / 0.000 deg'), reason
+    assert first_refusal(RESULT_CHECKS, evidence(change_xy=None))[0] == 'second_cycle'
+    assert first_refusal(RESULT_CHECKS, evidence(change_yaw=0.01))[1].startswith('not settled')
+    # Before any alignment: the dock in laser_left's view first.
+    scene = SceneEvidence(CalibrationParams(), left_dock=10, right_points=10)
+    assert first_refusal(SCENE_CHECKS, scene)[1].startswith('laser_left sees 10 points within 0.80 m')
+
+
+def test_teach_cuts_its_reference_with_the_calibrations_settings():
+    """Teach's rows of the controller's table (config/controller.yaml, teach/) hold what config/calibration.yaml
+    holds, so a taught reference is averaged and cut as the calibration's is."""
+    controller, calibration = pipeline.node_values('controller'), pipeline.node_values('laser_calibration')
+    for name in pipeline.TEACH_CALIBRATION_ROWS + ('pair_slop',):
+        assert controller['teach/' + name] == calibration[name], name
+    teacher = pipeline.make_teacher(controller, np.eye(4))
+    assert teacher.params.left_to_base == tuple(controller['left_to_base'])
+    assert teacher.params.reference_radius == calibration['reference_radius']

@@ -38,7 +38,7 @@ Published topics (latched)
 With ~cycles 0 (the default length) it averages until an accepted cycle's 1-sigma is at
 ~target_sigma_xy / ~target_sigma_yaw, saves it once and exits; it refuses (exit 1, saving nothing)
 after ~max_cycles, earlier when the 1/sqrt(time) outlook cannot get there, or when ~target_patience
-cycles at the target were refused (laser_node.calibration.stopping_decision). With ~save_transform
+cycles at the target were refused (laser_node.calibration.stopping). With ~save_transform
 false, 0 runs until shutdown.
 
 Parameters (laser_node.pipeline.CALIBRATION; config/calibration.yaml; ~icp_coarse/... is the coarse

@@ -23,8 +23,8 @@ from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
 from laser_node.controller import ControllerParams, DockingController
-from laser_node.docks import Teacher
 from laser_node.docking import DockingParams
+from laser_node.docks import Teacher
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
@@ -70,7 +70,7 @@ ALIGNER = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as see
            + table(AlignerHealthParams))
 
 # ---------------------------------------------------------------- controller
-# The most two paired scans may differ in time, where scans are paired only (the calibration, Teach).
+# How far apart in time two scans may be to pair, where only pairs are used (the calibration, Teach).
 PAIR_SLOP = Param('pair_slop', 0.06, 's', 'scans further apart in time are not paired', low=0.0, low_open=True)
 # Teach averages its scans and cuts its reference as the calibration does: these rows of the calibration's
 # table, and the pairing's slop, under teach/ (cross-row rules kept among these rows).

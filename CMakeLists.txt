@@ -26,12 +26,15 @@ add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv PutBox.srv
 add_action_files(FILES Dock.action Undock.action Teach.action)
 generate_messages(DEPENDENCIES std_msgs actionlib_msgs)
 
-# Live tuning: each .cfg generates its entries from laser_node.tuning (the nodes' table rows), so it
-# is generated again when those change, not only when the .cfg does (APPEND: the macro's command).
+# Live tuning: each .cfg generates its entries from laser_node.tuning (the nodes' table rows; the
+# devel space's python path, which the macro's command runs with, leads to src/laser_node), so it is
+# generated again when the core changes, not only when the .cfg does (APPEND: the macro's command).
+# The whole core, not a list of modules: tuning.py imports the params dataclasses from wherever they live.
 generate_dynamic_reconfigure_options(cfg/Controller.cfg cfg/Aligner.cfg)
+file(GLOB _core_python CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/laser_node/*.py)
 foreach(_cfg Controller Aligner)
   add_custom_command(OUTPUT ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_INCLUDE_DESTINATION}/${_cfg}Config.h APPEND
-    DEPENDS src/laser_node/tuning.py src/laser_node/params.py src/laser_node/controller.py src/laser_node/aligner.py)
+    DEPENDS ${_core_python})
 endforeach()
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs nav_msgs actionlib_msgs
@@ -77,3 +80,19 @@ catkin_install_python(PROGRAMS
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config msg srv action cfg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------- tests
+# `catkin_make run_tests` runs every rostest suite of test/ (each a <test> node with its defaults; the
+# pytest files that also run them with other arguments are ./run.sh test). CONFIGURE_DEPENDS: a suite
+# added or removed is picked up at the next build.
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  file(GLOB _rostests CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/*.test)
+  foreach(_rostest ${_rostests})
+    add_rostest(${_rostest})
+  endforeach()
+  # simulator.test holds two suites, chosen by check:= (its default is the topics one)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/test/simulator.test)
+    add_rostest(test/simulator.test ARGS check:=script)
+  endif()
+endif()

@@ -12,10 +12,18 @@
   <maintainer email="dev@laser-node.invalid">laser_node developers</maintainer>
   <license>BSD</license>
 
+  <!-- Every key resolves in the rosdep database Debian ships (python3-rosdep2's debian.yaml), or is a
+       Debian package of deps/apt.txt, or (eigen, libpcl-all-dev) is rosdep's base.yaml key of one:
+       test/test_packaging.py checks it. The robot's drivers (hokuyo_node or urg_node, turtlebot_bringup
+       or kobuki_node) are optional and not declared: rosdep cannot resolve them on Debian; the README
+       ("Packaging") says how a robot gets the ones it uses. -->
   <buildtool_depend>catkin</buildtool_depend>
 
   <build_depend>message_generation</build_depend>
+  <!-- the ICP binding (laser_node._icp): PCL, Eigen, the nanoflann k-d tree, pybind11 -->
   <build_depend>libpcl-all-dev</build_depend>
+  <build_depend>eigen</build_depend>
+  <build_depend>libnanoflann-dev</build_depend>
   <build_depend>pybind11-dev</build_depend>
   <build_depend>python3-dev</build_depend>
 
@@ -27,28 +35,33 @@
   <depend>dynamic_reconfigure</depend>
 
   <exec_depend>message_runtime</exec_depend>
+  <exec_depend>genpy</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>laser_geometry</exec_depend>
+  <exec_depend>python3-rospkg</exec_depend>
   <exec_depend>message_filters</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>diagnostic_updater</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <!-- drivers.launch's robot branch (scanner_driver:=, base_driver:=); not packaged in Debian: build
-       the ones the robot uses from source on the robot. -->
-  <exec_depend>hokuyo_node</exec_depend>
-  <exec_depend>urg_node</exec_depend>
-  <exec_depend>turtlebot_bringup</exec_depend>
-  <exec_depend>kobuki_node</exec_depend>
+  <!-- the experiments executable starts roscore, roslaunch, rosparam and rosrun -->
+  <exec_depend>roslaunch</exec_depend>
+  <exec_depend>rosmaster</exec_depend>
+  <exec_depend>rosparam</exec_depend>
+  <exec_depend>rosbash</exec_depend>
+  <exec_depend>rospack</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- test_packaging.py reads rosdep's Debian database -->
+  <test_depend>python3-rosdep</test_depend>
   <!-- the rviz test: a real X server and a screenshot of it -->
   <test_depend>xvfb</test_depend>
   <test_depend>python3-pil</test_depend>

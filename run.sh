@@ -4,6 +4,7 @@
 #   ./run.sh test    install what is missing, build, run every test (pytest)
 #   ./run.sh bench   install, build, run the benchmarks under bench/
 #   ./run.sh build   install and build only
+#   ./run.sh install install, build and install into the workspace's install space ($ws/install)
 #   ./run.sh shell CMD...   run CMD in the built environment
 set -euo pipefail
 # ROS lives on Debian's /usr/bin/python3; a pyenv python3 first on PATH breaks
@@ -28,11 +29,11 @@ install_deps() {
   fi
 }
 
-build() {
+build() {  # extra arguments: catkin_make targets (install)
   mkdir -p "$ws/src"
   [[ -e "$ws/src/laser_node" ]] || ln -s "$here" "$ws/src/laser_node"
   # catkin_make only reconfigures and recompiles what changed.
-  (cd "$ws" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release >"$ws/build.log" 2>&1) \
+  (cd "$ws" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release "$@" >"$ws/build.log" 2>&1) \
     || { tail -n 60 "$ws/build.log"; echo "run.sh: build failed, full log in $ws/build.log"; exit 1; }
 }
 
@@ -46,12 +47,15 @@ in_env() {
   source "$ws/devel/setup.bash"
   set -u
   export ROS_HOME="${ROS_HOME:-$ws/ros_home}"
+  # the workspace, for the tests that install it (test_packaging.py)
+  export LASER_NODE_WS="$ws"
   "${cmd[@]}"
 }
 
 cmd="${1:-test}"; shift || true
 case "$cmd" in
   build) install_deps; build ;;
+  install) install_deps; build install ;;
   test)  install_deps; build; in_env /usr/bin/python3 -m pytest -p no:cacheprovider -ra --durations=25 "$here/test" "$@" ;;
   demo)  install_deps; build
          # A master of its own (started by experiments), apart from any the user runs.
@@ -59,5 +63,5 @@ case "$cmd" in
          in_env rosrun laser_node experiments --demo --out "$PWD/laser_node_demo" "$@" ;;
   bench) install_deps; build; in_env bash "$here/bench/run_all.sh" "$@" ;;
   shell) in_env "$@" ;;
-  *) echo "usage: ./run.sh {demo|test|bench|build|shell CMD...}" >&2; exit 2 ;;
+  *) echo "usage: ./run.sh {demo|test|bench|build|install|shell CMD...}" >&2; exit 2 ;;
 esac

@@ -12,11 +12,9 @@
   <maintainer email="dev@laser-node.invalid">laser_node developers</maintainer>
   <license>BSD</license>
 
-  <!-- Every key resolves in the rosdep database Debian ships (python3-rosdep2's debian.yaml), or is a
-       Debian package of deps/apt.txt, or (eigen, libpcl-all-dev) is rosdep's base.yaml key of one:
-       test/test_packaging.py checks it. The robot's drivers (hokuyo_node or urg_node, turtlebot_bringup
-       or kobuki_node) are optional and not declared: rosdep cannot resolve them on Debian; the README
-       ("Packaging") says how a robot gets the ones it uses. -->
+  <!-- Every key rosdep installs by default resolves in the rosdep database Debian ships (python3-rosdep2's
+       debian.yaml), or is a Debian package of deps/apt.txt, or (eigen, libpcl-all-dev) is rosdep's
+       base.yaml key of one: test/test_packaging.py checks it. -->
   <buildtool_depend>catkin</buildtool_depend>
 
   <build_depend>message_generation</build_depend>
@@ -57,6 +55,15 @@
   <exec_depend>rosparam</exec_depend>
   <exec_depend>rosbash</exec_depend>
   <exec_depend>rospack</exec_depend>
+
+  <!-- The robot's drivers, optional: drivers.launch starts the two chosen with scanner_driver:= and
+       base_driver:=. rosdep cannot resolve them on Debian, so it installs them only when told which
+       (LASER_NODE_SCANNER_DRIVER=urg_node LASER_NODE_BASE_DRIVER=kobuki_node rosdep install ...);
+       the README ("Packaging") says how a robot gets them otherwise. -->
+  <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == hokuyo_node">hokuyo_node</exec_depend>
+  <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == urg_node">urg_node</exec_depend>
+  <exec_depend condition="$LASER_NODE_BASE_DRIVER == turtlebot_bringup">turtlebot_bringup</exec_depend>
+  <exec_depend condition="$LASER_NODE_BASE_DRIVER == kobuki_node">kobuki_node</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -13,6 +13,7 @@ with a shell that has sourced only the install space's setup.bash.
 """
 import csv
 import os
+import re
 import socket
 import subprocess
 from pathlib import Path
@@ -40,14 +41,22 @@ NOT_A_KEY = {
 OPTIONAL_DRIVERS = ('hokuyo_node', 'urg_node', 'turtlebot_bringup', 'kobuki_node')
 
 
-def declared_keys():
-    """{rosdep key: [the package.xml tags that name it]} (<depend> counts as build, build_export and exec)."""
+# What rosdep evaluates package.xml's conditions with when no driver is chosen
+DEFAULT_CONDITIONS = {'ROS_VERSION': '1', 'ROS_PYTHON_VERSION': '3'}
+DEPENDENCY_TAGS = ('buildtool_depends', 'build_depends', 'build_export_depends', 'exec_depends', 'test_depends',
+                   'doc_depends')
+
+
+def declared_keys(conditions=DEFAULT_CONDITIONS):
+    """{rosdep key: [the package.xml tags that name it]} whose condition holds under `conditions`, as rosdep
+    reads them (<depend> counts as build, build_export and exec)."""
     package = parse_package(str(PACKAGE_ROOT / 'package.xml'))
+    package.evaluate_conditions(conditions)
     keys = {}
-    for tag in ('buildtool_depends', 'build_depends', 'build_export_depends', 'exec_depends', 'test_depends',
-                'doc_depends'):
+    for tag in DEPENDENCY_TAGS:
         for dependency in getattr(package, tag):
-            keys.setdefault(dependency.name, []).append(tag)
+            if dependency.evaluated_condition:
+                keys.setdefault(dependency.name, []).append(tag)
     return keys
 
 
@@ -106,12 +115,61 @@ def test_every_package_of_apt_txt_stands_for_a_key_of_package_xml(rosdep_debian)
     assert set(NOT_A_KEY) <= set(apt_packages()), 'NOT_A_KEY names packages deps/apt.txt no longer lists'
 
 
-def test_the_drivers_are_optional_and_the_launch_files_still_name_them():
-    keys = declared_keys()
-    assert not [d for d in OPTIONAL_DRIVERS if d in keys], 'a driver is declared: rosdep install would fail'
-    launch = (PACKAGE_ROOT / 'launch' / 'drivers.launch').read_text() + \
-        (PACKAGE_ROOT / 'launch' / 'includes' / 'scanner.launch.xml').read_text()
-    assert all(d in launch for d in OPTIONAL_DRIVERS)
+def test_rosdep_installs_a_driver_only_when_the_robot_chooses_it():
+    assert not [d for d in OPTIONAL_DRIVERS if d in declared_keys()], \
+        'a driver is a dependency by default: rosdep install --from-paths would fail on Debian'
+    for scanner, base in (('hokuyo_node', 'turtlebot_bringup'), ('urg_node', 'kobuki_node')):
+        chosen = declared_keys(dict(DEFAULT_CONDITIONS, LASER_NODE_SCANNER_DRIVER=scanner,
+                                    LASER_NODE_BASE_DRIVER=base))
+        assert [d for d in OPTIONAL_DRIVERS if d in chosen] == [scanner, base]
+        assert chosen[scanner] == chosen[base] == ['exec_depends']
+    # roslaunch-check (test_launch.py) counts every exec_depend, whatever its condition: the launch files'
+    # driver packages are all declared.
+    package = parse_package(str(PACKAGE_ROOT / 'package.xml'))
+    assert set(OPTIONAL_DRIVERS) <= {d.name for d in package.exec_depends}
+
+
+@pytest.fixture(scope='module')
+def private_rosdep(tmp_path_factory, rosdep_debian):
+    """Environment of a rosdep that knows Debian's database and, for the system keys, deps/apt.txt (the
+    online base.yaml stands-in): `rosdep update` from local files only."""
+    root = tmp_path_factory.mktemp('rosdep')
+    system = {key: {'debian': [key]} for key in apt_packages()}
+    system.update({key: {'debian': [package]} for key, package in ROSDEP_BASE_KEYS.items()})
+    (root / 'system.yaml').write_text(yaml.safe_dump(system))
+    (root / 'sources.list.d').mkdir()
+    (root / 'sources.list.d' / '10-local.list').write_text(
+        'yaml file://%s debian\nyaml file://%s\n' % (ROSDEP_DEBIAN_YAML, root / 'system.yaml'))
+    (root / 'index.yaml').write_text('type: index\nversion: 4\ndistributions: {}\n')
+    env = {k: v for k, v in os.environ.items() if not k.startswith('LASER_NODE_')}
+    env.update({'ROSDEP_SOURCE_PATH': str(root / 'sources.list.d'), 'ROS_HOME': str(root / 'home'),
+                'ROSDISTRO_INDEX_URL': 'file://%s' % (root / 'index.yaml'), 'PATH': '/usr/bin:/bin'})
+    update = subprocess.run(['rosdep', 'update'], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            universal_newlines=True, timeout=60)
+    assert update.returncode == 0, update.stdout
+    return env
+
+
+@pytest.mark.ros
+def test_rosdep_resolves_every_key_and_finds_what_the_package_uses_installed(private_rosdep, rosdep_debian):
+    keys = subprocess.run(['rosdep', 'keys', '--from-paths', str(PACKAGE_ROOT)], env=private_rosdep,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True, timeout=60)
+    assert keys.returncode == 0, keys.stdout
+    assert sorted(keys.stdout.split()) == sorted(declared_keys()), 'rosdep reads package.xml otherwise than this test'
+    check = subprocess.run(['rosdep', 'check', '--from-paths', str(PACKAGE_ROOT), '--ignore-src'],
+                           env=private_rosdep, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           universal_newlines=True, timeout=120)
+    # A key rosdep cannot resolve is an ERROR; a package it would install is an 'apt <package>' line.
+    assert 'ERROR' not in check.stdout, check.stdout
+    not_installed = re.findall(r'^apt\s+(\S+)$', check.stdout, re.MULTILINE)
+    assert check.returncode == 0 or not_installed, check.stdout
+    # rosdep would add only the parts of a key the package does not use (its C++ half, catkin's gtest),
+    # never a key of which deps/apt.txt installs nothing.
+    apt = set(apt_packages())
+    for package in not_installed:
+        owners = [key for key in declared_keys() if package in (debian_packages_of(key, rosdep_debian) or [])]
+        assert owners and all(apt.intersection(debian_packages_of(key, rosdep_debian)) for key in owners), \
+            (package, owners, check.stdout)
 
 
 def workspace():
@@ -137,20 +195,21 @@ def free_port():
 
 
 def in_install_space(install, command, base, timeout):
-    """Run `command` in bash after sourcing only `install`/setup.bash: no devel space, no source tree."""
+    """(exit status, stdout, stderr) of `command` in bash after sourcing only `install`/setup.bash: no devel
+    space, no source tree."""
     env = {'HOME': str(base / 'home'), 'PATH': '/usr/bin:/bin', 'LANG': 'C.UTF-8',
            'ROS_MASTER_URI': 'http://localhost:%d' % free_port(),
            'ROS_HOME': str(base / 'ros_home'), 'ROS_LOG_DIR': str(base / 'ros_log')}
     proc = subprocess.Popen(['bash', '-c', 'source "$0/setup.bash" && ' + command, str(install)], env=env,
-                            cwd=str(base), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            cwd=str(base), stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
                             universal_newlines=True, start_new_session=True)
     try:
-        out, _ = proc.communicate(timeout=timeout)
+        out, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         stop_group(proc)  # SIGINT: experiments stops the master and nodes it started
-        out, _ = proc.communicate()
-        pytest.fail('%r did not end within %g s:\n%s' % (command, timeout, out[-4000:]))
-    return proc.returncode, out
+        out, err = proc.communicate()
+        pytest.fail('%r did not end within %g s:\n%s\n%s' % (command, timeout, out[-4000:], err[-4000:]))
+    return proc.returncode, out, err
 
 
 @pytest.mark.ros
@@ -164,17 +223,17 @@ def test_the_install_space_docks_the_simulated_robot(tmp_path):
     (tmp_path / 'home').mkdir()
 
     # Everything comes from the install space: the package, its Python (the binding, the messages).
-    code, out = in_install_space(install, 'rospack find laser_node && python3 -c "import laser_node._icp, '
+    code, out, err = in_install_space(install, 'rospack find laser_node && python3 -c "import laser_node._icp, '
                                  'laser_node.msg, laser_node.cfg.ControllerConfig as c; '
                                  'print(laser_node._icp.__file__); print(c.__file__)"', tmp_path, 60)
-    assert code == 0, out
-    share, icp, cfg = out.split()[-3:]
+    assert code == 0, out + err
+    share, icp, cfg = out.split()
     for path in (share, icp, cfg):
         assert Path(path).resolve().is_relative_to(install.resolve()), (path, out)
 
     # One docking from ~1 m after the unattended calibration at the goal (experiments --demo).
-    code, out = in_install_space(install, 'rosrun laser_node experiments --demo --out demo', tmp_path, 300)
-    assert code == 0, out[-4000:]
+    code, out, err = in_install_space(install, 'rosrun laser_node experiments --demo --out demo', tmp_path, 300)
+    assert code == 0, out[-4000:] + err[-4000:]
     with open(str(tmp_path / 'demo' / 'trials.csv'), newline='') as f:
         (trial,) = list(csv.DictReader(f))
     assert trial['result'] == 'docked', trial

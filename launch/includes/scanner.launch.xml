@@ -10,6 +10,10 @@
   <arg name="angle_min" default="-2.08621"/>
   <arg name="angle_max" default="2.09235"/>
 
+  <!-- A driver that is not installed stops the launch naming it ("Resource not found: urg_node")
+       instead of starting everything else without this scanner. -->
+  <arg name="driver_path" value="$(eval find(driver))"/>
+
   <group ns="laser_$(arg side)">
     <node if="$(eval driver == 'hokuyo_node')" pkg="hokuyo_node" type="hokuyo_node" name="hokuyo_node"
           output="screen">

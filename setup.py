@@ -1,8 +1,11 @@
-# Generated-style catkin setup: catkin_python_setup() installs these packages.
-from setuptools import setup
+# catkin_python_setup() installs these packages (and relays them into the devel space): every Python
+# package under src/, so a new subpackage is installed without a line here.
+import os
+
+from setuptools import find_packages, setup
 from catkin_pkg.python_setup import generate_distutils_setup
 
 setup(**generate_distutils_setup(
-    packages=['laser_node', 'laser_node.sim', 'laser_node_ros'],
+    packages=find_packages(os.path.join(os.path.dirname(os.path.abspath(__file__)), 'src')),
     package_dir={'': 'src'},
 ))

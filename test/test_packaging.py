@@ -37,10 +37,9 @@ NOT_A_KEY = {
     'ros-core-dev': "Debian's ROS core that catkin_make and roscore run on",
     'libgl1-mesa-dri': "the rviz test's software OpenGL under Xvfb (no rosdep key)",
 }
-# The robot's drivers: optional, the README says how a robot gets them; rosdep cannot resolve them on Debian.
+# The robot's drivers: optional (declared under conditions rosdep evaluates), as rosdep cannot resolve them on
+# Debian; the README says how a robot gets them.
 OPTIONAL_DRIVERS = ('hokuyo_node', 'urg_node', 'turtlebot_bringup', 'kobuki_node')
-
-
 # What rosdep evaluates package.xml's conditions with when no driver is chosen
 DEFAULT_CONDITIONS = {'ROS_VERSION': '1', 'ROS_PYTHON_VERSION': '3'}
 DEPENDENCY_TAGS = ('buildtool_depends', 'build_depends', 'build_export_depends', 'exec_depends', 'test_depends',

@@ -10,20 +10,29 @@ initial_pose: []               # [x m, y m, yaw rad] (0 or 3 numbers) in world; 
 robot_radius: 0.178            # [m] (> 0.0 and <= 5.0) TurtleBot 2 body disc
 self_occlusion: true           # beams crossing the body return where they leave it (the robot's
                                # own posts); consumers drop them by radius
+footprint: []                  # [length m, width m] (0 or 2 numbers, each > 0.0 and <= 50.0) a rectangular body
+                               # centred on base_footprint, length along x (the industrial robot: [2.0, 1.0]);
+                               # [] = the disc of robot_radius
 
 # ---------------------------------------------------------------- base (Kobuki)
-base_type: diff                # (one of 'diff', 'omni') diff (Kobuki) or omni (linear.y honoured; not a Kobuki)
-wheel_separation: 0.23         # [m] (> 0.0 and <= 5.0) Kobuki wheel track
+base_type: diff                # (one of 'diff', 'omni') diff (Kobuki) or omni (a mecanum base: four wheels,
+                               # linear.y honoured; the y axis takes the lateral rows, x the linear ones)
+wheel_separation: 0.23         # [m] (> 0.0 and <= 5.0) Kobuki wheel track (left to right wheel centres)
+wheel_base: 0.23               # [m] (> 0.0 and <= 20.0) omni: front to rear axle; the mecanum wheels turn the
+                               # base with the lever (wheel_base + wheel_separation) / 2
 max_linear_velocity: 0.7       # [m/s] (> 0.0 and <= 10.0) Kobuki top speed
+max_lateral_velocity: 0.7      # [m/s] (> 0.0 and <= 10.0) omni: top speed sideways (linear.y)
 max_angular_velocity: 3.14     # [rad/s] (> 0.0 and <= 50.0) Kobuki top turn rate, 180 deg/s
 max_linear_acceleration: 1.0   # [m/s^2] (> 0.0 and <= 100.0)
+max_lateral_acceleration: 1.0  # [m/s^2] (> 0.0 and <= 100.0) omni: sideways
 max_angular_acceleration: 3.5  # [rad/s^2] (> 0.0 and <= 1000.0) turtlebot's velocity smoother uses 3.5
 command_timeout: 0.6           # [s] (> 0.0 and <= 60.0) kobuki_node stops the base when commands stop this long
 actuation_latency: 0.04        # [s] (>= 0.0 and <= 1.0) command receipt to wheel response
 wheel_dead_band: 0.005         # [m/s] (>= 0.0 and <= 1.0) a wheel commanded slower than this does not turn
                                # (static friction): a 1 mm correction needs a short burst,
                                # not a crawl. Pure rotation below 0.043 rad/s does nothing.
-wheel_slip_sigma: 0.01         # [fraction] (>= 0.0 and <= 0.5) std. dev. of ground vs wheel speed per wheel;
+wheel_slip_sigma: 0.01         # [fraction] (>= 0.0 and <= 0.5) std. dev. of ground vs wheel speed per wheel
+                               # (omni: each of the four);
                                # odometry integrates wheel speed, so it drifts ~1 %
 wheel_slip_time_constant: 1.0  # [s] (> 0.0 and <= 1000.0) correlation time of that error (slip is not white noise)
 physics_rate: 200.0            # [Hz] (> 0.0 and <= 10000.0) integration step; commands and timeouts split steps exactly
@@ -42,7 +51,8 @@ turning_centre_max: 0.005      # [m] (>= 0.0 and <= 0.5) per axis, uniform
 turning_centre: []             # [x m, y m] (0 or 2 numbers, each >= -1.0 and <= 1.0) of the point the base turns
                                # about, in base_footprint; [] draws it
 wheel_scale_error_max: 0.01    # [fraction] (>= 0.0 and < 0.5) ground speed / encoder speed - 1 per wheel, uniform
-wheel_scale_errors: []         # [left, right] (0 or 2 numbers, each > -0.5 and < 0.5); [] draws them
+wheel_scale_errors: []         # (0 or 2 or 4 numbers, each > -0.5 and < 0.5) [left, right], or with omni
+                               # [front_left, front_right, rear_left, rear_right]; [] draws them
 
 # ---------------------------------------------------------------- odometry, truth, TF
 odom_rate: 50.0                # [Hz] (> 0.0 and <= 1000.0) kobuki_node's rate
@@ -55,6 +65,18 @@ publish_world_tf: true         # world -> odom so that world -> base_footprint i
 ground_truth_rate: 50.0        # [Hz] (> 0.0 and <= 1000.0) ground_truth/pose, the Vicon stand-in
 ground_truth_sigma_xy: 0.0003  # [m] (>= 0.0 and <= 0.1) its position noise (sub-millimetre)
 ground_truth_sigma_yaw: 0.0005 # [rad] (>= 0.0 and <= 0.1) its heading noise
+
+# ---------------------------------------------------------------- scanners of any model, any number
+# [] is the TurtleBot: laser_left and laser_right, URG-04LX-UG01, with the rows below. Otherwise a list,
+# one mapping per scanner (the industrial robot: config/simulator_industrial.yaml):
+#   name: laser_front_left        topic <name>/scan, frame <name> unless `frame` is given
+#   model: sick_s300.yaml         a scanner model in config/scanners/ (or a path): sick_s300.yaml,
+#                                 hokuyo_ust10lx.yaml, urg04lx.yaml
+#   pose: [x, y, yaw]             [m, m, rad] mounting in base_footprint as told (TF carries it)
+#   phase: 0.013                  optional [s] (>= 0.0 and <= 10.0) first sweep; default drawn in [0, scan_time)
+#   mounting_error: [dx, dy, dyaw] optional [m, m, rad] (each >= -0.5 and <= 0.5) true - told; default drawn
+#                                 within mounting_error_max
+scanners: []                   # (a list of {name, model, pose, frame?, phase?, mounting_error?})
 
 # ---------------------------------------------------------------- scanners (URG-04LX-UG01)
 laser_left_pose: [0.10, 0.10, 1.1781]    # [m, m, rad] (3 numbers) in base_footprint (interface.md)

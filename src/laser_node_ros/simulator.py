@@ -1,4 +1,9 @@
-"""simulator: a TurtleBot 2 with two Hokuyo URG-04LX in front of the dock.
+"""simulator: a TurtleBot 2 with two Hokuyo URG-04LX in front of the dock, or the industrial robot.
+
+By default the TurtleBot; with ~footprint, ~base_type omni and ~scanners
+(config/simulator_industrial.yaml) the industrial robot: a 2.0 x 1.0 m
+mecanum base with four scanners at its corners, each publishing
+<name>/scan in frame <name> on its own clock (models in config/scanners/).
 
 One node in place of two hokuyo_node instances and kobuki_node: it publishes
 and subscribes what they do, plus a ground truth (the Vicon stand-in), ways
@@ -22,12 +27,14 @@ Published topics
       first beam's time; beam i is taken at stamp + i * time_increment, from where
       the robot is then.
   laser_right/scan (sensor_msgs/LaserScan)  the same for laser_right, on its own clock
+  <name>/scan (sensor_msgs/LaserScan)       with ~scanners: one per scanner listed, frame <name>
+      (or its frame), with its model's figures (config/scanners/), on its own clock
   odom (nav_msgs/Odometry)                  50 Hz, odom -> base_footprint, integrated from
       the wheel speeds (drifts), twist in base_footprint
   ground_truth/pose (geometry_msgs/PoseStamped)  50 Hz, true pose in world with
       sub-millimetre noise
   tf (tf2_msgs/TFMessage)                   50 Hz: odom -> base_footprint, world -> odom
-  tf_static (tf2_msgs/TFMessage)            base_footprint -> laser_left, laser_right
+  tf_static (tf2_msgs/TFMessage)            base_footprint -> each scanner, as told
   ~world_markers (visualization_msgs/MarkerArray)  latched: walls, goal, robot body (red
       while it touches something), the boxes put down with ~put_box (namespace boxes/NAME);
       sent again whenever a box comes or goes or the contact changes
@@ -43,10 +50,10 @@ Published topics
 
 Subscribed topics
   mobile_base/commands/velocity (geometry_msgs/Twist)  linear.x [m/s], angular.z
-      [rad/s] (and linear.y with ~base_type omni), as kobuki_node takes it
+      [rad/s] (and linear.y [m/s] with ~base_type omni, a mecanum base), as kobuki_node takes it
   ~set_pose (geometry_msgs/Pose2D)          put the robot down at [x, y, theta] in world,
       at rest
-  ~laser_left_enabled, ~laser_right_enabled (std_msgs/Bool)  false: that scanner
+  ~<scanner>_enabled (std_msgs/Bool), ~laser_left_enabled, ~laser_right_enabled: false, that scanner
       stops publishing (a dead scanner); true: it resumes
 
 Services
@@ -112,9 +119,9 @@ class SimulatorNode(object):
         self.stop = stop
         self.cfg = cfg = read_params(SIMULATOR)
         check_config(cfg)
-        worlds_dir = rospkg.RosPack().get_path('laser_node') + '/config/worlds'
-        self.world = load_world(resolve_world_file(cfg['world_file'], worlds_dir))
-        self.sim = Simulation(self.world, cfg)
+        config_dir = rospkg.RosPack().get_path('laser_node') + '/config'
+        self.world = load_world(resolve_world_file(cfg['world_file'], config_dir + '/worlds'))
+        self.sim = Simulation(self.world, cfg, scanners_dir=config_dir + '/scanners')
         self.sim.report_commands = True
         self._pending = []
         self._lock = threading.Lock()
@@ -154,10 +161,9 @@ class SimulatorNode(object):
         rospy.Service('~remove_box', RemoveBox, self._on_remove_box)
         self._publish_fixed()
         errors = self.sim.robot_errors
-        for name, value in (('laser_left_pose', errors.laser_left_pose),
-                            ('laser_right_pose', errors.laser_right_pose),
-                            ('turning_centre', errors.turning_centre),
-                            ('wheel_scale_errors', errors.wheel_scales)):
+        for name, value in ([(scanner + '_pose', pose) for scanner, pose in errors.mounts.items()]
+                            + [('turning_centre', errors.turning_centre),
+                               ('wheel_scale_errors', errors.wheel_scales)]):
             rospy.set_param('~true/' + name, [float(v) for v in value])
         rospy.loginfo('simulator: %s robot: %s', 'exact' if cfg['exact'] else 'inexact', errors.describe())
         x, y, yaw = self.sim.true_pose()
@@ -300,8 +306,8 @@ class SimulatorNode(object):
         stamp = self._stamp(0.0)
         # The mountings as the robot's description tells them (a URDF), not the true ones:
         # what the package knows of this robot must come from measuring it.
-        self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id,
-                                                         cfg[s.name + '_pose']) for s in self.sim.scanners])
+        self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id, s.told_mount)
+                                      for s in self.sim.scanners])
         self._publish_markers()
 
     def _publish_markers(self):
@@ -311,7 +317,8 @@ class SimulatorNode(object):
         cfg, sim = self.cfg, self.sim
         self.marker_pub.publish(messages.world_markers(
             self.world, cfg['world_frame'], cfg['base_frame'], float(cfg['robot_radius']), genpy.Time(),
-            boxes=sim.boxes, removed=self._boxes_drawn - set(sim.boxes), touching=sim.in_contact))
+            boxes=sim.boxes, removed=self._boxes_drawn - set(sim.boxes), touching=sim.in_contact,
+            footprint=cfg['footprint'] or None))
         self._boxes_drawn |= set(sim.boxes)
         self._markers_version = (sim.geometry_version, sim.touching)
 

@@ -1,11 +1,12 @@
 """The simulator's core: world, scanners and base, without ROS.
 
 Modules:
-  config      the parameter table: every tunable with its default, unit, range and doc
+  config      the parameter table: every tunable with its default, unit, range and doc; scanner models
   world       world YAML -> line segments (boxes become 4 segments)
   raycast     all beams x all segments in one numpy pass; the robot body disc
-  scanner     URG-04LX under hokuyo_node: sweep timing, range noise, error codes
-  base        Kobuki (or omni) base: limits, dead band, latency, slip, odometry
+  body        the body: a disc or a rectangular footprint; clearance, contact, self-occlusion
+  scanner     a scanner model under its driver (URG-04LX, S300, UST-10LX): sweep timing, noise, codes
+  base        Kobuki or mecanum base: limits per axis, dead band, latency, slip, odometry
   simulation  all of it on one simulated clock; what the drivers publish, when
   clock       simulated time paced against the wall clock (speed factor)
   messages    genpy messages of the outputs, shaped as the real drivers shape them

@@ -1,4 +1,4 @@
-"""A Kobuki base (or an omnidirectional one) driven by velocity commands.
+"""A Kobuki base (or a mecanum one, base_type omni) driven by velocity commands.
 
 The pipeline of a command, in the order a real base applies it:
   speed limits -> wheel dead band (the motors cannot turn a wheel slower
@@ -12,6 +12,15 @@ base_footprint (the axle's true midpoint, where the caster lets it turn),
 while its odometry, like kobuki_node's, assumes it turns about
 base_footprint: a turn in place moves base_footprint on a small circle that
 odometry does not see.
+
+The mecanum base (the industrial robot) obeys linear.x, linear.y and
+angular.z with limits of its own per axis (speed and acceleration; x takes
+the linear rows, y the lateral ones). Its four wheels (front left, front
+right, rear left, rear right) turn at vx -+ vy -+ k wz with the lever
+k = (wheel_base + wheel_separation) / 2, each with its dead band, its scale
+error and its slip; odometry inverts that mapping on the wheel speeds, the
+ground moves by the wheels' ground speeds, so slip and scale errors make it
+drift in x, y and yaw, and it turns about `turning_centre` too.
 
 The body is a disc (robot_radius) about base_footprint and cannot enter a
 wall or a box: a step that would take it deeper into one ends where it
@@ -88,21 +97,23 @@ class Base(object):
     act, the caller keeps them in order.
     """
 
-    def __init__(self, cfg, pose, rng, turning_centre=(0.0, 0.0), wheel_scales=(0.0, 0.0)):
+    def __init__(self, cfg, pose, rng, turning_centre=(0.0, 0.0), wheel_scales=None):
         self.cfg = cfg
-        self.turning_centre = tuple(float(v) for v in turning_centre)  # [m] in base_footprint
-        self.wheel_scales = tuple(float(v) for v in wheel_scales)      # ground / encoder speed - 1
-        self.rng = rng
         self.omni = cfg['base_type'] == 'omni'
+        self.turning_centre = tuple(float(v) for v in turning_centre)  # [m] in base_footprint
+        # per wheel, ground / encoder speed - 1; None: exact wheels
+        self.wheel_scales = tuple(float(v) for v in (wheel_scales or (0.0,) * (4 if self.omni else 2)))
+        self.rng = rng
         self.half_track = 0.5 * float(cfg['wheel_separation'])
+        self.lever = 0.5 * (float(cfg['wheel_base']) + float(cfg['wheel_separation']))  # mecanum k [m]
         self.pose = tuple(float(v) for v in pose)
         self.odom = (0.0, 0.0, 0.0)
         self.velocity = (0.0, 0.0, 0.0)        # wheel (encoder) body twist
         self.ground_velocity = (0.0, 0.0, 0.0)  # what the floor sees, with slip
         self.target = (0.0, 0.0, 0.0)
         self.last_command = -math.inf
-        # Diff: one slip state per wheel (left, right); omni: per twist component.
-        self.slip = [0.0] * (3 if self.omni else 2)
+        # One slip state per wheel: (left, right), or the four mecanum wheels.
+        self.slip = [0.0] * (4 if self.omni else 2)
         self._slip_noise = []
         self._slip_next = 0
         self._slip_dt = None
@@ -115,12 +126,11 @@ class Base(object):
             return
         vmax, wmax = float(cfg['max_linear_velocity']), float(cfg['max_angular_velocity'])
         vx, wz = _clamp(vx, vmax), _clamp(wz, wmax)
-        vy = _clamp(vy, vmax) if self.omni else 0.0
+        vy = _clamp(vy, float(cfg['max_lateral_velocity'])) if self.omni else 0.0
         band = float(cfg['wheel_dead_band'])
         if self.omni:
-            vx = 0.0 if abs(vx) < band else vx
-            vy = 0.0 if abs(vy) < band else vy
-            wz = 0.0 if abs(wz) * self.half_track < band else wz
+            wheels = [0.0 if abs(w) < band else w for w in self.mecanum_wheels(vx, vy, wz)]
+            vx, vy, wz = self.mecanum_twist(wheels)
         else:
             left, right = vx - wz * self.half_track, vx + wz * self.half_track
             left = 0.0 if abs(left) < band else left
@@ -128,6 +138,17 @@ class Base(object):
             vx, wz = 0.5 * (left + right), (right - left) / (2.0 * self.half_track)
         self.target = (vx, vy, wz)
         self.last_command = t
+
+    def mecanum_wheels(self, vx, vy, wz):
+        """Rim speeds [m/s] of the front left, front right, rear left, rear right wheels for a body twist."""
+        k = self.lever * wz
+        return (vx - vy - k, vx + vy + k, vx + vy - k, vx - vy + k)
+
+    def mecanum_twist(self, wheels):
+        """The body twist (vx, vy, wz) four mecanum rim speeds make (the inverse of mecanum_wheels)."""
+        fl, fr, rl, rr = wheels
+        return (0.25 * (fl + fr + rl + rr), 0.25 * (-fl + fr + rl - rr),
+                0.25 * (-fl + fr - rl + rr) / self.lever)
 
     def timeout_time(self):
         """When the command timeout will zero the target, or None if nothing is pending."""
@@ -184,7 +205,8 @@ class Base(object):
         old = self.velocity
         dv = float(cfg['max_linear_acceleration']) * dt
         dw = float(cfg['max_angular_acceleration']) * dt
-        new = (_ramp(old[0], self.target[0], dv), _ramp(old[1], self.target[1], dv),
+        dvy = float(cfg['max_lateral_acceleration']) * dt if self.omni else dv
+        new = (_ramp(old[0], self.target[0], dv), _ramp(old[1], self.target[1], dvy),
                _ramp(old[2], self.target[2], dw))
         self.velocity = new
         # Trapezoid: the velocity ramps linearly within the step.
@@ -192,15 +214,17 @@ class Base(object):
         if vx == 0.0 and vy == 0.0 and wz == 0.0:
             self.ground_velocity = (0.0, 0.0, 0.0)
             return 1.0
+        # The wheels move the turning centre; base_footprint, elsewhere on the
+        # body, also swings about it: v = v_centre + w x (base_footprint - centre).
+        cx, cy = self.turning_centre
         if self.omni:
-            gx, gy, gw = (v * (1.0 + s) for v, s in zip((vx, vy, wz), self.slip))
+            gx, gy, gw = self.mecanum_twist([w * (1.0 + s) * (1.0 + e) for w, s, e in zip(
+                self.mecanum_wheels(vx, vy, wz), self.slip, self.wheel_scales)])
+            gx, gy = gx + gw * cy, gy - gw * cx
         else:
             left = (vx - wz * self.half_track) * (1.0 + self.slip[0]) * (1.0 + self.wheel_scales[0])
             right = (vx + wz * self.half_track) * (1.0 + self.slip[1]) * (1.0 + self.wheel_scales[1])
             gx, gw = 0.5 * (left + right), (right - left) / (2.0 * self.half_track)
-            # The wheels move the turning centre; base_footprint, elsewhere on the
-            # body, also swings about it: v = v_centre + w x (base_footprint - centre).
-            cx, cy = self.turning_centre
             gx, gy = gx + gw * cy, -gw * cx
         self.ground_velocity = (gx, gy, gw)
         share = 1.0 if clearance is None else free_fraction(clearance, self.pose, (gx, gy, gw), dt)

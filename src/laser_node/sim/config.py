@@ -14,6 +14,9 @@ rules that tie parameters together (a sweep fits in its period, the error
 codes lie below range_min) are in check_config.
 """
 import math
+import os
+
+import yaml
 
 from laser_node import params
 from laser_node.combiner import LEFT_TO_BASE, RIGHT_TO_BASE
@@ -28,16 +31,26 @@ WORLD = [
           'and boxes', low=0.0, low_open=True, high=5.0),
     Param('self_occlusion', True, '', 'beams crossing the robot body return where they leave it (consumers drop '
           'them by radius)'),
+    Param('footprint', [], 'm, m', '[length, width] of a rectangular body centred on base_footprint, length '
+          'along x (the industrial robot: [2.0, 1.0]); [] takes the disc of ~robot_radius', low=0.0,
+          low_open=True, high=50.0, lengths=(0, 2)),
 ]
 BASE = [
-    Param('base_type', 'diff', '', 'diff (Kobuki) or omni (linear.y honoured; not a Kobuki)',
+    Param('base_type', 'diff', '', 'diff (Kobuki) or omni (a mecanum base: four wheels, linear.y honoured)',
           choices=('diff', 'omni')),
-    Param('wheel_separation', 0.23, 'm', 'wheel track (Kobuki)', low=0.0, low_open=True, high=5.0),
+    Param('wheel_separation', 0.23, 'm', 'wheel track: left to right wheel centres (Kobuki)', low=0.0,
+          low_open=True, high=5.0),
+    Param('wheel_base', 0.23, 'm', 'omni: front to rear axle; a mecanum wheel turns the base with the lever '
+          '(wheel_base + wheel_separation) / 2', low=0.0, low_open=True, high=20.0),
     Param('max_linear_velocity', 0.7, 'm/s', 'top speed (Kobuki)', low=0.0, low_open=True, high=10.0),
+    Param('max_lateral_velocity', 0.7, 'm/s', 'omni: top speed sideways (linear.y)', low=0.0, low_open=True,
+          high=10.0),
     Param('max_angular_velocity', 3.14, 'rad/s', 'top turn rate (Kobuki: 180 deg/s)', low=0.0, low_open=True,
           high=50.0),
     Param('max_linear_acceleration', 1.0, 'm/s^2', 'the base ramps its speed at most this fast', low=0.0,
           low_open=True, high=100.0),
+    Param('max_lateral_acceleration', 1.0, 'm/s^2', 'omni: the base ramps its sideways speed at most this fast',
+          low=0.0, low_open=True, high=100.0),
     Param('max_angular_acceleration', 3.5, 'rad/s^2', "the base ramps its turn rate at most this fast (the "
           "turtlebot's velocity smoother uses 3.5)", low=0.0, low_open=True, high=1000.0),
     Param('command_timeout', 0.6, 's', 'the base stops when no command came for this long (kobuki_node)',
@@ -46,7 +59,7 @@ BASE = [
     Param('wheel_dead_band', 0.005, 'm/s', 'a wheel commanded slower than this does not turn (static friction): '
           'a 1 mm correction needs a short burst, not a crawl', low=0.0, high=1.0),
     Param('wheel_slip_sigma', 0.01, 'fraction', "std. dev. of each wheel's ground speed error: odometry "
-          'integrates wheel speed, so it drifts', low=0.0, high=0.5),
+          'integrates wheel speed, so it drifts (omni: each of the four mecanum wheels)', low=0.0, high=0.5),
     Param('wheel_slip_time_constant', 1.0, 's', 'correlation time of the slip error (slip is not white noise)',
           low=0.0, low_open=True, high=1000.0),
     Param('physics_rate', 200.0, 'Hz', 'base integration step (commands and timeouts also split steps exactly)',
@@ -68,8 +81,9 @@ ROBOT_AS_BUILT = [
           lengths=(0, 2)),
     Param('wheel_scale_error_max', 0.01, 'fraction', "each wheel's ground speed / encoder speed - 1 is up to "
           'this (uniform)', low=0.0, high=0.5, high_open=True),
-    Param('wheel_scale_errors', [], 'fraction', '[left, right] wheel scale errors; [] draws them', low=-0.5,
-          low_open=True, high=0.5, high_open=True, lengths=(0, 2)),
+    Param('wheel_scale_errors', [], 'fraction', 'wheel scale errors, [left, right] (diff) or [front_left, '
+          'front_right, rear_left, rear_right] (omni); [] draws them', low=-0.5, low_open=True, high=0.5,
+          high_open=True, lengths=(0, 2, 4)),
 ]
 ODOMETRY = [
     Param('odom_rate', 50.0, 'Hz', 'odom and its TF (kobuki_node)', low=0.0, low_open=True, high=1000.0),
@@ -85,6 +99,67 @@ ODOMETRY = [
           high=0.1),
     Param('ground_truth_sigma_yaw', 0.0005, 'rad', 'heading noise of ground_truth/pose', low=0.0, high=0.1),
 ]
+
+
+class ScannerListParam(Param):
+    """The ~scanners row: a list of mappings, one per scanner, checked key by key (see SCANNER_KEYS)."""
+
+    def range_text(self):
+        return 'a list of {%s}' % ', '.join(key if required else key + '?' for key, (required, _) in
+                                           SCANNER_KEYS.items())
+
+    def check(self, value, error=params.ParameterError):
+        if not isinstance(value, (list, tuple)):
+            raise error('~%s must be %s, got %r' % (self.name, self.range_text(), value))
+        out = [_scanner_entry(self.name, k, entry, error) for k, entry in enumerate(value)]
+        names = [entry['name'] for entry in out]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise error('~%s names %s more than once: each scanner needs its own name (its topic is '
+                        '/<name>/scan)' % (self.name, ', '.join(twice)))
+        return out
+
+
+# key: (required, Param row that checks its value)
+SCANNER_KEYS = {
+    'name': (True, Param('name', '', '', 'topic <name>/scan, frame <name> unless frame is given')),
+    'model': (True, Param('model', '', '', 'scanner model YAML; a relative path is looked up in config/scanners/')),
+    'pose': (True, Param('pose', (0.0, 0.0, 0.0), 'm, m, rad', 'mounting in base_footprint as told (TF carries '
+                         'it; the true one adds the mounting error)')),
+    'frame': (False, Param('frame', '', '', 'frame_id of the scans; default the name')),
+    'phase': (False, Param('phase', 0.0, 's', 'start of the first sweep; default drawn in [0, scan_time)',
+                           low=0.0, high=10.0)),
+    'mounting_error': (False, Param('mounting_error', [], 'm, m, rad', 'true - told mounting; default drawn',
+                                    low=-0.5, high=0.5, lengths=(0, 3))),
+}
+
+
+def _scanner_entry(row_name, k, entry, error):
+    """One ~scanners entry with its values checked and the optional keys filled in."""
+    where = '~%s[%d]' % (row_name, k)
+    if not isinstance(entry, dict):
+        raise error('%s must be a mapping {name, model, pose[, frame, phase, mounting_error]}, got %r'
+                    % (where, entry))
+    unknown = params.unknown_names(sorted(entry), SCANNER_KEYS)
+    if unknown:
+        raise error('%s has unknown keys: %s' % (where, ', '.join(
+            '%s%s' % (name, ' (did you mean %s?)' % guess if guess else '') for name, guess in unknown)))
+    out = {}
+    for key, (required, row) in SCANNER_KEYS.items():
+        if key not in entry:
+            if required:
+                raise error('%s has no %s: %s' % (where, key, row.doc))
+            continue
+        try:
+            out[key] = row.check(entry[key], error)
+        except params.ParameterError as exc:
+            raise error('%s.%s' % (where, str(exc).lstrip('~')))
+    if not out['name'] or not out['model']:
+        raise error('%s: name and model must not be empty, got %r' % (where, entry))
+    out.setdefault('frame', out['name'])
+    return out
+
+
 # Two URG-04LX-UG01 as hokuyo_node publishes them (682 beams).
 SCANNERS = [
     Param('laser_left_pose', list(LEFT_TO_BASE), 'm, m, rad', 'laser_left in base_footprint as told (TF carries '
@@ -136,12 +211,19 @@ TIME = [
     Param('synchronous_publish', True, '', 'rospy publishers write from the loop, not from a send thread per '
           'subscriber: less CPU; a subscriber that stops reading for seconds then stalls the simulator'),
 ]
+SCANNER_LIST = [
+    ScannerListParam('scanners', [], '', 'the robot\'s scanners, any number, each {name, model, pose[, frame, '
+                     'phase, mounting_error]} (see SCANNER_KEYS); [] is the TurtleBot: laser_left and '
+                     'laser_right with the laser_*/URG-04LX rows below'),
+]
 # (heading, rows): the table in the order the node docstring and config/simulator.yaml give it.
-GROUPS = [('World and body', WORLD), ('Base (Kobuki)', BASE),
+GROUPS = [('World and body', WORLD), ('Base (Kobuki; with base_type omni a mecanum base)', BASE),
           ('The robot as built, not as told (drawn once per run from ~seed unless given; logged at start and set '
-           'as ~true/laser_left_pose, ~true/laser_right_pose, ~true/turning_centre, ~true/wheel_scale_errors)',
+           'as ~true/<scanner>_pose for each scanner, ~true/turning_centre, ~true/wheel_scale_errors)',
            ROBOT_AS_BUILT),
-          ('Odometry, ground truth, TF', ODOMETRY), ('Scanners (URG-04LX-UG01 under hokuyo_node)', SCANNERS),
+          ('Odometry, ground truth, TF', ODOMETRY),
+          ('Scanners of any model, any number (the industrial robot)', SCANNER_LIST),
+          ('Scanners (URG-04LX-UG01 under hokuyo_node)', SCANNERS),
           ('Time', TIME)]
 SIMULATOR = [row for _, rows in GROUPS for row in rows]
 DEFAULTS = {row.name: row.default for row in SIMULATOR}
@@ -170,6 +252,15 @@ def make_config(overrides=None):
 
 def check_config(cfg):
     """Raise ConfigError naming the parameters of the first rule between rows that `cfg` breaks."""
+    check_scanner_rules(cfg)
+    wheels = 4 if cfg['base_type'] == 'omni' else 2
+    if len(cfg['wheel_scale_errors']) not in (0, wheels):
+        raise ConfigError('~wheel_scale_errors (%r) must give %d numbers for a %s base, or [] to draw them'
+                          % (cfg['wheel_scale_errors'], wheels, cfg['base_type']))
+
+
+def check_scanner_rules(cfg):
+    """Raise ConfigError for the first rule between a scanner's rows (the table's or a model's) `cfg` breaks."""
     if not float(cfg['scan_jitter']) * 5.0 < float(cfg['scan_time']):
         raise ConfigError('~scan_jitter (%r s) must be below a fifth of ~scan_time (%r s): a sweep period is '
                           'never negative' % (cfg['scan_jitter'], cfg['scan_time']))
@@ -184,6 +275,51 @@ def check_config(cfg):
     if not all(v < cfg['range_min'] for v in values):
         raise ConfigError('~error_code_values (%r m) must each lie in [0, ~range_min) (%r m) so that consumers '
                           'drop them' % (values, cfg['range_min']))
+
+
+# The rows of SCANNERS a scanner model file (config/scanners/*.yaml) gives, and the key it may add.
+MODEL_ROWS = [row for row in SCANNERS if row.name not in ('laser_left_pose', 'laser_right_pose',
+                                                          'laser_left_frame', 'laser_right_frame',
+                                                          'laser_left_phase', 'laser_right_phase', 'range_noise')]
+_MODEL_TEXT_KEYS = {'description'}
+
+
+def resolve_scanner_model(model, scanners_dir=None):
+    """Absolute path of scanner model `model`: as given if absolute, else under config/scanners/."""
+    path = os.path.expanduser(model)
+    if os.path.isabs(path):
+        return path
+    if scanners_dir is None:
+        from laser_node.pipeline import config_dir
+        scanners_dir = os.path.join(config_dir(), 'scanners')
+    return os.path.join(scanners_dir, path)
+
+
+def load_scanner_model(model, scanners_dir=None):
+    """{row name: value} of a scanner model YAML (every MODEL_ROWS name), checked; ConfigError says what is wrong."""
+    path = resolve_scanner_model(model, scanners_dir)
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError('scanner model %r: cannot read %s (%s); the models are in config/scanners/'
+                          % (model, path, exc))
+    names = [row.name for row in MODEL_ROWS]
+    if not isinstance(data, dict):
+        raise ConfigError('scanner model %s must be a mapping of %s' % (path, ', '.join(names)))
+    unknown = params.unknown_names(sorted(set(data) - _MODEL_TEXT_KEYS), names)
+    missing = [name for name in names if name not in data]
+    if unknown or missing:
+        raise ConfigError('scanner model %s: %s' % (path, '; '.join(
+            (['unknown keys %s' % ', '.join('%s%s' % (n, ' (did you mean %s?)' % g if g else '')
+                                              for n, g in unknown)] if unknown else [])
+            + (['missing %s' % ', '.join(missing)] if missing else []))))
+    try:
+        values = params.check_values(MODEL_ROWS, {name: data[name] for name in names}, ConfigError)
+        check_scanner_rules(values)
+    except ConfigError as exc:
+        raise ConfigError('scanner model %s: %s' % (path, exc))
+    return values
 
 
 def beam_count(cfg):

@@ -98,12 +98,13 @@ _BOX_HEIGHT = 0.3  # [m] drawn only: the world is 2D
 
 
 def world_markers(world, world_frame, base_frame, robot_radius, stamp, boxes=None, removed=(),
-                  touching=False):
+                  touching=False, footprint=None):
     """visualization_msgs/MarkerArray of the walls, the goal, the boxes and the robot body.
 
     boxes: {name: (centre, size, yaw)} put down at run time, one marker each
     (namespace boxes/NAME); removed: names of boxes taken away, whose markers
-    are deleted. touching: the body is drawn red. Raises ImportError when
+    are deleted. touching: the body is drawn red. footprint: [length, width] [m] of
+    a rectangular body, drawn as a block instead of the disc of robot_radius. Raises ImportError when
     visualization_msgs is not installed (the caller then does without markers).
     """
     from geometry_msgs.msg import Point
@@ -132,10 +133,13 @@ def world_markers(world, world_frame, base_frame, robot_radius, stamp, boxes=Non
     markers.markers.append(goal)
     # frame_locked: rviz re-transforms the latched body marker as the robot moves.
     body = Marker(header=Header(stamp=stamp, frame_id=base_frame), ns='robot', id=0,
-                  type=Marker.CYLINDER, action=Marker.ADD, frame_locked=True)
+                  type=Marker.CYLINDER if footprint is None else Marker.CUBE, action=Marker.ADD, frame_locked=True)
     body.pose.position.z = 0.05
     body.pose.orientation.w = 1.0
-    body.scale.x = body.scale.y = 2.0 * robot_radius
+    if footprint is None:
+        body.scale.x = body.scale.y = 2.0 * robot_radius
+    else:
+        body.scale.x, body.scale.y = footprint
     body.scale.z = 0.1
     body.color = ColorRGBA(*((_BODY_CONTACT_COLOUR if touching else _BODY_COLOUR) + (0.6,)))
     markers.markers.append(body)

@@ -1,4 +1,8 @@
-"""A Hokuyo URG-04LX as hokuyo_node publishes it: timing, noise, error codes.
+"""A 2D laser scanner as its driver publishes it: timing, noise, quantisation, error codes.
+
+The figures (field of view, beams, period, ranges, noise) are a scanner
+model's: the URG-04LX by default, or one of config/scanners/ (a SICK
+S300-class safety scanner, a Hokuyo UST-10LX-class one).
 
 Noise model. The URG-04LX-UG01 datasheet gives an accuracy of +-30 mm for
 60 mm..1 m and +-3 % of the range beyond. Hokuyo states these as tolerances
@@ -12,20 +16,24 @@ reads the tolerances as 1 sigma instead (a pessimistic sensor).
 import numpy as np
 
 from laser_node.sim.config import beam_count
-from laser_node.sim.raycast import cast_rays, disc_hits, facing
+from laser_node.sim.raycast import cast_rays, facing
 
 
 class Scanner(object):
-    """One scanner mounted at `mount` (x, y, yaw) in base_footprint.
+    """One scanner truly mounted at `mount` (x, y, yaw) in base_footprint, told at `told_mount`.
 
     Sweeps start on the scanner's own free-running clock: the first at
-    `phase`, each next one `scan_time` plus a little jitter later.
+    `phase`, each next one `scan_time` plus a little jitter later. `cfg`
+    holds its model's figures; `body` (laser_node.sim.body) hides the beams
+    that cross the robot.
     """
 
-    def __init__(self, name, frame_id, mount, cfg, rng, phase):
+    def __init__(self, name, frame_id, mount, cfg, rng, phase, body, told_mount=None):
         self.name = name
         self.frame_id = frame_id
         self.mount = tuple(float(v) for v in mount)
+        self.told_mount = self.mount if told_mount is None else tuple(float(v) for v in told_mount)
+        self.body = body
         self.cfg = cfg
         self.rng = rng
         self.enabled = True
@@ -76,8 +84,7 @@ class Scanner(object):
             segments = segments[facing(segments, one_sided, origins[[0, -1]])]
         ranges = cast_rays(origins, angles, segments)
         if cfg['self_occlusion']:
-            body = disc_hits(origins, angles, poses[:, :2], float(cfg['robot_radius']))
-            ranges = np.minimum(ranges, body)
+            ranges = np.minimum(ranges, self.body.ray_hits(origins, angles, poses))
         return ranges
 
     def range_sigma(self, true_ranges):

@@ -1,4 +1,9 @@
-"""The whole simulated robot on a simulated clock: base, two scanners, outputs.
+"""The whole simulated robot on a simulated clock: base, scanners, outputs.
+
+The robot is the TurtleBot (a disc, a Kobuki base, laser_left and laser_right,
+two URG-04LX) unless the configuration says otherwise: ~footprint makes the
+body a rectangle, ~base_type omni a mecanum base, ~scanners lists any number
+of scanners of the models in config/scanners/, each on its own clock.
 
 Time is a float in seconds since the simulation started (the ROS node adds
 its start stamp). `advance_to(t)` runs the physics up to t and returns what
@@ -22,10 +27,11 @@ import numpy as np
 
 from laser_node.geometry import compose_se2, invert_se2, wrap_angle
 from laser_node.sim.base import Base
-from laser_node.sim.config import make_config
+from laser_node.sim.body import make_body
+from laser_node.sim.config import load_scanner_model, make_config
 from laser_node.sim.raycast import segment_distances
 from laser_node.sim.scanner import Scanner
-from laser_node.sim.world import box_distance, box_segments
+from laser_node.sim.world import box_segments
 
 # Pose history kept for sweeps, beyond the longest sweep [s].
 _HISTORY_MARGIN = 0.2
@@ -95,68 +101,108 @@ class ContactOutput(object):
         self.touching, self.pose = tuple(touching), tuple(pose)
 
 
+class ScannerSpec(object):
+    """One scanner as told: name, frame, mounting in base_footprint, model figures, phase, mounting error."""
+    __slots__ = ('name', 'frame_id', 'pose', 'model', 'phase', 'mounting_error')
+
+    def __init__(self, name, frame_id, pose, model, phase, mounting_error):
+        self.name, self.frame_id, self.pose, self.model = name, frame_id, tuple(pose), model
+        self.phase = phase                    # [s], None: drawn with the robot as built
+        self.mounting_error = mounting_error  # [dx, dy, dyaw] true - told, [] draws it
+
+
+def scanner_specs(cfg, scanners_dir=None):
+    """The robot's scanners: ~scanners with their models loaded, or with [] the TurtleBot's two."""
+    if not cfg['scanners']:
+        return [ScannerSpec(name, cfg[name + '_frame'], cfg[name + '_pose'], cfg, cfg[name + '_phase'],
+                            cfg[name + '_mounting_error']) for name in ('laser_left', 'laser_right')]
+    models = {}
+    specs = []
+    for entry in cfg['scanners']:
+        if entry['model'] not in models:
+            models[entry['model']] = dict(cfg, **load_scanner_model(entry['model'], scanners_dir))
+        specs.append(ScannerSpec(entry['name'], entry['frame'], entry['pose'], models[entry['model']],
+                                 entry.get('phase'), entry.get('mounting_error', [])))
+    return specs
+
+
 class RobotErrors(object):
     """How the simulated robot differs from the one the package is told about (see config)."""
-    __slots__ = ('laser_left_pose', 'laser_right_pose', 'turning_centre', 'wheel_scales')
+    __slots__ = ('mounts', 'phases', 'turning_centre', 'wheel_scales')
 
-    def __init__(self, laser_left_pose, laser_right_pose, turning_centre, wheel_scales):
-        self.laser_left_pose = tuple(laser_left_pose)    # true mountings [m, m, rad] in base_footprint
-        self.laser_right_pose = tuple(laser_right_pose)
-        self.turning_centre = tuple(turning_centre)      # [m, m] in base_footprint
-        self.wheel_scales = tuple(wheel_scales)          # (left, right) ground / encoder speed - 1
+    def __init__(self, mounts, phases, turning_centre, wheel_scales):
+        self.mounts = {name: tuple(pose) for name, pose in mounts.items()}  # true [m, m, rad] in base_footprint
+        self.phases = dict(phases)                   # [s] start of each scanner's first sweep
+        self.turning_centre = tuple(turning_centre)  # [m, m] in base_footprint
+        self.wheel_scales = tuple(wheel_scales)      # per wheel, ground / encoder speed - 1
+
+    @property
+    def laser_left_pose(self):
+        return self.mounts['laser_left']
+
+    @property
+    def laser_right_pose(self):
+        return self.mounts['laser_right']
 
     def describe(self):
-        return ('true mountings laser_left [%.4f, %.4f, %.5f], laser_right [%.4f, %.4f, %.5f]; '
-                'turns about [%.4f, %.4f]; wheel scale errors [%+.4f, %+.4f]'
-                % (self.laser_left_pose + self.laser_right_pose + self.turning_centre + self.wheel_scales))
+        return ('true mountings %s; turns about [%.4f, %.4f]; wheel scale errors [%s]'
+                % (', '.join('%s [%.4f, %.4f, %.5f]' % ((name,) + tuple(pose)) for name, pose in self.mounts.items()),
+                   self.turning_centre[0], self.turning_centre[1],
+                   ', '.join('%+.4f' % v for v in self.wheel_scales)))
 
 
-def draw_robot_errors(cfg, rng):
+def draw_robot_errors(cfg, rng, specs):
     """RobotErrors of this run: the values given in cfg, the others drawn (uniform within the maxima).
 
     Always draws the same numbers from rng, given or not, so that fixing one
-    value does not change the others of a seed.
+    value does not change the others of a seed: each scanner's mounting error
+    in turn, the turning centre, each wheel's scale error, then the phase of
+    each scanner ~scanners gives none.
     """
-    told = {name: np.asarray(cfg[name + '_pose'], dtype=float) for name in ('laser_left', 'laser_right')}
     limit = np.asarray(cfg['mounting_error_max'], dtype=float)
-    drawn = {
-        'laser_left': rng.uniform(-1.0, 1.0, 3) * limit,
-        'laser_right': rng.uniform(-1.0, 1.0, 3) * limit,
-        'turning_centre': rng.uniform(-1.0, 1.0, 2) * float(cfg['turning_centre_max']),
-        'wheel_scales': rng.uniform(-1.0, 1.0, 2) * float(cfg['wheel_scale_error_max']),
-    }
+    mount_errors = [rng.uniform(-1.0, 1.0, 3) * limit for _ in specs]
+    turning_centre = rng.uniform(-1.0, 1.0, 2) * float(cfg['turning_centre_max'])
+    wheels = 4 if cfg['base_type'] == 'omni' else 2
+    wheel_scales = rng.uniform(-1.0, 1.0, wheels) * float(cfg['wheel_scale_error_max'])
+    phases = {s.name: (s.phase if s.phase is not None else float(rng.uniform(0.0, float(s.model['scan_time']))))
+              for s in specs}
     if cfg['exact']:
-        return RobotErrors(told['laser_left'], told['laser_right'], (0.0, 0.0), (0.0, 0.0))
+        return RobotErrors({s.name: s.pose for s in specs}, phases, (0.0, 0.0), (0.0,) * wheels)
 
-    def given(key, default):
-        return np.asarray(cfg[key], dtype=float) if len(cfg[key]) else default
+    def given(value, default):
+        return np.asarray(value, dtype=float) if len(value) else default
 
-    mounts = [told[n] + given(n + '_mounting_error', drawn[n]) for n in ('laser_left', 'laser_right')]
-    return RobotErrors(mounts[0], mounts[1], given('turning_centre', drawn['turning_centre']),
-                       given('wheel_scale_errors', drawn['wheel_scales']))
+    mounts = {s.name: np.asarray(s.pose, dtype=float) + given(s.mounting_error, drawn)
+              for s, drawn in zip(specs, mount_errors)}
+    return RobotErrors(mounts, phases, given(cfg['turning_centre'], turning_centre),
+                       given(cfg['wheel_scale_errors'], wheel_scales))
 
 
 class Simulation(object):
-    """World + base + scanners. `cfg`: overrides of laser_node.sim.config.DEFAULTS."""
+    """World + base + scanners. `cfg`: overrides of laser_node.sim.config.DEFAULTS.
 
-    def __init__(self, world, cfg=None):
+    scanners_dir: where ~scanners' relative model names are looked up (default the package's config/scanners/).
+    """
+
+    def __init__(self, world, cfg=None, scanners_dir=None):
         self.cfg = cfg = make_config(cfg)
         seed = int(cfg['seed'])
+        specs = scanner_specs(cfg, scanners_dir)
         # One random stream per noise source: each draws in its own time order,
         # so results do not depend on how outputs of different sources interleave.
-        streams = [np.random.default_rng(s)
-                   for s in np.random.SeedSequence(None if seed < 0 else seed).spawn(5)]
+        # Streams 2 and 3 are the first two scanners', 5 on the others'.
+        streams = [np.random.default_rng(s) for s in
+                   np.random.SeedSequence(None if seed < 0 else seed).spawn(5 + max(len(specs) - 2, 0))]
         self._world = world
-        self.robot_errors = robot_errors = draw_robot_errors(cfg, streams[4])
+        self.robot_errors = robot_errors = draw_robot_errors(cfg, streams[4], specs)
         initial = cfg['initial_pose'] if len(cfg['initial_pose'] or []) == 3 else world.initial_pose
         self.base = Base(cfg, initial, streams[0], robot_errors.turning_centre, robot_errors.wheel_scales)
         self._truth_rng = streams[1]
-        self.scanners = [
-            Scanner('laser_left', cfg['laser_left_frame'], robot_errors.laser_left_pose, cfg, streams[2],
-                    cfg['laser_left_phase']),
-            Scanner('laser_right', cfg['laser_right_frame'], robot_errors.laser_right_pose, cfg, streams[3],
-                    cfg['laser_right_phase']),
-        ]
+        self.body = make_body(cfg)
+        scanner_streams = streams[2:4] + streams[5:]
+        self.scanners = [Scanner(spec.name, spec.frame_id, robot_errors.mounts[spec.name], spec.model, rng,
+                                 robot_errors.phases[spec.name], self.body, told_mount=spec.pose)
+                         for spec, rng in zip(specs, scanner_streams)]
         self.time = 0.0
         self._dt = 1.0 / float(cfg['physics_rate'])
         self._steps = 0
@@ -173,7 +219,6 @@ class Simulation(object):
         # end to end; off by default so that callers see only the drivers' outputs.
         self.report_commands = False
         self._reported = []
-        self.radius = float(cfg['robot_radius'])
         self.boxes = {}             # name -> (centre, size, yaw) of the boxes down now
         self._box_names = set()     # the same once the queued inputs have acted
         self.geometry_version = 0   # counts the changes of boxes
@@ -229,12 +274,12 @@ class Simulation(object):
                                 % (name, center, yaw))
         if len(size) != 2 or not all(math.isfinite(v) and v > 0.0 for v in size):
             raise ObstacleError('box %r: size must be 2 positive numbers [sx, sy] m, got %r' % (name, size))
-        x, y, _ = self.true_pose()
-        gap = box_distance((x, y), center, size, yaw)
-        if gap < self.radius:
-            raise ObstacleError('box %r at [%.3f, %.3f] would overlap the robot body (radius %.3f m, centre '
+        x, y, yaw_robot = self.true_pose()
+        gap = self.body.box_gap((x, y, yaw_robot), center, size, yaw)
+        if gap < 0.0:
+            raise ObstacleError('box %r at [%.3f, %.3f] would overlap the robot body (%s, centre '
                                 '[%.3f, %.3f]): put it %.3f m farther away or move the robot first'
-                                % (name, center[0], center[1], self.radius, x, y, self.radius - gap))
+                                % (name, center[0], center[1], self._body_text(), x, y, -gap))
         self._box_names.add(name)
         self._push(t, 'put_box', (name, center, size, yaw))
 
@@ -245,6 +290,12 @@ class Simulation(object):
                                 % (name, ', '.join(sorted(self._box_names)) or 'none'))
         self._box_names.discard(name)
         self._push(t, 'remove_box', (name,))
+
+    def _body_text(self):
+        half = getattr(self.body, 'half', None)
+        if half is None:
+            return 'radius %.3f m' % self.body.radius
+        return '%.3f x %.3f m' % (2.0 * half[0], 2.0 * half[1])
 
     def scanner(self, name):
         return next(s for s in self.scanners if s.name == name)
@@ -281,8 +332,7 @@ class Simulation(object):
     def clearance(self, pose=None):
         """Distance [m] from the body's rim to the nearest wall or box (negative: overlap), at `pose`
         (default: where the robot is)."""
-        x, y, _ = self.base.pose if pose is None else pose
-        return float(segment_distances((x, y), self.segments).min()) - self.radius
+        return self.body.clearance(self.base.pose if pose is None else pose, self.segments)
 
     def poses_at(self, times):
         """(len(times), 3) true poses interpolated from the physics steps."""
@@ -341,7 +391,7 @@ class Simulation(object):
             self.segments, self.one_sided = world.segments, world.one_sided
         self.labels = list(world.labels) + [name for name in self.boxes for _ in range(4)]
         self._near_centre = None
-        self._clearance_ref = self._last_clearance = (math.nan, math.nan, math.nan)   # x, y, clearance
+        self._clearance_ref = self._last_clearance = (math.nan,) * 4   # x, y, yaw, clearance
 
     def _geometry_changed(self):
         self._rebuild_geometry()
@@ -357,18 +407,21 @@ class Simulation(object):
         """clearance(pose) for the base's collision test: exact below CONTACT_DISTANCE, else a
         lower bound of it, mostly from the last exact value and how far the robot has moved
         since (the test then costs no more than that on open floor and in front of the dock)."""
-        x, y = pose[0], pose[1]
-        x0, y0, c0 = self._clearance_ref
+        x, y, yaw = pose
+        x0, y0, yaw0, c0 = self._clearance_ref
         value = c0 - math.hypot(x - x0, y - y0)
+        if not self.body.turns_freely():
+            # a turn by a moves no point of the outline farther than bounding_radius * |a|
+            value -= self.body.bounding_radius * abs(yaw - yaw0)
         if not value >= CONTACT_DISTANCE:   # (also after a change: nan)
             near = self._near(x, y)
             cx, cy = self._near_centre
             # what is not near lies at least this far from the rim
             value = _NEAR_MARGIN - math.hypot(x - cx, y - cy)
             if near.shape[0]:
-                value = min(value, float(segment_distances((x, y), near).min()) - self.radius)
-            self._clearance_ref = (x, y, value)
-        self._last_clearance = (x, y, value)
+                value = min(value, self.body.clearance(pose, near))
+            self._clearance_ref = (x, y, yaw, value)
+        self._last_clearance = (x, y, yaw, value)
         return value
 
     def _near(self, x, y):
@@ -376,22 +429,23 @@ class Simulation(object):
         c = self._near_centre
         if c is None or math.hypot(x - c[0], y - c[1]) > 0.5 * _NEAR_MARGIN:
             self._near_index = np.flatnonzero(segment_distances((x, y), self.segments)
-                                              < self.radius + _NEAR_MARGIN)
+                                              < self.body.bounding_radius + _NEAR_MARGIN)
             self._near_segments = self.segments[self._near_index]
             self._near_centre = (x, y)
         return self._near_segments
 
     def _update_contact(self, t):
         """Record a ContactOutput at t if what the body touches has changed."""
-        x, y, _ = self.base.pose
+        x, y, yaw = self.base.pose
         # The base has just asked how clear it is where it ended up: mostly all there is to know.
-        cx, cy, value = self._last_clearance
-        if not self.touching and (cx, cy) == (x, y) and value >= CONTACT_DISTANCE:
+        cx, cy, cyaw, value = self._last_clearance
+        unmoved = (cx, cy) == (x, y) and (cyaw == yaw or self.body.turns_freely())
+        if not self.touching and unmoved and value >= CONTACT_DISTANCE:
             return
         near = self._near(x, y)
         touching = ()
         if near.shape[0]:
-            hits = self._near_index[segment_distances((x, y), near) < self.radius + CONTACT_DISTANCE]
+            hits = self._near_index[self.body.touching(self.base.pose, near, CONTACT_DISTANCE)]
             touching = tuple(sorted({self.labels[i] for i in hits}))
         if touching != self.touching:
             self.touching = touching

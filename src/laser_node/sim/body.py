@@ -18,6 +18,9 @@ from laser_node.sim.world import box_distance, box_segments
 
 # A beam starting within this of the outline [m] counts as starting on it.
 _ON_OUTLINE = 1e-9
+# A scanner's head stands proud of a rectangular body by about this [m]: a beam from a scanner
+# inside the outline (a mounting error of millimetres) that leaves the body within it is not blocked.
+SCANNER_HEAD = 0.05
 
 
 def make_body(cfg):
@@ -122,8 +125,9 @@ class RectangleBody(object):
         """Distance along each beam to the outline, +inf where the body is not in its way.
 
         A beam from outside sees the near side. A beam from inside or on the outline (a scanner in a
-        corner) is blocked where it leaves the body when it points into the body's half (towards the
-        centre), as raycast.disc_hits does for the disc; beams pointing outwards pass.
+        corner, a few mm in) is blocked where it leaves the body when it runs inside it farther than
+        SCANNER_HEAD (along a side, across the body), as raycast.disc_hits does for the disc; beams
+        that leave it sooner (outwards) pass.
         """
         o = np.asarray(origins, dtype=float).reshape(-1, 2)
         th = np.asarray(angles, dtype=float).reshape(-1)
@@ -142,9 +146,7 @@ class RectangleBody(object):
             enter = np.where(flat, enter, np.maximum(enter, np.minimum(a, b)))
             leave = np.where(flat, leave, np.minimum(leave, np.maximum(a, b)))
         miss |= (enter > leave) | (leave <= _ON_OUTLINE)
-        from_outside = enter > _ON_OUTLINE
-        inward = dx * -ox + dy * -oy > 0.0
-        hit = np.where(from_outside, enter, np.where(inward, leave, np.inf))
+        hit = np.where(enter > _ON_OUTLINE, enter, np.where(leave > SCANNER_HEAD, leave, np.inf))
         return np.where(miss, np.inf, hit)
 
     def box_gap(self, pose, center, size, yaw):

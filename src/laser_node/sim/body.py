@@ -40,6 +40,9 @@ class DiscBody(object):
         """True: turning in place moves no point of the outline."""
         return True
 
+    def describe(self):
+        return 'radius %.3f m' % self.radius
+
     def clearance(self, pose, segments):
         """Smallest of clearances(pose, segments) (segments not empty)."""
         return float(segment_distances((pose[0], pose[1]), segments).min()) - self.radius
@@ -64,6 +67,9 @@ class RectangleBody(object):
 
     def turns_freely(self):
         return False
+
+    def describe(self):
+        return '%.3f x %.3f m' % (2.0 * self.half[0], 2.0 * self.half[1])
 
     def _local(self, pose, xs, ys):
         """World points -> the body frame."""

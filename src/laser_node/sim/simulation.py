@@ -279,7 +279,7 @@ class Simulation(object):
         if gap < 0.0:
             raise ObstacleError('box %r at [%.3f, %.3f] would overlap the robot body (%s, centre '
                                 '[%.3f, %.3f]): put it %.3f m farther away or move the robot first'
-                                % (name, center[0], center[1], self._body_text(), x, y, -gap))
+                                % (name, center[0], center[1], self.body.describe(), x, y, -gap))
         self._box_names.add(name)
         self._push(t, 'put_box', (name, center, size, yaw))
 
@@ -290,12 +290,6 @@ class Simulation(object):
                                 % (name, ', '.join(sorted(self._box_names)) or 'none'))
         self._box_names.discard(name)
         self._push(t, 'remove_box', (name,))
-
-    def _body_text(self):
-        half = getattr(self.body, 'half', None)
-        if half is None:
-            return 'radius %.3f m' % self.body.radius
-        return '%.3f x %.3f m' % (2.0 * half[0], 2.0 * half[1])
 
     def scanner(self, name):
         return next(s for s in self.scanners if s.name == name)

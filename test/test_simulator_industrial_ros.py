@@ -1,0 +1,20 @@
+"""The simulator node as the industrial robot under rostest (a master, real topics)."""
+from pathlib import Path
+
+import pytest
+
+from rostest_util import run_rostest
+from test_simulator_ros import unit_cases
+
+pytestmark = pytest.mark.ros  # conftest.py: the test tiers
+
+TEST_FILE = Path(__file__).resolve().parent / 'simulator_industrial.test'
+
+
+def test_the_industrial_robot_publishes_four_scanners_and_obeys_linear_y(tmp_path):
+    run_rostest(TEST_FILE, tmp_path, timeout=120)
+    names = unit_cases(tmp_path)
+    for expected in ('test_1_four_s300_scanners_each_on_its_own_clock_in_its_own_frame',
+                     'test_2_tf_carries_the_told_mountings_and_the_true_ones_differ',
+                     'test_3_linear_y_moves_the_robot_sideways'):
+        assert expected in names, 'test case %s did not run: %s' % (expected, sorted(names))

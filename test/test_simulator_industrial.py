@@ -332,3 +332,18 @@ def test_industrial_results_do_not_depend_on_how_often_the_caller_advances():
 
 def scans_of(run):
     return [o for o in run if o[0] == 'scan']
+
+
+def test_the_6_m_robot_stands_clear_at_its_hall_goal_and_backs_onto_the_station():
+    corners = [('laser_front_left', [3.0, 1.0, 0.785398163]), ('laser_front_right', [3.0, -1.0, -0.785398163]),
+               ('laser_rear_right', [-3.0, -1.0, -2.356194490]), ('laser_rear_left', [-3.0, 1.0, 2.356194490])]
+    world = load_world(str(WORLDS / 'industrial_hall_6m.yaml'))
+    sim = industrial(world, footprint=[6.0, 2.0], wheel_base=4.5, wheel_separation=1.7,
+                     initial_pose=list(world.goal), seed=3,
+                     scanners=[{'name': n, 'model': 'sick_s300.yaml', 'pose': p} for n, p in corners])
+    out = sim.advance_to(0.3)
+    assert sim.touching == () and sim.clearance() == pytest.approx(0.3, abs=1e-6)
+    # the station's face is 0.3 m behind the rear: the rear scanners' nearest returns lie there
+    for name in ('laser_rear_left', 'laser_rear_right'):
+        ranges = scans(out, name)[0].ranges
+        assert np.sum(np.isfinite(ranges) & (ranges < 1.0)) > 20, name

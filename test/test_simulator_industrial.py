@@ -66,6 +66,8 @@ INDUSTRIAL = yaml.safe_load((PACKAGE / 'config' / 'simulator_industrial.yaml').r
 # No noise, no slip, no jitter, the robot as told: for the geometry and kinematics tests.
 QUIET = {'range_noise': False, 'wheel_slip_sigma': 0.0, 'ground_truth_sigma_xy': 0.0,
          'ground_truth_sigma_yaw': 0.0, 'scan_jitter': 0.0, 'seed': 1, 'exact': True}
+# One scanner: for the tests of the base and the body, where four would only cost time.
+ONE_SCANNER = {'scanners': INDUSTRIAL['scanners'][:1]}
 
 
 def industrial(world=None, **overrides):
@@ -132,7 +134,7 @@ def test_s300_and_ust10lx_scans_have_their_datasheet_figures():
 
 
 def test_a_holonomic_command_moves_the_robot_sideways_at_that_speed_within_its_limits():
-    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET)
+    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET, **ONE_SCANNER)
     ramp = 0.2 / INDUSTRIAL['max_lateral_acceleration']          # s to reach 0.2 m/s
     latency = INDUSTRIAL['actuation_latency']
     y_at = {}
@@ -146,7 +148,7 @@ def test_a_holonomic_command_moves_the_robot_sideways_at_that_speed_within_its_l
     sim.advance_to(sim.time + 2.0)
     assert sim.base.velocity == (0.0, 0.0, 0.0)
     # x, y and yaw at once, each clamped to its own limit
-    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET)
+    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET, **ONE_SCANNER)
     drive(sim, 5.0, 5.0, 5.0, 4.0)
     sim.advance_to(3.5)
     assert sim.base.velocity == pytest.approx((INDUSTRIAL['max_linear_velocity'], INDUSTRIAL['max_lateral_velocity'],
@@ -154,7 +156,7 @@ def test_a_holonomic_command_moves_the_robot_sideways_at_that_speed_within_its_l
 
 
 def test_the_mecanum_base_stops_when_commands_stop_for_the_timeout():
-    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET)
+    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET, **ONE_SCANNER)
     sim.command(0.0, 0.0, 0.3, 0.0)
     sim.advance_to(5.0)
     stop = INDUSTRIAL['actuation_latency'] + INDUSTRIAL['command_timeout']
@@ -164,7 +166,8 @@ def test_the_mecanum_base_stops_when_commands_stop_for_the_timeout():
 
 
 def test_mecanum_odometry_drifts_in_x_y_and_yaw_on_a_robot_not_as_told():
-    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], seed=4, ground_truth_sigma_xy=0.0)
+    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], seed=4, ground_truth_sigma_xy=0.0,
+                     **ONE_SCANNER)
     assert len(sim.robot_errors.wheel_scales) == 4 and all(sim.robot_errors.wheel_scales)
     drive(sim, 0.3, 0.2, 0.1, 6.0)
     sim.advance_to(sim.time + 2.0)
@@ -172,7 +175,7 @@ def test_mecanum_odometry_drifts_in_x_y_and_yaw_on_a_robot_not_as_told():
     drift = [abs(a - b) for a, b in zip(truth, odom)]
     assert min(drift[:2]) > 1e-4 and drift[2] > 1e-5, drift       # it drifts in every axis
     assert max(drift[:2]) < 0.1, drift                             # by percent, not more
-    exact = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET)
+    exact = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET, **ONE_SCANNER)
     drive(exact, 0.3, 0.2, 0.1, 6.0)
     exact.advance_to(exact.time + 2.0)
     assert exact.true_pose() == pytest.approx(exact.odom_pose(), abs=1e-9)
@@ -184,13 +187,13 @@ def test_four_scanners_publish_each_at_its_own_rate_and_phase():
     names = [s.name for s in sim.scanners]
     assert names == ['laser_front_left', 'laser_front_right', 'laser_rear_right', 'laser_rear_left']
     assert [s.frame_id for s in sim.scanners] == names
-    out = sim.advance_to(10.0)
+    out = sim.advance_to(4.0)
     stamps = {name: np.array([o.stamp for o in scans(out, name)]) for name in names}
     periods = {name: float(np.mean(np.diff(s))) for name, s in stamps.items()}
     assert periods['laser_front_left'] == pytest.approx(0.04, abs=1e-4)
     assert periods['laser_rear_left'] == pytest.approx(0.025, abs=1e-4)
-    assert len(stamps['laser_front_left']) == pytest.approx(250, abs=2)
-    assert len(stamps['laser_rear_left']) == pytest.approx(400, abs=2)
+    assert len(stamps['laser_front_left']) == pytest.approx(100, abs=2)
+    assert len(stamps['laser_rear_left']) == pytest.approx(160, abs=2)
     phases = [float(s[0]) for s in stamps.values()]
     assert len({round(p, 4) for p in phases}) == 4                 # each its own phase
     # three S300s on free-running clocks: their offsets wander (jitter), they never tick together
@@ -228,7 +231,7 @@ def test_the_industrial_dock_is_seen_by_the_rear_scanners_from_behind():
     sim = industrial(seed=2, **{k: v for k, v in QUIET.items() if k != 'seed'})
     world = sim.world
     sim.set_pose(0.0, *world.goal)
-    out = sim.advance_to(0.5)
+    out = sim.advance_to(0.2)
     face = world.segments[[label == 'dock' for label in world.labels]]
     notch_back = np.array([[28.88, 10.25, 28.88, 10.55]])      # the notch's bottom, behind the robot's rear
     seen = {}
@@ -253,21 +256,20 @@ def test_the_industrial_dock_is_seen_by_the_rear_scanners_from_behind():
 
 def test_the_rectangular_body_collides_with_its_sides_and_corners():
     world = World([[5.0, -50.0, 5.0, 50.0]], ['wall'], (0, 0, 0), (0, 0, 0), name='wall')
-    one = {'scanners': INDUSTRIAL['scanners'][:1]}      # the body is under test, not the scanners
-    sim = industrial(world, initial_pose=[3.5, 0.0, 0.0], **dict(QUIET, **one))
-    drive(sim, 0.5, 0.0, 0.0, 2.5)
-    sim.advance_to(sim.time + 0.5)
+    sim = industrial(world, initial_pose=[3.5, 0.0, 0.0], **QUIET, **ONE_SCANNER)
+    drive(sim, 0.5, 0.0, 0.0, 1.8)      # touches after 1.56 s: latency, 1 s ramp, 0.5 s at speed
+    sim.advance_to(sim.time + 0.2)
     assert sim.true_pose()[0] == pytest.approx(4.0, abs=1e-4)      # front face (1 m ahead) at the wall
     assert sim.touching == ('wall',) and sim.contacts[-1].touching == ('wall',)
     # sideways into a box: stops where the long side (0.5 m from the centre) touches it
-    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **dict(QUIET, **one))
+    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], **QUIET, **ONE_SCANNER)
     sim.put_box(0.0, 'crate', (0.0, 1.0), (0.6, 0.4))
-    drive(sim, 0.0, 0.3, 0.0, 2.5)
+    drive(sim, 0.0, 0.3, 0.0, 1.7)      # touches after 1.44 s
     assert sim.true_pose()[1] == pytest.approx(0.3, abs=1e-4) and sim.touching == ('crate',)
     # turning in place next to a wall: a corner (1.118 m out) meets it, the disc it would be never does
     sim = industrial(World([[1.05, -50.0, 1.05, 50.0]], ['wall'], (0, 0, 0), (0, 0, 0), name='wall'),
-                     initial_pose=[0.0, 0.0, 0.0], **dict(QUIET, **one))
-    drive(sim, 0.0, 0.0, 0.5, 1.5)
+                     initial_pose=[0.0, 0.0, 0.0], **QUIET, **ONE_SCANNER)
+    drive(sim, 0.0, 0.0, 0.5, 0.8)      # the corner touches after ~0.56 s, 0.1 rad
     yaw = sim.true_pose()[2]
     assert sim.touching == ('wall',) and math.cos(yaw) + 0.5 * abs(math.sin(yaw)) == pytest.approx(1.05, abs=1e-4)
     with pytest.raises(ObstacleError, match='2.000 x 1.000 m'):
@@ -313,13 +315,13 @@ def test_each_scanner_model_loads_and_its_sweep_fits_its_period(name):
 
 
 def test_industrial_results_do_not_depend_on_how_often_the_caller_advances():
-    schedule = [(0.1 * k, 0.2, -0.1, 0.05) for k in range(20)] + [(2.0, 0.0, 0.0, 0.0)]
+    schedule = [(0.1 * k, 0.2, -0.1, 0.05) for k in range(10)] + [(1.0, 0.0, 0.0, 0.0)]
     runs = []
     for chunk in (0.013, 0.25):
         sim = industrial(seed=9)
         out, t, k = [], 0.0, 0
-        while t < 3.0:
-            t = min(t + chunk, 3.0)
+        while t < 1.5:
+            t = min(t + chunk, 1.5)
             while k < len(schedule) and schedule[k][0] <= t:
                 out += sim.advance_to(schedule[k][0])
                 sim.command(*schedule[k])
@@ -327,7 +329,7 @@ def test_industrial_results_do_not_depend_on_how_often_the_caller_advances():
             out += sim.advance_to(t)
         runs.append([(o.kind, o.stamp, getattr(o, 'name', ''),
                       o.ranges.tobytes() if o.kind == 'scan' else repr(getattr(o, 'pose', None))) for o in out])
-    assert runs[0] == runs[1] and len(scans_of(runs[0])) > 200
+    assert runs[0] == runs[1] and len(scans_of(runs[0])) > 140
 
 
 def scans_of(run):

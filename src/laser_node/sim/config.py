@@ -12,6 +12,12 @@ fails when it and the table disagree.
 The ranges are those a real robot and scanner can have, generously; the
 rules that tie parameters together (a sweep fits in its period, the error
 codes lie below range_min) are in check_config.
+
+Scanners: by default the TurtleBot's two URG-04LX (the laser_* rows and
+the URG-04LX rows of SCANNERS). ~scanners lists any number instead, each
+naming a scanner model: a YAML file in config/scanners/ that gives every
+MODEL_ROWS row from a datasheet (load_scanner_model checks it with those
+rows and rules; urg04lx.yaml holds the table's own defaults).
 """
 import math
 import os
@@ -134,16 +140,20 @@ SCANNER_KEYS = {
 }
 
 
+def _with_guesses(unknown, prefix=''):
+    """'name (did you mean guess?), ...' of params.unknown_names' answer."""
+    return ', '.join('%s%s%s' % (prefix, name, ' (did you mean %s%s?)' % (prefix, guess) if guess else '')
+                     for name, guess in unknown)
+
+
 def _scanner_entry(row_name, k, entry, error):
     """One ~scanners entry with its values checked and the optional keys filled in."""
     where = '~%s[%d]' % (row_name, k)
     if not isinstance(entry, dict):
-        raise error('%s must be a mapping {name, model, pose[, frame, phase, mounting_error]}, got %r'
-                    % (where, entry))
+        raise error('%s must be a mapping {%s}, got %r' % (where, ', '.join(SCANNER_KEYS), entry))
     unknown = params.unknown_names(sorted(entry), SCANNER_KEYS)
     if unknown:
-        raise error('%s has unknown keys: %s' % (where, ', '.join(
-            '%s%s' % (name, ' (did you mean %s?)' % guess if guess else '') for name, guess in unknown)))
+        raise error('%s has unknown keys: %s' % (where, _with_guesses(unknown)))
     out = {}
     for key, (required, row) in SCANNER_KEYS.items():
         if key not in entry:
@@ -243,8 +253,7 @@ def make_config(overrides=None):
     overrides = dict(overrides or {})
     unknown = params.unknown_names(sorted(overrides), DEFAULTS)
     if unknown:
-        raise ConfigError('unknown simulator parameters: %s' % ', '.join(
-            '~%s%s' % (name, ' (did you mean ~%s?)' % guess if guess else '') for name, guess in unknown))
+        raise ConfigError('unknown simulator parameters: %s' % _with_guesses(unknown, '~'))
     cfg = params.check_values(SIMULATOR, overrides, ConfigError)
     check_config(cfg)
     return cfg
@@ -311,8 +320,7 @@ def load_scanner_model(model, scanners_dir=None):
     missing = [name for name in names if name not in data]
     if unknown or missing:
         raise ConfigError('scanner model %s: %s' % (path, '; '.join(
-            (['unknown keys %s' % ', '.join('%s%s' % (n, ' (did you mean %s?)' % g if g else '')
-                                              for n, g in unknown)] if unknown else [])
+            (['unknown keys %s' % _with_guesses(unknown)] if unknown else [])
             + (['missing %s' % ', '.join(missing)] if missing else []))))
     try:
         values = params.check_values(MODEL_ROWS, {name: data[name] for name in names}, ConfigError)

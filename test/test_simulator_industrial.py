@@ -11,16 +11,33 @@ from laser_node.sim import Simulation, load_world
 PACKAGE = Path(__file__).resolve().parents[1]
 WORLDS = PACKAGE / 'config' / 'worlds'
 
-# sha256 of default_run_digest's outputs as the simulator produced them before the industrial robot
-# was added (the TurtleBot default must stay bit for bit the same: scans, odometry, ground truth).
+# sha256 and count of the outputs of these runs as the simulator produced them before the industrial
+# robot was added (the TurtleBot default must stay bit for bit the same: scans, odometry, ground truth,
+# contacts).
 TURTLEBOT_DIGEST = ('df9554ae6675dc30ae077702d2e2716a8a473554758d6018b597632944f6325a', 711)
+TURTLEBOT_STALL_DIGEST = ('99ac638fa4e3a943885025f5c240e1bf905ddbfaeeb3484d41765183066dd0cb', 842)
+
+
+def digest_of(outputs):
+    """(sha256 hex, count) over every output: kind, stamps, and what each carries."""
+    digest = hashlib.sha256()
+    for o in outputs:
+        digest.update(('%s %r %r|' % (o.kind, o.stamp, o.time)).encode())
+        if o.kind == 'scan':
+            digest.update(o.name.encode() + o.frame_id.encode() + np.asarray(o.ranges, dtype=np.float32).tobytes())
+        elif o.kind == 'odom':
+            digest.update(repr((o.pose, o.twist, o.world_to_odom)).encode())
+        elif o.kind in ('ground_truth', 'contact'):
+            digest.update(repr(o.pose).encode())
+        if o.kind == 'contact':
+            digest.update(repr(o.touching).encode())
+    return digest.hexdigest(), len(outputs)
 
 
 def default_run_digest(seconds=6.0):
-    """sha256 over every output of a seeded default run: drive, turn, a box, a scanner silenced."""
+    """A seeded default run: drive, turn, a box put down, a scanner silenced and revived."""
     sim = Simulation(load_world(str(WORLDS / 'thesis_dock.yaml')), {'seed': 7})
     schedule = [(0.1 * k, 0.15, 0.0, 0.4 if k > 25 else 0.0) for k in range(40)] + [(4.0, 0.0, 0.0, 0.0)]
-    digest = hashlib.sha256()
     out = []
     for t, vx, vy, wz in schedule:
         out += sim.advance_to(t)
@@ -31,21 +48,26 @@ def default_run_digest(seconds=6.0):
             sim.set_scanner_enabled(t, 'laser_right', False)
         if t == 3.0:
             sim.set_scanner_enabled(t, 'laser_right', True)
-    out += sim.advance_to(seconds)
-    for o in out:
-        digest.update(('%s %r %r|' % (o.kind, o.stamp, o.time)).encode())
-        if o.kind == 'scan':
-            digest.update(o.name.encode() + o.frame_id.encode() + np.asarray(o.ranges, dtype=np.float32).tobytes())
-        elif o.kind == 'odom':
-            digest.update(repr((o.pose, o.twist, o.world_to_odom)).encode())
-        elif o.kind in ('ground_truth', 'contact'):
-            digest.update(repr(o.pose).encode())
-    return digest.hexdigest(), len(out)
+    return digest_of(out + sim.advance_to(seconds))
+
+
+def stall_run_digest():
+    """A seeded run into the dock (the body stalls against it) with raw error codes."""
+    sim = Simulation(load_world(str(WORLDS / 'thesis_dock.yaml')),
+                     {'seed': 21, 'error_codes': True, 'initial_pose': [4.3, 2.05, 0.1]})
+    out = []
+    for k in range(60):
+        out += sim.advance_to(0.1 * k)
+        sim.command(0.1 * k, 0.12, 0.0, 0.3 if k % 20 < 5 else -0.1)
+    out += sim.advance_to(7.0)
+    assert sim.contacts and sim.contacts[-1].touching == ('dock',)
+    return digest_of(out)
 
 
 @pytest.mark.unit
 def test_the_turtlebot_default_run_is_bit_for_bit_what_it_was():
     assert default_run_digest() == TURTLEBOT_DIGEST
+    assert stall_run_digest() == TURTLEBOT_STALL_DIGEST
 
 
 # ------------------------------------------------------------------ the industrial robot

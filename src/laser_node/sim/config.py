@@ -222,9 +222,10 @@ TIME = [
           'subscriber: less CPU; a subscriber that stops reading for seconds then stalls the simulator'),
 ]
 SCANNER_LIST = [
-    ScannerListParam('scanners', [], '', 'the robot\'s scanners, any number, each {name, model, pose[, frame, '
-                     'phase, mounting_error]} (see SCANNER_KEYS); [] is the TurtleBot: laser_left and '
-                     'laser_right with the laser_*/URG-04LX rows below'),
+    ScannerListParam('scanners', [], '', "the robot's scanners, any number: name (topic <name>/scan), model (a "
+                     'file of config/scanners/), pose [m, m, rad] as told, frame (default the name), phase [s] '
+                     '(default drawn), mounting_error [m, m, rad] (default drawn); [] is the TurtleBot: '
+                     'laser_left and laser_right with the laser_*/URG-04LX rows below'),
 ]
 # (heading, rows): the table in the order the node docstring and config/simulator.yaml give it.
 GROUPS = [('World and body', WORLD), ('Base (Kobuki; with base_type omni a mecanum base)', BASE),

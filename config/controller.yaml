@@ -54,7 +54,7 @@ settle_time: 0.2          # [s] (>= 0.0) wait after stopping before a still meas
 measure_frames: 10        # (>= 1) alignments averaged per still measurement
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency
-max_docking_time: 180.0   # [s] (> 0.0) failed when not docked by then
+autostart_max_time: 180.0 # [s] (> 0.0) with ~autostart: failed when not docked this long after the first motion
 diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)
 
 # ---------------------------------------------------------------- the docking service (laser_node.docking)
@@ -69,6 +69,7 @@ approach_timeout: 60.0    # [s] (> 0.0) turning and driving to the fine stage at
 fine_timeout: 60.0        # [s] (> 0.0) the fine stage at most
 final_turn_timeout: 20.0  # [s] (> 0.0) the final turn at most
 backoff_timeout: 30.0     # [s] (> 0.0) a back-off to the staging pose at most
+max_docking_time: 240.0   # [s] (> 0.0) a Dock goal's deadline when it gives none (max_time 0)
 staging_distance: 0.5     # [m] (>= 0.05 and <= 1.5) retries start this far behind the goal, on the dock axis
 undock_distance: 0.5      # [m] (>= 0.05 and <= 1.5) Undock drives this far out when the goal gives none
 retreat_speed: 0.1        # [m/s] (> 0.0 and <= 0.3) backing off and undocking (backwards: slow)

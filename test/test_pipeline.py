@@ -102,15 +102,37 @@ def test_node_values_are_the_yaml_roslaunch_loads(node):
         assert values[name] == (tuple(value) if isinstance(values[name], tuple) else value), name
 
 
+def code_defaults(node):
+    """{name: default} of `node`'s rows as the code declares them (Param rows, params dataclasses), no YAML read."""
+    from laser_node.controller import ControllerParams
+    from laser_node.params import table
+    rows = (pipeline.CONTROLLER_NODE + table(ControllerParams) if node == 'controller'
+            else pipeline.node_table(node))
+    return {r.name: r.default for r in rows}
+
+
 @pytest.mark.parametrize('node', pipeline.NODES)
 def test_every_yaml_value_is_the_table_default(node):
-    """rosrun (no YAML) and roslaunch (its YAML) start a node alike: the default is written once."""
-    rows = {r.name: r for r in pipeline.node_table(node)}
+    """rosrun (no YAML) and roslaunch (its YAML) start a node alike: the default is written once, in the code."""
+    defaults = code_defaults(node)
     yaml_name = pipeline.NODE_YAML.get(node, 'controller.yaml')
     for name, value in pipeline.flatten(yaml.safe_load((CONFIG / yaml_name).read_text())).items():
-        default = rows[name].default
+        default = defaults[name]
         assert value == (list(default) if isinstance(default, tuple) else default), \
             '%s: %s says %r, the table %r' % (name, yaml_name, value, default)
+
+
+def test_a_table_refuses_a_name_declared_twice():
+    from laser_node.params import Param, node_rows
+    with pytest.raises(ValueError, match=r'controller declares ~max_docking_time twice'):
+        node_rows('controller', [Param('max_docking_time', 240.0, 's')], [Param('max_docking_time', 180.0, 's')])
+    assert [r.name for r in node_rows('controller', [Param('a', 1.0)], [Param('b', 2.0)])] == ['a', 'b']
+
+
+@pytest.mark.parametrize('node', pipeline.NODES)
+def test_no_node_declares_a_name_twice(node):
+    names = [r.name for r in pipeline.node_table(node)]
+    assert len(names) == len(set(names))
 
 
 def test_the_thesis_profile_changes_the_gates_of_both_aligner_and_controller():

@@ -119,7 +119,8 @@ class ControllerParams:
     max_fine_iterations: int = param_field(8, '', 'measure / move rounds before giving up (precise)', low=1)
     stop_lead_time: float = param_field(0.05, 's', "stop this early on odometry: the base's actuation latency",
                                         low=0.0)
-    max_docking_time: float = param_field(180.0, 's', 'failed when not docked by then', low=0.0, low_open=True)
+    autostart_max_time: float = param_field(180.0, 's', 'with ~autostart: failed when not docked this long after '
+                                            'the first motion', low=0.0, low_open=True)
 
 
 @dataclass
@@ -312,8 +313,8 @@ class DockingController:
         if self.started is None:
             self.started = now
             self.state = TURNING
-        if now - self.started > self.p.max_docking_time:
-            self.state, self.detail = FAILED, 'not docked within %.0f s' % self.p.max_docking_time
+        if now - self.started > self.p.autostart_max_time:
+            self.state, self.detail = FAILED, 'not docked within %.0f s' % self.p.autostart_max_time
             return 0.0, 0.0
 
         gx, gy, gangle = relative_se2(robot, self.goal_odom)

@@ -155,6 +155,23 @@ def table(cls, prefix=''):
     return rows
 
 
+def node_rows(node, *groups):
+    """One node's table: the rows of `groups` in order; a name declared twice is refused (ValueError).
+
+    A private parameter is one value on the parameter server: two rows of one
+    name would silently read the same value for two meanings.
+    """
+    rows, seen = [], {}
+    for group in groups:
+        for row in group:
+            if row.name in seen:
+                raise ValueError('%s declares ~%s twice (%r and %r): give one of them its own name'
+                                 % (node, row.name, seen[row.name], row))
+            seen[row.name] = row
+            rows.append(row)
+    return rows
+
+
 def check_values(rows, values, error=ParameterError):
     """{name: value} for every row: `values[name]` (or the default) coerced and range-checked.
 

@@ -28,7 +28,7 @@ from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
 from laser_node.pairing import ScanPairing
-from laser_node.params import Param, ParameterError, build, check_values, table
+from laser_node.params import Param, ParameterError, build, check_values, node_rows, table
 from laser_node.tuning import TUNABLE
 
 
@@ -47,13 +47,13 @@ def icp_settings(values, prefix):
 # laser_left's mounting from the robot's URDF (robot_state_publisher) instead of ~left_to_base.
 TF_ROWS = [Param('use_tf', False, '', 'read ~left_to_base once at start from TF (base_footprint -> laser_left)'),
            Param('tf_timeout', 5.0, 's', 'with ~use_tf: how long to wait for that transform', low=0.0, low_open=True)]
-SCAN_COMBINER = TF_ROWS + [
+SCAN_COMBINER = node_rows('scan_combiner', TF_ROWS, [
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'right -> left 4x4 from calibration'),
     Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
     Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner, or whose other scanner has '
           'been silent this long (> its 0.1 s period), is published alone',
           low=0.0, low_open=True),
-] + table(CombinerParams) + table(ScanHealthParams)
+], table(CombinerParams), table(ScanHealthParams))
 
 # ---------------------------------------------------------------- aligner
 # Point-to-line from afar; tracking is warm-started and runs the final stage alone.
@@ -63,10 +63,11 @@ ALIGNER_ICP = {'fitness_max_range': 0.03}
 ALIGNER_REFINEMENT_ICP = {'metric': 'point_to_point', 'max_iterations': 30, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.03,
                           'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
-ALIGNER = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
-            Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')]
-           + table(AlignerParams) + icp_rows('icp/', ALIGNER_ICP) + icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP)
-           + table(AlignerHealthParams))
+ALIGNER = node_rows('aligner',
+                    [Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
+                     Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')],
+                    table(AlignerParams), icp_rows('icp/', ALIGNER_ICP), icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP),
+                    table(AlignerHealthParams))
 
 # ---------------------------------------------------------------- controller
 CONTROLLER_NODE = [
@@ -90,7 +91,7 @@ CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesi
 CALIBRATION_COARSE_ICP = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
                           'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
-CALIBRATION = ([
+CALIBRATION = node_rows('laser_calibration', [
     # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
     Param('cycles', 0, '', 'exit after this many cycles (0: the default length, until the target 1-sigma); a '
           'cycle is accepted only when it agrees with the one before it, so 1 can never succeed',
@@ -108,7 +109,7 @@ CALIBRATION = ([
           '(with ~save_transform false, <reference>_report.yaml)'),
     Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
           '-> laser_left unless ~use_tf); false where a URDF already publishes them'),
-] + TF_ROWS + table(CalibrationParams) + icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
+], TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
 
 # The YAML each node's launch loads (config/), the controller's by profile.
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
@@ -162,7 +163,7 @@ def controller_table(profile=None):
     profile = profile_row.check(profile_row.default if profile is None else profile)
     defaults = load_yaml(CONTROLLER_PROFILES[profile])
     return [row.renamed(row.name, defaults.get(row.name, row.default))
-            for row in CONTROLLER_NODE + table(ControllerParams)]
+            for row in node_rows('controller', CONTROLLER_NODE, table(ControllerParams))]
 
 
 def node_table(node, profile=None):

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from laser_node.geometry import compose_se2, invert_se2, relative_se2, wrap_angle
+from laser_node.motion import MOVE, TURN, MoveLimits, OdomMoves, staging_plan, staging_pose, turn_rate, turns_in
 from laser_node.params import param_field
 
 SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
@@ -249,7 +250,7 @@ class DockingController:
         self.fine_phase = None         # precise profile: 'settle', 'measure', 'move'
         self.phase_since = 0.0
         self.measurements = []         # raw Targets (x, y, angle) of the current still measurement
-        self.plan = []                 # precise: odometry moves still to do, ('turn', yaw) or ('move', (x, y))
+        self.moves = OdomMoves([])     # precise: the odometry moves of the fine stage still to do
         self.fine_iterations = 0
         self.fine_turned = 0.0         # [rad] all turns of the fine stage added up
         self.giving_up = None          # precise: the failure message once the fine stage gives up
@@ -307,7 +308,7 @@ class DockingController:
                                                'Target stale or fit poor')
                 if self.fine_phase in ('measure', 'move'):
                     # What was measured or moved may be off: measure again, plan again.
-                    self.plan = []
+                    self.moves = OdomMoves([])
                     self.enter_fine('settle', now)
             return 0.0, 0.0
         if self.started is None:
@@ -368,17 +369,14 @@ class DockingController:
         if self.use_staging is None:   # decided once per approach
             self.use_staging = staging > 0.0 and not in_corridor and ex < -1.5 * staging
         if self.use_staging and not (in_corridor or ex >= -0.5 * staging):
-            return compose_se2(self.goal_odom, (-staging, 0.0, 0.0))
+            return staging_pose(self.goal_odom, staging)
         # Once in the corridor, the goal it is: turning at the staging point
         # moves the robot a little, and must not send it back there.
         self.use_staging = False
         return self.goal_odom
 
     def clamp_w(self, w, allow_small=False):
-        w = max(-self.p.max_angular_speed, min(self.p.max_angular_speed, w))
-        if not allow_small and 0.0 < abs(w) < self.p.min_angular_speed:
-            w = math.copysign(self.p.min_angular_speed, w)
-        return w
+        return turn_rate(w, self.p.max_angular_speed, 0.0 if allow_small else self.p.min_angular_speed)
 
     def pi_turn(self, error):
         # The integral grows by error x the time since the last step: the gain
@@ -423,7 +421,7 @@ class DockingController:
             self.turning_centre.add(robot, seen)
             return self.plan_correction(now, robot, self.centre_goal(robot, seen))
         if self.fine_phase == 'move':
-            return self.odom_move(now, robot)
+            return self.odom_move(now)
         return 0.0, 0.0
 
     def plan_correction(self, now, robot, goal):
@@ -444,7 +442,7 @@ class DockingController:
                 self.state, self.detail = FAILED, '%s; stopped %.1f mm from the goal at its heading' % (
                     self.giving_up, distance * 1e3)
                 return 0.0, 0.0
-            return self.start_plan(now, FINE, robot, [('turn', goal[2])])
+            return self.start_plan(now, FINE, robot, [(TURN, goal[2])])
         if distance > p.approach_tolerance * 2.0:
             # Far from where the approach ended: the approach was wrong, start it again. Odometry
             # over a whole approach drifts by millimetres: no turning-centre pair across it.
@@ -457,7 +455,7 @@ class DockingController:
                 self.state, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal' % (
                     distance * 1e3, math.degrees(gangle))
                 return 0.0, 0.0
-            return self.start_plan(now, FINAL_TURN, robot, [('turn', goal[2])])
+            return self.start_plan(now, FINAL_TURN, robot, [(TURN, goal[2])])
         self.fine_iterations += 1
         if self.fine_iterations > p.max_fine_iterations or self.fine_turned > p.max_fine_turn_total:
             self.giving_up = 'still %.1f mm from the goal after %d corrections (%.0f deg turned)' % (
@@ -466,7 +464,7 @@ class DockingController:
             best_distance, best_pose = self.best
             if best_distance + p.fine_tolerance < distance:
                 return self.start_plan(now, FINE, robot, self.route(robot, (best_pose[0], best_pose[1], goal[2])))
-            return self.start_plan(now, FINE, robot, [('turn', goal[2])])
+            return self.start_plan(now, FINE, robot, [(TURN, goal[2])])
         return self.start_plan(now, FINE, robot, self.route(robot, goal))
 
     def route(self, robot, goal):
@@ -486,48 +484,30 @@ class DockingController:
         if abs(gy) <= p.fine_tolerance * 0.5:
             heading = 0.0
         if abs(heading) <= p.max_direct_turn:
-            return [('turn', wrap_angle(robot[2] + heading)), ('move', goal[:2])]
-        staging = compose_se2(goal, (-p.backoff_distance, 0.0, 0.0))
-        sx, sy, _ = relative_se2(robot, staging)
-        away = wrap_angle(robot[2] + math.atan2(-sy, -sx))   # facing away from the staging point
-        return [('turn', away), ('move', staging[:2]), ('turn', goal[2]), ('move', goal[:2])]
+            return [(TURN, wrap_angle(robot[2] + heading)), (MOVE, goal[:2])]
+        return staging_plan(robot, goal, p.backoff_distance, backwards=True) + [(MOVE, goal[:2])]
 
     def start_plan(self, now, state, robot, plan):
-        self.state, self.plan = state, list(plan)
-        yaw = robot[2]
-        for kind, target in plan:
-            if kind == 'turn':
-                self.fine_turned += abs(wrap_angle(target - yaw))
-                yaw = target
+        self.state, self.moves = state, OdomMoves(plan)
+        self.fine_turned += turns_in(plan, robot[2])
         self.enter_fine('move', now)
         return 0.0, 0.0
 
-    def odom_move(self, now, robot):
-        """Do the plan's first move on odometry, stopping early by the base's latency; measure after the last."""
-        p = self.p
-        while self.plan:
-            kind, target = self.plan[0]
-            v_now, w_now = self.odom.velocity()
-            if kind == 'turn':
-                error = wrap_angle(target - robot[2])
-                # What is still to turn, less what the base turns anyway after a stop command.
-                remaining = abs(error) - abs(w_now) * p.stop_lead_time
-                if remaining > p.final_tolerance * 0.25 and not (error * w_now < 0 and abs(error) < p.final_tolerance):
-                    return 0.0, self.clamp_w(p.odometry_turn_kp * error)
-            else:
-                # Along the current heading only: the projection of the target point on it.
-                along = relative_se2(robot, (target[0], target[1], robot[2]))[0]
-                remaining = abs(along) - abs(v_now) * p.stop_lead_time
-                if remaining > p.fine_tolerance * 0.25 and not (along * v_now < 0 and abs(along) < p.fine_tolerance):
-                    top = p.backoff_speed if len(self.plan) > 1 or abs(along) > p.approach_tolerance else p.fine_speed
-                    speed = min(top, max(p.fine_speed * 0.5, abs(along) * p.odometry_drive_kp))
-                    return math.copysign(speed, along), 0.0
-            self.plan.pop(0)
-            if abs(v_now) > 1e-4 or abs(w_now) > 1e-3:
-                # Let the base stop before the next move reads where it is.
-                return 0.0, 0.0
-        self.enter_fine('settle', now)
-        return 0.0, 0.0
+    def odom_move(self, now):
+        """The plan's moves on odometry; a still measurement after the last."""
+        v, w = self.moves.step(self.odom, fine_move_limits(self.p))
+        if self.moves.done:
+            self.enter_fine('settle', now)
+        return v, w
+
+
+def fine_move_limits(p):
+    """The fine stage's MoveLimits from ControllerParams `p`: creep speed, to a quarter of the tolerances."""
+    return MoveLimits(turn_kp=p.odometry_turn_kp, drive_kp=p.odometry_drive_kp, max_turn_speed=p.max_angular_speed,
+                      min_turn_speed=p.min_angular_speed, speed=p.fine_speed, long_move_speed=p.backoff_speed,
+                      long_move=p.approach_tolerance, min_speed=p.fine_speed * 0.5,
+                      turn_tolerance=p.final_tolerance * 0.25, move_tolerance=p.fine_tolerance * 0.25,
+                      overshoot=4.0, stop_lead_time=p.stop_lead_time, settle_between_moves=True)
 
 
 def average_poses(poses):

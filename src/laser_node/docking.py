@@ -27,7 +27,8 @@ import numpy as np
 
 from laser_node.controller import (DOCKED, FAILED, FINAL_TURN, FINE, SEARCHING, DockingController, OdomHistory,
                                    average_poses)
-from laser_node.geometry import compose_se2, relative_se2, wrap_angle
+from laser_node.geometry import compose_se2
+from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_plan, staging_pose
 from laser_node.params import param_field
 
 # Dock.action's feedback states and result codes (action/Dock.action holds the same numbers).
@@ -127,45 +128,11 @@ class DockOutcome:
     docking_time: float = 0.0                       # [s]
 
 
-class RetreatMoves:
-    """Coarse odometry moves for backing off and undocking: turns in place and straight lines, slowly."""
-
-    def __init__(self, params, plan):
-        self.p = params
-        self.plan = list(plan)   # ('turn', yaw) or ('move', (x, y)) in odom
-
-    @property
-    def done(self):
-        return not self.plan
-
-    def step(self, robot):
-        p = self.p
-        while self.plan:
-            kind, target = self.plan[0]
-            if kind == 'turn':
-                error = wrap_angle(target - robot[2])
-                if abs(error) > p.retreat_turn_tolerance:
-                    w = max(-p.retreat_turn_speed, min(p.retreat_turn_speed, p.retreat_kp * error))
-                    return 0.0, w
-            else:
-                along = relative_se2(robot, (target[0], target[1], robot[2]))[0]
-                if abs(along) > p.retreat_tolerance:
-                    v = max(-p.retreat_speed, min(p.retreat_speed, p.retreat_kp * along))
-                    return v, 0.0
-            self.plan.pop(0)
-        return 0.0, 0.0
-
-
-def staging_plan(robot, goal, distance):
-    """Moves from `robot` to `distance` behind `goal` on its axis, facing the goal's heading (odom poses)."""
-    staging = compose_se2(goal, (-distance, 0.0, 0.0))
-    sx, sy, _ = relative_se2(robot, staging)
-    if math.hypot(sx, sy) < 1e-3:
-        return [('turn', goal[2])]
-    # Backwards when the staging point lies behind the robot: the dock, ahead, stays in view.
-    bearing = math.atan2(sy, sx)
-    facing = wrap_angle(robot[2] + bearing + (math.pi if abs(bearing) > math.pi / 2 else 0.0))
-    return [('turn', facing), ('move', staging[:2]), ('turn', goal[2])]
+def retreat_limits(p):
+    """The MoveLimits of backing off and undocking from DockingParams `p`: slow, to coarse tolerances."""
+    return MoveLimits(turn_kp=p.retreat_kp, drive_kp=p.retreat_kp, max_turn_speed=p.retreat_turn_speed,
+                      min_turn_speed=0.0, speed=p.retreat_speed, long_move_speed=p.retreat_speed, long_move=0.0,
+                      min_speed=0.0, turn_tolerance=p.retreat_turn_tolerance, move_tolerance=p.retreat_tolerance)
 
 
 class DockingSession:
@@ -260,7 +227,7 @@ class DockingSession:
             self._new_attempt(now)
             self.state = FB_RETRYING
             return
-        self.retreat = RetreatMoves(self.p, staging_plan(robot, goal, self.p.staging_distance))
+        self.retreat = OdomMoves(staging_plan(robot, goal, self.p.staging_distance))
         self.retreat_started = now
         self.state = FB_BACKING_OFF
 
@@ -280,7 +247,7 @@ class DockingSession:
                 return 0.0, 0.0
             if robot is None:
                 return 0.0, 0.0
-            v, w = self.retreat.step(robot)
+            v, w = self.retreat.step(self.odom, retreat_limits(self.p))
             if self.retreat.done:
                 self.retreat = None
                 self._new_attempt(now)
@@ -405,14 +372,14 @@ class UndockSession:
             # The dock's axis in odom: the goal seen from here, then straight back along its heading.
             goal = compose_se2(robot, (x, y, angle))
             self.start_pose = robot
-            self.retreat = RetreatMoves(self.p, [('move', compose_se2(goal, (-self.distance_goal, 0.0, 0.0))[:2])])
+            self.retreat = OdomMoves([(MOVE, staging_pose(goal, self.distance_goal)[:2])])
             self.deadline = now + self.p.backoff_timeout
             self.state, self.detail = 'undocking', 'backing out %.2f m' % self.distance_goal
         self.driven = math.hypot(robot[0] - self.start_pose[0], robot[1] - self.start_pose[1])
         if now > self.deadline:
             self.result = (False, UNDOCK_TIMEOUT, 'undocking took over %.0f s' % self.p.backoff_timeout, self.driven)
             return 0.0, 0.0
-        v, w = self.retreat.step(robot)
+        v, w = self.retreat.step(self.odom, retreat_limits(self.p))
         if self.retreat.done:
             self.result = (True, UNDOCK_NONE, 'undocked %.2f m' % self.driven, self.driven)
         return v, w

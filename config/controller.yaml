@@ -54,11 +54,11 @@ settle_time: 0.2          # [s] (>= 0.0) wait after stopping before a still meas
 measure_frames: 10        # (>= 1) alignments averaged per still measurement
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency
-autostart_max_time: 180.0 # [s] (> 0.0) with ~autostart: failed when not docked this long after the first motion
+autostart_max_time: 180.0 # [s] (> 0.0) with ~autostart: the deadline of the Dock goal sent at start
 diagnostic_period: 1.0    # [s] (> 0.0) how often /diagnostics is published (diagnostic_updater reads it too)
 
 # ---------------------------------------------------------------- the docking service (laser_node.docking)
-# Dock / Undock / Teach goals (action/*.action); with ~autostart these are not used.
+# Dock / Undock / Teach goals (action/*.action); the autostart goal is a Dock goal too.
 teach_scans: 100          # (>= 10) scan pairs Teach averages when its goal gives none
 max_retries: 3            # (>= 0) attempts after the first, each from the staging pose
 acquire_timeout: 10.0     # [s] (> 0.0) a trusted fit must come this soon after an attempt starts

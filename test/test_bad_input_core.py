@@ -128,11 +128,11 @@ def test_every_yaml_comment_states_the_range_of_the_table(yaml_name):
 
 def test_the_precise_yaml_and_the_core_defaults_agree():
     """rosrun (no YAML loaded) and roslaunch (YAML loaded) run the same precise profile."""
-    from laser_node.controller import ControllerParams
+    from laser_node.controller import PreciseParams
     from laser_node.params import table
     # A pose is a tuple in the code, a list in YAML.
     defaults = {r.name: list(r.default) if isinstance(r.default, tuple) else r.default
-                for r in table(ControllerParams)}
+                for r in table(PreciseParams)}
     precise = yaml.safe_load((CONFIG / 'controller.yaml').read_text())
     assert {k: v for k, v in precise.items() if k in defaults} == {k: defaults[k] for k in precise if k in defaults}
 

@@ -9,7 +9,7 @@ import pytest
 
 from laser_node import geometry, pipeline
 from laser_node.combiner import ScanCombiner
-from laser_node.controller import ControllerParams, DockingController, Target
+from laser_node.controller import STOP, PreciseParams, PreciseRegulator, Status, Target
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim import loop
 
@@ -87,7 +87,7 @@ def test_a_fine_stage_that_gives_up_stops_at_the_goal_heading(told_wrong):
     heading, stops, and says how far it is."""
     sim, goal, reference, right_to_left = told_wrong
     run = dock_from(sim, goal, (-0.3, 0.01, 0.05), reference, right_to_left, fine_tolerance=0.00005,
-                    max_fine_iterations=3)
+                    max_fine_iterations=3, docking={'max_retries': 0})   # a goal would retry from the staging pose
     position, heading = final_error(goal, run)
     assert run.result == 'failed', run.states[-5:]
     assert 'after 3 corrections' in run.states[-1][2] and 'mm from the goal at its heading' in run.states[-1][2]
@@ -222,34 +222,34 @@ def test_calibration_refuses_without_the_dock():
 
 class TestControllerSafety:
     def make(self, **kw):
-        c = DockingController(ControllerParams(**kw))
+        c = PreciseRegulator(PreciseParams(**kw))
         for i in range(20):
             c.add_odom(i * 0.02, (0.0, 0.0, 0.0))
         return c
 
     def test_no_motion_without_target_or_with_poor_fit(self):
         c = self.make()
-        assert c.step(0.4) == (0.0, 0.0) and c.state == 'searching'
+        assert c.step(0.4) == (STOP, 'searching')
         c.add_target(Target(1.0, 0.0, 0.0, 0.01, 0.38))  # 10 cm RMS: poor for the precise gate
-        assert c.step(0.4) == (0.0, 0.0) and c.state == 'searching'
+        assert c.step(0.4) == (STOP, 'searching')
 
     def test_stale_target_stops(self):
         c = self.make()
         c.add_target(Target(1.0, 0.2, 0.0, 1e-5, 0.38))
-        v, w = c.step(0.40)
-        assert w != 0.0
-        assert c.step(0.38 + 0.36) == (0.0, 0.0)
+        twist, status = c.step(0.40)
+        assert twist.wz != 0.0 and status == Status.TURNING
+        assert c.step(0.38 + 0.36)[0] == STOP
 
     def test_infinite_fitness_is_no_fit(self):
         c = self.make()
         c.add_target(Target(1.0, 0.2, 0.0, math.inf, 0.38))
-        assert c.step(0.40) == (0.0, 0.0)
+        assert c.step(0.40)[0] == STOP
 
     def test_docked_stays_still(self):
         c = self.make()
-        c.state = 'docked'
+        c.status = Status.DOCKED
         c.add_target(Target(1.0, 0.2, 0.3, 1e-5, 0.38))
-        assert c.step(0.40) == (0.0, 0.0)
+        assert c.step(0.40) == (STOP, 'docked')
 
 
 def test_combiner_crops_and_removes_the_robot():

@@ -56,8 +56,9 @@ def test_a_dock_goal_docks_fills_every_result_field_and_knows_its_own_error(cali
     assert outcome.success and 'already docked' in outcome.error_msg, outcome
     assert moved(again.trajectory) < 0.0005 and outcome.docking_time < 3.0
     # Undock: straight back out along the dock's axis.
-    out, (ok, code, message, driven) = loop.undock(sim, reference, right_to_left)
-    assert ok, message
+    out, undocked = loop.undock(sim, reference, right_to_left)
+    assert undocked.success, undocked.error_msg
+    assert undocked.distance == pytest.approx(0.5, abs=0.02)
     dx, dy, dyaw = geometry.relative_se2(goal, out.final)
     assert dx == pytest.approx(-0.5, abs=0.02) and abs(dy) < 0.02 and abs(dyaw) < 0.05
 
@@ -66,8 +67,8 @@ def test_a_dock_goal_docks_fills_every_result_field_and_knows_its_own_error(cali
 def test_undock_when_not_docked_fails_without_motion(calibrated):
     sim, goal, reference, right_to_left = calibrated
     put_down(sim, goal, (-0.4, 0.0, 0.0))
-    run, (ok, code, message, driven) = loop.undock(sim, reference, right_to_left)
-    assert not ok and code == docking.UNDOCK_NOT_DOCKED and 'not docked' in message
+    run, outcome = loop.undock(sim, reference, right_to_left)
+    assert not outcome.success and outcome.error_code == docking.UNDOCK_NOT_DOCKED and 'not docked' in outcome.error_msg
     assert moved(run.trajectory) < 0.0005
 
 
@@ -110,6 +111,32 @@ def test_the_dock_never_seen_ends_dock_not_seen_without_motion():
     assert moved(run.trajectory) < 0.0005
 
 
+@pytest.mark.slow
+def test_a_box_put_in_the_path_of_an_autostart_docking_stops_the_robot_before_contact(calibrated):
+    """Autostart is a Dock goal: 4 s into a docking from 1 m, a 0.2 m box 0.15 m ahead of the robot's body."""
+    sim, goal, reference, right_to_left = calibrated
+    put_down(sim, goal, (-1.0, 0.0, 0.0))
+    started, seen = sim.time, {}
+
+    def put_box_ahead(t, sim):
+        if 'box' not in seen and t >= started + 4.0:
+            pose = sim.true_pose()
+            seen['box'] = t
+            seen['centre'] = geometry.compose_se2(pose, (sim.radius + 0.15 + 0.1, 0.0, 0.0))
+            sim.put_box(t, 'box', seen['centre'][:2], (0.2, 0.2), pose[2])
+
+    run = loop.dock(sim, reference, right_to_left, {'docking': {'obstacle_wait': 3.0}}, timeout=30.0,
+                    events=put_box_ahead)
+    sim.remove_box(sim.time, 'box')
+    assert 'box' in seen, 'the docking ended before the box was put down: %s' % run.states[-3:]
+    assert not sim.contacts, sim.contacts
+    waited = next((t for t, state, _ in run.states if state == 'waiting'), None)
+    assert waited is not None and waited < seen['box'] - started + 0.5, run.states
+    still = [q for q in run.trajectory if q[0] >= started + waited + 0.5]
+    assert moved(still) < 0.0005, 'moved while the box was in the path'
+    assert run.result == 'failed' and 'stood in the path' in run.states[-1][2], run.states[-3:]
+
+
 def test_something_in_the_path_is_an_obstacle_and_the_dock_is_not():
     dock = np.array([[0.5 + 0.01 * i, 0.3 - 0.01 * i] for i in range(30)])
     live = np.vstack((dock, [[0.25, 0.02], [0.26, 0.0], [0.25, -0.02]], [[0.3, 0.5]]))
@@ -118,13 +145,13 @@ def test_something_in_the_path_is_an_obstacle_and_the_dock_is_not():
 
 
 def test_a_timeout_ends_the_goal_with_the_robot_stopped():
-    from laser_node.controller import Target
+    from laser_node.controller import STOP, Target
     p = pipeline.make_docking_params({'max_docking_time': 5.0})
-    session = docking.DockingSession(p, pipeline.make_controller(pipeline.node_values('controller')).p, 0.0)
+    session = docking.DockingSession(p, pipeline.make_regulator_params(pipeline.node_values('controller')), 0.0)
     session.add_odom(0.0, (0.0, 0.0, 0.0))
     for k in range(30):
         session.add_target(Target(0.5, 0.0, 0.0, 1e-5, 0.1 * k))
-    assert session.step(6.0) == (0.0, 0.0) and session.done
+    assert session.step(6.0) == STOP and session.done and session.label == 'failed'
     assert session.result.error_code == docking.TIMEOUT and 'deadline' in session.result.error_msg
     session.cancel(7.0)   # a cancel after the end changes nothing
     assert session.result.error_code == docking.TIMEOUT
@@ -219,7 +246,7 @@ def test_a_box_in_the_path_stops_the_robot_before_contact_and_removed_the_dock_c
         take_away(t, sim)
 
     p = pipeline.make_docking_params()
-    session = docking.DockingSession(p, pipeline.make_controller(pipeline.node_values('controller')).p, sim.time)
+    session = docking.DockingSession(p, pipeline.make_regulator_params(pipeline.node_values('controller')), sim.time)
     session_holder['s'] = session
     run, outcome = loop.dock_goal(sim, reference, right_to_left, events=events, session=session)
     assert 'removed' in seen, 'the robot never stopped for the box'

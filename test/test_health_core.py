@@ -5,7 +5,7 @@ import math
 import pytest
 
 from laser_node import health, pipeline, tuning
-from laser_node.controller import DockingController, Target
+from laser_node.controller import PreciseRegulator, Target
 from laser_node.health import ERROR, OK, WARN, Frame, RecentSamples
 
 SCAN = pipeline.build(health.ScanHealthParams, pipeline.node_values('scan_combiner'))
@@ -185,15 +185,15 @@ def test_a_pair_breaking_its_order_keeps_both_old_values():
 
 
 def test_the_running_controller_takes_retuned_params_at_its_next_step():
-    p = pipeline.make_controller(pipeline.node_values('controller')).p
-    controller = DockingController(p)
+    p = pipeline.make_regulator_params(pipeline.node_values('controller'))
+    controller = PreciseRegulator(p)
     for t in (0.0, 0.05, 0.1):
         controller.add_odom(t, (0.0, 0.0, 0.0))
     controller.add_target(Target(1.0, 1.0, 0.0, 1e-5, 0.1))
-    _, w = controller.step(0.1)
-    assert w == pytest.approx(p.max_angular_speed)   # a 45 deg bearing: the fastest turn
+    twist, _ = controller.step(0.1)
+    assert twist.wz == pytest.approx(p.max_angular_speed)   # a 45 deg bearing: the fastest turn
     controller.p = tuning.retuned(p, {'max_angular_speed': 0.3, 'not_a_field': 1.0})
     controller.add_odom(0.15, (0.0, 0.0, 0.0))
-    _, w = controller.step(0.15)
-    assert w == pytest.approx(0.3)
+    twist, _ = controller.step(0.15)
+    assert twist.wz == pytest.approx(0.3)
     assert p.max_angular_speed == 0.6   # the old dataclass is untouched: a session holding it keeps its values

@@ -11,6 +11,8 @@ import pytest
 import yaml
 
 from laser_node import pipeline
+from laser_node.docking import DockingParams
+from laser_node.health import ControllerHealthParams
 from laser_node.pairing import ScanPairing
 from laser_node.params import ParameterError
 from rostest_util import PACKAGE_ROOT
@@ -94,28 +96,31 @@ def test_pairs_further_apart_than_the_slop_are_not_made():
 
 
 # ---------------------------------------------------------------- tables and values
-@pytest.mark.parametrize('node', pipeline.NODES)
-def test_node_values_are_the_yaml_roslaunch_loads(node):
-    values = pipeline.node_values(node)
-    yaml_name = pipeline.NODE_YAML.get(node, 'controller.yaml')
+@pytest.mark.parametrize('node, profile', [(n, None) for n in pipeline.NODES] + [('controller', 'thesis')])
+def test_node_values_are_the_yaml_roslaunch_loads(node, profile):
+    values = pipeline.node_values(node, profile=profile)
+    yaml_name = pipeline.NODE_YAML.get(node, pipeline.controller_yaml(profile))
     for name, value in pipeline.flatten(yaml.safe_load((CONFIG / yaml_name).read_text())).items():
         assert values[name] == (tuple(value) if isinstance(values[name], tuple) else value), name
 
 
-def code_defaults(node):
+def code_defaults(node, profile):
     """{name: default} of `node`'s rows as the code declares them (Param rows, params dataclasses), no YAML read."""
-    from laser_node.controller import ControllerParams
+    from laser_node.controller import REGULATORS
     from laser_node.params import table
-    rows = (pipeline.CONTROLLER_NODE + table(ControllerParams) if node == 'controller'
-            else pipeline.node_table(node))
-    return {r.name: r.default for r in rows}
+    rows = (pipeline.CONTROLLER_NODE + table(DockingParams) + table(ControllerHealthParams)
+            + table(REGULATORS[profile].params_class) if node == 'controller' else pipeline.node_table(node))
+    defaults = {r.name: r.default for r in rows}
+    if node == 'controller':
+        defaults['profile'] = profile
+    return defaults
 
 
-@pytest.mark.parametrize('node', pipeline.NODES)
-def test_every_yaml_value_is_the_table_default(node):
+@pytest.mark.parametrize('node, profile', [(n, 'precise') for n in pipeline.NODES] + [('controller', 'thesis')])
+def test_every_yaml_value_is_the_table_default(node, profile):
     """rosrun (no YAML) and roslaunch (its YAML) start a node alike: the default is written once, in the code."""
-    defaults = code_defaults(node)
-    yaml_name = pipeline.NODE_YAML.get(node, 'controller.yaml')
+    defaults = code_defaults(node, profile)
+    yaml_name = pipeline.NODE_YAML.get(node, pipeline.CONTROLLER_PROFILES[profile])
     for name, value in pipeline.flatten(yaml.safe_load((CONFIG / yaml_name).read_text())).items():
         default = defaults[name]
         assert value == (list(default) if isinstance(default, tuple) else default), \

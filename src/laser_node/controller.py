@@ -1,53 +1,63 @@
-"""The docking regulation (thesis 4.4) as a state machine without ROS.
+"""The docking regulation (thesis 4.4) without ROS: regulators behind one interface.
 
 The aligner says where the goal is, seen from the robot, ten times a second,
-from clouds that are already tens of milliseconds old. The controller anchors
+from clouds that are already tens of milliseconds old. A regulator anchors
 each such measurement in the odometry frame at the cloud's time, so that
 between measurements (and for their latency) it steers on odometry, which is
 smooth and precise over centimetres, while the laser keeps it honest over
 metres.
 
-Two profiles share the machine:
+Every regulator takes add_odom(stamp, (x, y, yaw)) and add_target(Target),
+and step(now) gives (Twist, Status): the command and where the regulation
+stands (Status is string-valued: the controller's ~state). The pieces they
+share live in `Regulator`: the goal anchored in odometry, the gate (no motion
+without a fresh, younger than `stale_timeout`, and good, fitness below
+`fitness_threshold`, Target; once docked the robot stays still) and the
+approach (turn to where it aims with a PI on the bearing to `turn_tolerance`,
+then drive, steering on the bearing, to `approach_tolerance`). Each regulator
+has its own parameter dataclass, so each reads all of its own parameters;
+~profile picks one (REGULATORS).
 
-thesis   the thesis' regulation: turn to the goal with a PI on the bearing to
-         `turn_tolerance` (0.02 rad), drive at `drive_speed` (0.07 m/s) until
-         within `approach_tolerance` (2 cm), correct x to `fine_tolerance`
-         (1 cm), then turn to the final angle.
-precise  a robot outside a narrow corridor along the dock's axis first
-         drives to a staging point on the axis and turns there, so that it
-         arrives along the axis, heading nearly as at the goal, and the final
-         turn is small.
+ThesisRegulator (thesis)  the thesis' regulation: turn to the goal, drive at
+         `drive_speed` (0.07 m/s) to within `approach_tolerance` (2 cm),
+         correct x to `fine_tolerance` (1 cm), then turn to the final angle.
+PreciseRegulator (precise)  a robot outside a narrow corridor along the
+         dock's axis first drives to a staging point on the axis and turns
+         there, so that it arrives along the axis, heading nearly as at the
+         goal, and the final turn is small.
          Then a measure-still / move-on-odometry loop: stop, average
          `measure_frames` alignments of the static scene (no motion skew,
          noise down by sqrt(n)), move to the averaged goal on odometry alone
-         at creep speed, and repeat until within `fine_tolerance` (1 mm);
-         then the final turn, checked the same way. A correction whose
-         straight line would need a turn above `max_direct_turn` backs off
-         along the dock axis and comes in again instead (a sideways error
-         cannot be driven out by turning at the goal: every turn there costs
-         position, and a robot turned far sees less of the dock). The turns
-         of the fine stage are bounded in total; when it gives up it turns to
-         the goal heading first and says how far it is.
+         at creep speed (laser_node.motion), and repeat until within
+         `fine_tolerance` (1 mm); then the final turn, checked the same way.
+         A correction whose straight line would need a turn above
+         `max_direct_turn` backs off along the dock axis and comes in again
+         instead (a sideways error cannot be driven out by turning at the
+         goal: every turn there costs position, and a robot turned far sees
+         less of the dock). The turns of the fine stage are bounded in total;
+         when it gives up it turns to the goal heading first and says how far
+         it is.
 
-Turning centre. No base turns exactly about the point its integrator told
-the package (base_footprint, where `~left_to_base` is measured from): the
-axle's midpoint, the caster, a ruler's millimetres. A turn by a about a
-centre c away from base_footprint moves base_footprint by 2 |c| sin(a/2).
-Odometry, like kobuki_node's, integrates as if the robot turned about the
-point it really turns about; so the controller steers that point, not
-base_footprint, and learns where it is (`TurningCentreEstimator`) from every
-pair of still measurements around a motion: the laser says how
+Turning centre (precise). No base turns exactly about the point its
+integrator told the package (base_footprint, where `~left_to_base` is
+measured from): the axle's midpoint, the caster, a ruler's millimetres. A
+turn by a about a centre c away from base_footprint moves base_footprint by
+2 |c| sin(a/2). Odometry, like kobuki_node's, integrates as if the robot
+turned about the point it really turns about; so the regulator steers that
+point, not base_footprint, and learns where it is (`TurningCentreEstimator`)
+from every pair of still measurements around a motion: the laser says how
 base_footprint moved, odometry how the turning centre moved, and the
-difference is (I - R(a)) c. The estimate starts from `~turning_centre`
-(a prior, e.g. measured before) and is refined over the docking.
+difference is (I - R(a)) c. The estimate starts from `~turning_centre` (a
+prior, e.g. measured before) and is refined over the docking.
 
-Safety is the same in both: no motion without a fresh (younger than
-`stale_timeout`) and good (fitness below `fitness_threshold`) Target; once
-docked the robot stays still.
+A regulator has no deadline of its own: the docking session that runs it
+(laser_node.docking) has the goal's.
 """
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Optional
 
 import numpy as np
 
@@ -55,49 +65,100 @@ from laser_node.geometry import compose_se2, invert_se2, relative_se2, wrap_angl
 from laser_node.motion import MOVE, TURN, MoveLimits, OdomMoves, staging_plan, staging_pose, turn_rate, turns_in
 from laser_node.params import param_field
 
-SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = (
-    'searching', 'turning', 'driving', 'fine', 'final_turn', 'docked', 'failed')
+
+class Status(str, Enum):
+    """Where a regulation stands; the value is the controller's ~state."""
+    SEARCHING = 'searching'
+    TURNING = 'turning'
+    DRIVING = 'driving'
+    FINE = 'fine'
+    FINAL_TURN = 'final_turn'
+    DOCKED = 'docked'
+    FAILED = 'failed'
+
+    def __str__(self):
+        return self.value
+
+    def __format__(self, spec):
+        return format(self.value, spec)
+
+
+SEARCHING, TURNING, DRIVING, FINE, FINAL_TURN, DOCKED, FAILED = Status
+
+
+@dataclass(frozen=True)
+class Twist:
+    """A velocity command in base_footprint: what the base is told (geometry_msgs/Twist's planar part)."""
+    vx: float = 0.0    # [m/s] forward
+    vy: float = 0.0    # [m/s] to the left (a holonomic base; a differential one is given 0)
+    wz: float = 0.0    # [rad/s] turn, counter-clockwise
+
+
+STOP = Twist()
 
 
 @dataclass
-class ControllerParams:
+class RegulatorParams:
     # Each field: default, unit, doc and range (laser_node.params.param_field); a value outside is refused.
-    # The defaults are the precise profile's (config/controller.yaml holds the same).
-    profile: str = param_field('precise', '', 'the regulation; its config/controller*.yaml gives the defaults',
-                               choices=('precise', 'thesis'))
-    fitness_threshold: float = param_field(0.0001, 'm^2', 'PCL fitness score above which nothing moves (1 cm RMS)',
-                                           low=0.0, low_open=True)
+    # What every regulator reads: the gate and the approach. The defaults are the precise regulator's.
+    fitness_threshold: float = param_field(0.0001, 'm^2', 'PCL fitness score (mean squared distance) above which '
+                                           'nothing moves', low=0.0, low_open=True)
     stale_timeout: float = param_field(0.35, 's', 'a Target older than this stops the robot', low=0.0, low_open=True)
     turn_tolerance: float = param_field(0.02, 'rad', 'bearing error that ends the turn to the goal',
                                         low=0.0, low_open=True)
     turn_kp: float = param_field(1.2, '1/s', 'PI on the angle: proportional gain', low=0.0, low_open=True)
     turn_ki: float = param_field(0.3, '1/s^2', 'integral gain', low=0.0)
     turn_integral_limit: float = param_field(0.3, 'rad s', 'anti-windup bound of the integral', low=0.0)
-    odometry_turn_kp: float = param_field(4.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
-                                          low=0.0, low_open=True)
-    odometry_drive_kp: float = param_field(4.0, '1/s', "gain of the fine stage's straight moves on odometry "
-                                           '(between fine_speed / 2 and the move\'s top speed)', low=0.0, low_open=True)
     max_angular_speed: float = param_field(0.6, 'rad/s', 'fastest turn', low=0.0, low_open=True)
     min_angular_speed: float = param_field(0.06, 'rad/s', "below the base's wheel dead band nothing turns",
                                            low=0.0, below='max_angular_speed')
     drive_speed: float = param_field(0.07, 'm/s', 'approach speed near where it aims (the thesis\' speed)',
                                      low=0.0, low_open=True)
-    far_drive_speed: float = param_field(0.2, 'm/s', 'approach speed farther than slow_distance from where it aims',
-                                         low=0.0, low_open=True, high=0.3)
-    slow_distance: float = param_field(0.2, 'm', 'where the approach begins to slow, in proportion to the '
-                                       'distance left, down to drive_speed', low=0.0)
     drive_heading_kp: float = param_field(1.0, '1/s', 'steering on the bearing while driving (0: none)', low=0.0)
     retarget_bearing: float = param_field(0.2, 'rad', 'bearing error that stops the drive for a new turn',
                                           low=0.0, low_open=True)
     approach_tolerance: float = param_field(0.03, 'm', 'distance that ends the approach', low=0.0, low_open=True)
+    fine_speed: float = param_field(0.04, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
+    fine_tolerance: float = param_field(0.001, 'm', 'position error that ends the fine stage',
+                                        low=0.0, low_open=True)
+    final_tolerance: float = param_field(0.003, 'rad', 'heading error that ends the final turn',
+                                         low=0.0, low_open=True)
+
+
+def default_of(cls, name, value):
+    """The field `name` of the params dataclass `cls` (its unit, doc and range) with another default `value`."""
+    return field(default=value, metadata=cls.__dataclass_fields__[name].metadata)
+
+
+@dataclass
+class ThesisParams(RegulatorParams):
+    # The thesis' values where they differ from the shared defaults (config/controller_thesis.yaml holds them all).
+    fitness_threshold: float = default_of(RegulatorParams, 'fitness_threshold', 0.01)   # 10 cm RMS
+    min_angular_speed: float = default_of(RegulatorParams, 'min_angular_speed', 0.12)
+    drive_heading_kp: float = default_of(RegulatorParams, 'drive_heading_kp', 0.0)      # straight, no steering
+    retarget_bearing: float = default_of(RegulatorParams, 'retarget_bearing', 0.1)
+    approach_tolerance: float = default_of(RegulatorParams, 'approach_tolerance', 0.02)
+    fine_speed: float = default_of(RegulatorParams, 'fine_speed', 0.02)
+    fine_tolerance: float = default_of(RegulatorParams, 'fine_tolerance', 0.01)         # x to 1 cm
+    final_tolerance: float = default_of(RegulatorParams, 'final_tolerance', 0.02)
+
+
+@dataclass
+class PreciseParams(RegulatorParams):
+    # config/controller.yaml holds the same.
+    far_drive_speed: float = param_field(0.2, 'm/s', 'approach speed farther than slow_distance from where it aims',
+                                         low=0.0, low_open=True, high=0.3)
+    slow_distance: float = param_field(0.2, 'm', 'where the approach begins to slow, in proportion to the '
+                                       'distance left, down to drive_speed', low=0.0)
     approach_staging_distance: float = param_field(
         0.25, 'm', 'outside the corridor, aim first at the dock axis this far behind the goal (0: at the goal)',
         low=0.0)
     approach_corridor: float = param_field(0.05, 'rad', 'half-angle, seen from the goal, of the corridor along its axis',
                                            low=0.0, high=1.5)
-    fine_speed: float = param_field(0.04, 'm/s', 'creep speed of the fine corrections', low=0.0, low_open=True)
-    fine_tolerance: float = param_field(0.001, 'm', 'position error that ends the fine stage',
-                                        low=0.0, low_open=True)
+    odometry_turn_kp: float = param_field(4.0, '1/s', "gain of the fine stage's turns on odometry (no laser lag)",
+                                          low=0.0, low_open=True)
+    odometry_drive_kp: float = param_field(4.0, '1/s', "gain of the fine stage's straight moves on odometry "
+                                           '(between fine_speed / 2 and the move\'s top speed)', low=0.0, low_open=True)
     max_direct_turn: float = param_field(0.2, 'rad', 'a fine correction needing a larger turn backs off instead',
                                          low=0.0, low_open=True, high=1.5)
     backoff_distance: float = param_field(0.06, 'm', 'how far behind the goal, on its axis, a back-off goes',
@@ -113,15 +174,11 @@ class ControllerParams:
                                                  low=0.0, low_open=True)
     max_turning_centre: float = param_field(0.05, 'm', 'an estimate farther than this from base_footprint is refused',
                                             low=0.0, low_open=True)
-    final_tolerance: float = param_field(0.003, 'rad', 'heading error that ends the final turn',
-                                         low=0.0, low_open=True)
-    settle_time: float = param_field(0.2, 's', 'wait after stopping before measuring (precise)', low=0.0)
-    measure_frames: int = param_field(10, '', 'alignments averaged per still measurement (precise)', low=1)
-    max_fine_iterations: int = param_field(8, '', 'measure / move rounds before giving up (precise)', low=1)
+    settle_time: float = param_field(0.2, 's', 'wait after stopping before measuring', low=0.0)
+    measure_frames: int = param_field(10, '', 'alignments averaged per still measurement', low=1)
+    max_fine_iterations: int = param_field(8, '', 'measure / move rounds before giving up', low=1)
     stop_lead_time: float = param_field(0.05, 's', "stop this early on odometry: the base's actuation latency",
                                         low=0.0)
-    autostart_max_time: float = param_field(180.0, 's', 'with ~autostart: failed when not docked this long after '
-                                            'the first motion', low=0.0, low_open=True)
 
 
 @dataclass
@@ -228,39 +285,30 @@ class TurningCentreEstimator:
         return tuple(float(v) for v in np.sqrt(np.diag(np.linalg.inv(self.information))))
 
 
-class DockingController:
-    """step() gives (linear, angular) velocity for the latest inputs.
+class Regulator:
+    """What every regulator shares: the goal anchored in odometry, the gate, the approach.
 
-    Poses it steers (odometry's, the goal's) are those of the turning centre,
-    so that a turn in place leaves them where they are.
+    A subclass gives `fine` (the regulation from the end of the approach on)
+    and may change where the approach aims (`aim_point`), how fast it drives
+    (`approach_speed`) and which point of the robot it steers (`centre`).
+    Poses it steers (odometry's, the goal's) are those of that point, so that
+    a turn in place leaves them where they are. `odom`: the OdomHistory to
+    read (a docking session's, shared by its attempts); a new one if None.
     """
+    params_class = RegulatorParams
 
-    def __init__(self, params):
+    def __init__(self, params, odom=None):
         self.p = params
-        self.state = SEARCHING
+        self.odom = odom if odom is not None else OdomHistory()
+        self.status = SEARCHING
         self.detail = 'waiting for a good fit'
-        self.odom = OdomHistory()
-        self.turning_centre = TurningCentreEstimator(params.turning_centre, params.turning_centre_prior_sigma,
-                                                     params.still_measurement_sigma, params.max_turning_centre)
-        self.goal_odom = None          # goal pose (of the turning centre) in the odom frame, from the last good Target
+        self.goal_odom = None          # goal pose (of the steered point) in the odom frame, from the last good Target
         self.target_stamp = None
         self.target_fitness = math.inf
         self.integral = 0.0
         self.started = None            # time of the first motion
-        self.fine_phase = None         # precise profile: 'settle', 'measure', 'move'
-        self.phase_since = 0.0
-        self.measurements = []         # raw Targets (x, y, angle) of the current still measurement
-        self.moves = OdomMoves([])     # precise: the odometry moves of the fine stage still to do
-        self.fine_iterations = 0
-        self.fine_turned = 0.0         # [rad] all turns of the fine stage added up
-        self.giving_up = None          # precise: the failure message once the fine stage gives up
         self.last_step = None          # [s] time of the last step()
         self.step_period = 0.0         # [s] since the step before
-        self.use_staging = None        # this approach goes through the staging point (None: not decided yet)
-        self.best = None               # precise: (distance [m], odom pose) of the best still measurement
-        # precise: ((x, y, angle) of the goal in base_footprint, 1-sigma [m] of the frames' positions) of the
-        # last still measurement: when docked, the package's own estimate of its final error.
-        self.last_still = None
 
     # ---------------------------------------------------------------- inputs
     def add_odom(self, stamp, pose):
@@ -277,80 +325,181 @@ class DockingController:
             return
         seen = (target.x, target.y, target.angle)
         self.goal_odom = self.centre_goal(pose, seen)
-        if self.fine_phase == 'measure' and target.stamp > self.phase_since:
-            self.measurements.append(seen)
+        self.on_trusted(target, seen)
+
+    def on_trusted(self, target, seen):
+        """A trusted Target was anchored; `seen`: its (x, y, angle)."""
+
+    def centre(self):
+        """(x, y) [m] of the point steered, in base_footprint."""
+        return 0.0, 0.0
 
     def centre_goal(self, odom_pose, seen):
-        """The goal of the turning centre in odom, from a Target `seen` from base_footprint at `odom_pose`."""
-        cx, cy = self.turning_centre.centre
+        """The goal of the steered point in odom, from a Target `seen` from base_footprint at `odom_pose`."""
+        cx, cy = self.centre()
         return compose_se2(compose_se2(compose_se2(odom_pose, (-cx, -cy, 0.0)), seen), (cx, cy, 0.0))
 
     def good_fit(self, fitness):
         return math.isfinite(fitness) and fitness <= self.p.fitness_threshold
 
+    @property
+    def last_still(self):
+        """((x, y, angle) of the goal in base_footprint, 1-sigma [m]) of the last still measurement, or None."""
+        return None
+
     # ---------------------------------------------------------------- output
     def step(self, now):
-        """(v [m/s], w [rad/s]) for time `now`; zero whenever in doubt."""
+        """(Twist, Status) for time `now`; zero whenever in doubt."""
         # [s] since the last step, bounded: a first step or a pause is not a long integration.
         self.step_period = min(max(now - self.last_step, 0.0), 0.1) if self.last_step is not None else 0.0
         self.last_step = now
-        if self.state in (DOCKED, FAILED):
-            return 0.0, 0.0
+        if self.status in (DOCKED, FAILED):
+            return STOP, self.status
         robot = self.odom.latest()
         fresh = (self.target_stamp is not None and now - self.target_stamp <= self.p.stale_timeout
                  and self.good_fit(self.target_fitness))
         if robot is None or self.goal_odom is None or not fresh:
             self.integral = 0.0
             if self.started is None:
-                self.state, self.detail = SEARCHING, 'waiting for a good fit'
+                self.status, self.detail = SEARCHING, 'waiting for a good fit'
             else:
                 self.detail = 'stopped: %s' % ('no odometry' if robot is None else
                                                'Target stale or fit poor')
-                if self.fine_phase in ('measure', 'move'):
-                    # What was measured or moved may be off: measure again, plan again.
-                    self.moves = OdomMoves([])
-                    self.enter_fine('settle', now)
-            return 0.0, 0.0
+                self.on_doubt(now)
+            return STOP, self.status
         if self.started is None:
             self.started = now
-            self.state = TURNING
-        if now - self.started > self.p.autostart_max_time:
-            self.state, self.detail = FAILED, 'not docked within %.0f s' % self.p.autostart_max_time
-            return 0.0, 0.0
-
+            self.status = TURNING
         gx, gy, gangle = relative_se2(robot, self.goal_odom)
-        distance = math.hypot(gx, gy)
-        if self.state in (TURNING, DRIVING):
-            ax, ay, _ = relative_se2(robot, self.aim_point(robot))
-            bearing = math.atan2(ay, ax)
-        if self.state == TURNING:
-            if distance < self.p.approach_tolerance:
+        if self.status in (TURNING, DRIVING):
+            v, w = self.approach(now, robot, math.hypot(gx, gy), gx)
+        else:
+            v, w = self.fine(now, robot, gx, gangle)
+        return Twist(vx=v, wz=w), self.status
+
+    def on_doubt(self, now):
+        """The robot was stopped for doubt (no odometry, a stale or poor Target) after it had moved."""
+
+    # ---------------------------------------------------------------- the approach
+    def approach(self, now, robot, distance, gx):
+        """(v, w) of the turn to where it aims and the drive there, until within approach_tolerance."""
+        p = self.p
+        ax, ay, _ = relative_se2(robot, self.aim_point(robot))
+        bearing = math.atan2(ay, ax)
+        if self.status == TURNING:
+            if distance < p.approach_tolerance:
                 return self.begin_fine(now)
-            if abs(bearing) < self.p.turn_tolerance:
-                self.state, self.integral = DRIVING, 0.0
+            if abs(bearing) < p.turn_tolerance:
+                self.status, self.integral = DRIVING, 0.0
                 return 0.0, 0.0
             return 0.0, self.pi_turn(bearing)
-        if self.state == DRIVING:
-            if distance < self.p.approach_tolerance or gx < 0.0:
-                return self.begin_fine(now)
-            if abs(bearing) > self.p.retarget_bearing:
-                self.state = TURNING
-                return 0.0, 0.0
-            aim_distance = math.hypot(ax, ay)
-            # Slowing in proportion to the distance left, not in one step: the last slow_distance took
-            # 2.9 s at drive_speed, the ramp takes 1.6 s, and the robot still arrives at drive_speed.
-            if aim_distance >= self.p.slow_distance:
-                speed = self.p.far_drive_speed
-            else:
-                speed = max(self.p.drive_speed, self.p.far_drive_speed * aim_distance / self.p.slow_distance)
-            return speed, self.clamp_w(self.p.drive_heading_kp * bearing, allow_small=True)
-        if self.state in (FINE, FINAL_TURN):
-            if self.p.profile == 'thesis':
-                return self.thesis_fine(gx, gangle)
-            return self.precise_fine(now, robot)
+        if distance < p.approach_tolerance or gx < 0.0:
+            return self.begin_fine(now)
+        if abs(bearing) > p.retarget_bearing:
+            self.status = TURNING
+            return 0.0, 0.0
+        return self.approach_speed(math.hypot(ax, ay)), self.clamp_w(p.drive_heading_kp * bearing, allow_small=True)
+
+    def aim_point(self, robot):
+        """Where the approach steers (odom): the goal."""
+        return self.goal_odom
+
+    def approach_speed(self, aim_distance):
+        """[m/s] of the drive `aim_distance` [m] from where it aims."""
+        return self.p.drive_speed
+
+    def begin_fine(self, now):
+        self.status, self.integral = FINE, 0.0
         return 0.0, 0.0
 
+    def fine(self, now, robot, gx, gangle):
+        """(v, w) from the end of the approach on (status FINE or FINAL_TURN)."""
+        raise NotImplementedError
+
     # ---------------------------------------------------------------- pieces
+    def clamp_w(self, w, allow_small=False):
+        return turn_rate(w, self.p.max_angular_speed, 0.0 if allow_small else self.p.min_angular_speed)
+
+    def pi_turn(self, error):
+        # The integral grows by error x the time since the last step: the gain
+        # does not change with the caller's rate.
+        self.integral = max(-self.p.turn_integral_limit,
+                            min(self.p.turn_integral_limit, self.integral + error * self.step_period))
+        return self.clamp_w(self.p.turn_kp * error + self.p.turn_ki * self.integral)
+
+
+class ThesisRegulator(Regulator):
+    """The thesis' staged law: approach, correct x at creep speed, turn to the final angle (PI)."""
+    params_class = ThesisParams
+
+    def fine(self, now, robot, gx, gangle):
+        if self.status == FINE:
+            if abs(gx) > self.p.fine_tolerance:
+                return math.copysign(self.p.fine_speed, gx), 0.0
+            self.status, self.integral = FINAL_TURN, 0.0
+            return 0.0, 0.0
+        if abs(gangle) > self.p.final_tolerance:
+            return 0.0, self.pi_turn(gangle)
+        self.status, self.detail = DOCKED, 'docked'
+        return 0.0, 0.0
+
+
+class FinePhase(str, Enum):
+    """Where a round of the precise fine stage stands."""
+    SETTLE = 'settle'      # stopped, waiting settle_time before measuring
+    MEASURE = 'measure'    # averaging measure_frames alignments of the still scene
+    MOVE = 'move'          # running the planned odometry moves
+
+
+@dataclass
+class FineStage:
+    """The precise regulator's fine stage, whole: its phase and what its rounds have found."""
+    phase: Optional[FinePhase] = None   # None: not in the fine stage (the approach)
+    since: float = 0.0                  # [s] when the phase began
+    measurements: list = field(default_factory=list)   # raw Targets (x, y, angle) of the current still measurement
+    moves: OdomMoves = field(default_factory=lambda: OdomMoves([]))   # the odometry moves still to do
+    iterations: int = 0                 # correction rounds so far
+    turned: float = 0.0                 # [rad] all its turns added up
+    giving_up: Optional[str] = None     # the failure message once it gives up
+    best: Optional[tuple] = None        # (distance [m], odom pose) of the best still measurement
+    # ((x, y, angle) of the goal in base_footprint, 1-sigma [m] of the frames' positions) of the last still
+    # measurement: when docked, the package's own estimate of its final error.
+    last_still: Optional[tuple] = None
+
+    def enter(self, phase, now):
+        self.phase, self.since = phase, now
+        if phase == FinePhase.MEASURE:
+            self.measurements = []
+
+
+class PreciseRegulator(Regulator):
+    """Staging on the dock's axis, then measure still / move on odometry to a millimetre (module docstring)."""
+    params_class = PreciseParams
+
+    def __init__(self, params, odom=None):
+        super().__init__(params, odom)
+        self.turning_centre = TurningCentreEstimator(params.turning_centre, params.turning_centre_prior_sigma,
+                                                     params.still_measurement_sigma, params.max_turning_centre)
+        self.use_staging = None        # this approach goes through the staging point (None: not decided yet)
+        self.stage = FineStage()
+
+    def centre(self):
+        return self.turning_centre.centre
+
+    @property
+    def last_still(self):
+        return self.stage.last_still
+
+    def on_trusted(self, target, seen):
+        if self.stage.phase == FinePhase.MEASURE and target.stamp > self.stage.since:
+            self.stage.measurements.append(seen)
+
+    def on_doubt(self, now):
+        if self.stage.phase in (FinePhase.MEASURE, FinePhase.MOVE):
+            # What was measured or moved may be off: measure again, plan again.
+            self.stage.moves = OdomMoves([])
+            self.stage.enter(FinePhase.SETTLE, now)
+
     def aim_point(self, robot):
         """Where the approach steers: the goal, or first a staging point on the dock's axis.
 
@@ -375,58 +524,40 @@ class DockingController:
         self.use_staging = False
         return self.goal_odom
 
-    def clamp_w(self, w, allow_small=False):
-        return turn_rate(w, self.p.max_angular_speed, 0.0 if allow_small else self.p.min_angular_speed)
-
-    def pi_turn(self, error):
-        # The integral grows by error x the time since the last step: the gain
-        # does not change with the caller's rate.
-        self.integral = max(-self.p.turn_integral_limit,
-                            min(self.p.turn_integral_limit, self.integral + error * self.step_period))
-        return self.clamp_w(self.p.turn_kp * error + self.p.turn_ki * self.integral)
+    def approach_speed(self, aim_distance):
+        # Slowing in proportion to the distance left, not in one step, down to drive_speed.
+        p = self.p
+        if aim_distance >= p.slow_distance:
+            return p.far_drive_speed
+        return max(p.drive_speed, p.far_drive_speed * aim_distance / p.slow_distance)
 
     def begin_fine(self, now):
-        self.state, self.integral = FINE, 0.0
-        if self.p.profile != 'thesis':
-            self.enter_fine('settle', now)
-        return 0.0, 0.0
+        self.stage.enter(FinePhase.SETTLE, now)
+        return super().begin_fine(now)
 
-    def thesis_fine(self, gx, gangle):
-        if self.state == FINE:
-            if abs(gx) > self.p.fine_tolerance:
-                return math.copysign(self.p.fine_speed, gx), 0.0
-            self.state, self.integral = FINAL_TURN, 0.0
+    def fine(self, now, robot, gx, gangle):
+        p, stage = self.p, self.stage
+        if stage.phase == FinePhase.SETTLE:
+            if now - stage.since >= p.settle_time:
+                stage.enter(FinePhase.MEASURE, now)
             return 0.0, 0.0
-        if abs(gangle) > self.p.final_tolerance:
-            return 0.0, self.pi_turn(gangle)
-        self.state, self.detail = DOCKED, 'docked'
-        return 0.0, 0.0
-
-    def enter_fine(self, phase, now):
-        self.fine_phase, self.phase_since = phase, now
-        if phase == 'measure':
-            self.measurements = []
-
-    def precise_fine(self, now, robot):
-        p = self.p
-        if self.fine_phase == 'settle':
-            if now - self.phase_since >= p.settle_time:
-                self.enter_fine('measure', now)
-            return 0.0, 0.0
-        if self.fine_phase == 'measure':
-            if len(self.measurements) < p.measure_frames:
+        if stage.phase == FinePhase.MEASURE:
+            if len(stage.measurements) < p.measure_frames:
                 return 0.0, 0.0
-            seen = average_poses(self.measurements)
-            self.last_still = (seen, float(np.hypot(*np.std(np.array(self.measurements)[:, :2], axis=0))))
+            seen = average_poses(stage.measurements)
+            stage.last_still = (seen, float(np.hypot(*np.std(np.array(stage.measurements)[:, :2], axis=0))))
             self.turning_centre.add(robot, seen)
             return self.plan_correction(now, robot, self.centre_goal(robot, seen))
-        if self.fine_phase == 'move':
-            return self.odom_move(now)
+        if stage.phase == FinePhase.MOVE:
+            v, w = stage.moves.step(self.odom, fine_move_limits(p))
+            if stage.moves.done:
+                stage.enter(FinePhase.SETTLE, now)
+            return v, w
         return 0.0, 0.0
 
     def plan_correction(self, now, robot, goal):
         """After a still measurement: the next odometry moves, or done."""
-        p = self.p
+        p, stage = self.p, self.stage
         gx, gy, gangle = relative_se2(robot, goal)
         distance = math.hypot(gx, gy)
         cx, cy = self.turning_centre.centre
@@ -435,33 +566,33 @@ class DockingController:
             distance * 1e3, math.degrees(gangle), cx * 1e3, cy * 1e3,
             '; an estimate at [%.1f, %.1f] mm refused as implausible' % (refused[0] * 1e3, refused[1] * 1e3)
             if refused else '')
-        if self.best is None or distance < self.best[0]:
-            self.best = (distance, robot)
-        if self.giving_up:
+        if stage.best is None or distance < stage.best[0]:
+            stage.best = (distance, robot)
+        if stage.giving_up:
             if abs(gangle) <= p.final_tolerance:
-                self.state, self.detail = FAILED, '%s; stopped %.1f mm from the goal at its heading' % (
-                    self.giving_up, distance * 1e3)
+                self.status, self.detail = FAILED, '%s; stopped %.1f mm from the goal at its heading' % (
+                    stage.giving_up, distance * 1e3)
                 return 0.0, 0.0
             return self.start_plan(now, FINE, robot, [(TURN, goal[2])])
         if distance > p.approach_tolerance * 2.0:
             # Far from where the approach ended: the approach was wrong, start it again. Odometry
             # over a whole approach drifts by millimetres: no turning-centre pair across it.
-            self.state, self.fine_phase = TURNING, None
+            self.status, stage.phase = TURNING, None
             self.use_staging = None
             self.turning_centre.forget_last()
             return 0.0, 0.0
         if distance <= p.fine_tolerance:
             if abs(gangle) <= p.final_tolerance:
-                self.state, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal' % (
+                self.status, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal' % (
                     distance * 1e3, math.degrees(gangle))
                 return 0.0, 0.0
             return self.start_plan(now, FINAL_TURN, robot, [(TURN, goal[2])])
-        self.fine_iterations += 1
-        if self.fine_iterations > p.max_fine_iterations or self.fine_turned > p.max_fine_turn_total:
-            self.giving_up = 'still %.1f mm from the goal after %d corrections (%.0f deg turned)' % (
-                distance * 1e3, self.fine_iterations - 1, math.degrees(self.fine_turned))
+        stage.iterations += 1
+        if stage.iterations > p.max_fine_iterations or stage.turned > p.max_fine_turn_total:
+            stage.giving_up = 'still %.1f mm from the goal after %d corrections (%.0f deg turned)' % (
+                distance * 1e3, stage.iterations - 1, math.degrees(stage.turned))
             # Back to the best position measured, then the goal heading: never left turned away.
-            best_distance, best_pose = self.best
+            best_distance, best_pose = stage.best
             if best_distance + p.fine_tolerance < distance:
                 return self.start_plan(now, FINE, robot, self.route(robot, (best_pose[0], best_pose[1], goal[2])))
             return self.start_plan(now, FINE, robot, [(TURN, goal[2])])
@@ -487,27 +618,33 @@ class DockingController:
             return [(TURN, wrap_angle(robot[2] + heading)), (MOVE, goal[:2])]
         return staging_plan(robot, goal, p.backoff_distance, backwards=True) + [(MOVE, goal[:2])]
 
-    def start_plan(self, now, state, robot, plan):
-        self.state, self.moves = state, OdomMoves(plan)
-        self.fine_turned += turns_in(plan, robot[2])
-        self.enter_fine('move', now)
+    def start_plan(self, now, status, robot, plan):
+        self.status, self.stage.moves = status, OdomMoves(plan)
+        self.stage.turned += turns_in(plan, robot[2])
+        self.stage.enter(FinePhase.MOVE, now)
         return 0.0, 0.0
-
-    def odom_move(self, now):
-        """The plan's moves on odometry; a still measurement after the last."""
-        v, w = self.moves.step(self.odom, fine_move_limits(self.p))
-        if self.moves.done:
-            self.enter_fine('settle', now)
-        return v, w
 
 
 def fine_move_limits(p):
-    """The fine stage's MoveLimits from ControllerParams `p`: creep speed, to a quarter of the tolerances."""
+    """The fine stage's MoveLimits from PreciseParams `p`: creep speed, to a quarter of the tolerances."""
     return MoveLimits(turn_kp=p.odometry_turn_kp, drive_kp=p.odometry_drive_kp, max_turn_speed=p.max_angular_speed,
                       min_turn_speed=p.min_angular_speed, speed=p.fine_speed, long_move_speed=p.backoff_speed,
                       long_move=p.approach_tolerance, min_speed=p.fine_speed * 0.5,
                       turn_tolerance=p.final_tolerance * 0.25, move_tolerance=p.fine_tolerance * 0.25,
                       overshoot=4.0, stop_lead_time=p.stop_lead_time, settle_between_moves=True)
+
+
+# ~profile -> the regulator it runs.
+REGULATORS = {'precise': PreciseRegulator, 'thesis': ThesisRegulator}
+
+
+def make_regulator(params, odom=None):
+    """The regulator whose parameter dataclass `params` is (a PreciseParams runs a PreciseRegulator)."""
+    for cls in REGULATORS.values():
+        if type(params) is cls.params_class:
+            return cls(params, odom)
+    raise TypeError('no regulator takes %s: one of %s' % (type(params).__name__, ', '.join(
+        c.params_class.__name__ for c in REGULATORS.values())))
 
 
 def average_poses(poses):

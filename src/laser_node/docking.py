@@ -1,7 +1,9 @@
-"""Docking as a task with an end (issue 13): Dock and Undock goals, retries, timeouts, obstacles. No ROS.
+"""Docking as a task with an end: Dock and Undock goals, retries, timeouts, obstacles. No ROS.
 
-A DockingSession runs one Dock goal: it drives a fresh DockingController
-(laser_node.controller) per attempt and watches it. An attempt ends docked
+A DockingSession runs one Dock goal (a goal sent to the action server, or
+the autostart goal onto the default dock): it drives a fresh regulator
+(laser_node.controller, the one its parameter dataclass names) per attempt
+and watches it. An attempt ends docked
 (success, with the controller's last still measurement as the final error),
 or it fails: the dock never fitted (`acquire_timeout`), was lost while
 driving (`lost_timeout` without a trusted Target), a phase overran its
@@ -16,17 +18,22 @@ on, or fails. A goal whose robot already stands within `docked_distance` /
 An UndockSession drives straight back out along the dock's axis on
 odometry, the dock still tracked, when the robot is docked.
 
-Inputs (the caller's): add_odom(stamp, (x, y, yaw)), add_target(Target),
-set_obstruction(points, now), cancel(); step(now) -> (v [m/s], w [rad/s])
-until `done`; then `result` (a DockOutcome). Zero whenever in doubt.
+Both sessions are what the controller node and the in-process loop
+(laser_node.sim.loop) talk to, through one interface (Session):
+add_odom(stamp, (x, y, yaw)), add_target(Target), check_path(live cloud,
+aligned reference, stamp, now) for each frame, cancel(now), retune(regulator
+params); step(now) -> laser_node.controller.Twist until `done`; `label` (the
+controller's ~state) and `detail` on the way, then `result` (an Outcome).
+Zero whenever in doubt. A session owns the one odometry history of its goal;
+its regulators and moves read it.
 """
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from laser_node.controller import (DOCKED, FAILED, FINAL_TURN, FINE, SEARCHING, DockingController, OdomHistory,
-                                   average_poses)
+from laser_node.controller import (DOCKED, FAILED, FINAL_TURN, FINE, SEARCHING, STOP, OdomHistory, Twist,
+                                   average_poses, make_regulator)
 from laser_node.geometry import compose_se2
 from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_plan, staging_pose
 from laser_node.params import param_field
@@ -39,6 +46,10 @@ ERROR_NAMES = {NONE: 'none', UNKNOWN_DOCK: 'unknown dock', DOCK_NOT_SEEN: 'dock 
                CONTROL_FAILED: 'control failed', TIMEOUT: 'timeout', CANCELLED: 'cancelled',
                NOT_CALIBRATED: 'not calibrated', STALE_REFERENCE: 'stale reference', OBSTRUCTED: 'obstructed',
                BUSY: 'busy'}
+# ~state while a Dock goal runs, per feedback state (FB_APPROACHING says the regulator's: turning or driving).
+FEEDBACK_LABELS = {FB_SEARCHING: 'searching', FB_APPROACHING: 'approaching', FB_FINE: 'fine',
+                   FB_FINAL_TURN: 'final_turn', FB_BACKING_OFF: 'backing_off', FB_RETRYING: 'retrying',
+                   FB_WAITING: 'waiting'}
 # Undock.action's result codes.
 UNDOCK_NONE, UNDOCK_NOT_DOCKED, UNDOCK_TIMEOUT, UNDOCK_CANCELLED, UNDOCK_BUSY = range(5)
 
@@ -118,14 +129,16 @@ def path_obstruction(live, reference_in_robot, goal_xy, half_width, distance, ro
 
 
 @dataclass
-class DockOutcome:
+class Outcome:
+    """How a goal ended (Dock's and Undock's results alike)."""
     success: bool = False
     error_code: int = NONE
     error_msg: str = ''
     num_retries: int = 0
     final: tuple = (math.nan, math.nan, math.nan)   # the goal in the robot frame at the end [m, m, rad]
     final_spread: float = math.nan                  # [m] 1-sigma of the final still measurement's position
-    docking_time: float = 0.0                       # [s]
+    docking_time: float = 0.0                       # [s] from the goal's start to its end (Dock and Undock)
+    distance: float = 0.0                           # [m] an Undock's distance driven
 
 
 def retreat_limits(p):
@@ -135,20 +148,63 @@ def retreat_limits(p):
                       min_speed=0.0, turn_tolerance=p.retreat_turn_tolerance, move_tolerance=p.retreat_tolerance)
 
 
-class DockingSession:
+class Session:
+    """What the node and the loop drive: one goal from its start to its Outcome (see the module docstring)."""
+
+    def __init__(self, params, now):
+        self.p = params
+        self.started = now
+        self.odom = OdomHistory()
+        self.result = None             # the Outcome, once done
+        self.detail = ''
+
+    @property
+    def done(self):
+        return self.result is not None
+
+    @property
+    def label(self):
+        """The controller's ~state for this session now."""
+        raise NotImplementedError
+
+    @property
+    def goal_odom(self):
+        """The goal pose in odom the session steers to, or None."""
+        return None
+
+    @property
+    def message(self):
+        """What a person should read now: the result's message once done, else the detail."""
+        return (self.result.error_msg if self.result is not None else '') or self.detail
+
+    def add_odom(self, stamp, pose):
+        self.odom.add(stamp, pose)
+
+    def add_target(self, target):
+        raise NotImplementedError
+
+    def check_path(self, live, reference_in_robot, stamp, now):
+        """A frame's live cloud and aligned reference (robot frame, [m]) at cloud time `stamp`: what is in the path."""
+
+    def retune(self, regulator_params):
+        """Regulator parameters changed (live tuning): the next step uses them."""
+
+    def step(self, now):
+        raise NotImplementedError
+
+
+class DockingSession(Session):
     """One Dock goal, from acceptance to result (see the module docstring)."""
 
-    def __init__(self, params, controller_params, now, max_time=0.0):
-        self.p = params
-        self.controller_params = controller_params
-        self.started = now
+    def __init__(self, params, regulator_params, now, max_time=0.0):
+        super().__init__(params, now)
+        self.regulator_params = regulator_params
         self.deadline = now + (max_time if max_time > 0 else params.max_docking_time)
-        self.odom = OdomHistory()
         self.retries = 0
-        self.result = None
         self.state = FB_SEARCHING
         self.detail = 'waiting for a good fit'
         self.last_target = None        # the last Target (any fitness)
+        self.last_trusted = None       # the last trusted Target
         self.last_good = None          # time of the last trusted Target
         self.still = []                # trusted Targets of the already-docked check
         self.checked_docked = False
@@ -157,21 +213,25 @@ class DockingSession:
         self._new_attempt(now)
 
     # ---------------------------------------------------------------- inputs
-    def add_odom(self, stamp, pose):
-        self.odom.add(stamp, pose)
-        self.controller.add_odom(stamp, pose)
-
     def add_target(self, target):
         if target.stamp < self.started:
             # From a cloud taken before the goal: perhaps aligned onto the dock the goal replaced.
             return
         self.last_target = target
-        self.controller.add_target(target)
-        if self.controller.good_fit(target.fitness):
+        self.regulator.add_target(target)
+        if self.regulator.good_fit(target.fitness):
+            self.last_trusted = target
             self.last_good = target.stamp
             self.attempt_good += 1
             if not self.checked_docked:
                 self.still.append((target.x, target.y, target.angle))
+
+    def check_path(self, live, reference_in_robot, stamp, now):
+        target = self.last_trusted
+        if target is None or abs(target.stamp - stamp) > 1e-6:
+            return   # only a frame whose Target is trusted says where the path runs
+        self.set_obstruction(path_obstruction(live, reference_in_robot, (target.x, target.y),
+                                              self.p.path_half_width, self.p.obstacle_distance), now)
 
     def set_obstruction(self, points, now):
         """The obstacle points of the latest frame (path_obstruction), or None when none are there."""
@@ -184,10 +244,21 @@ class DockingSession:
     def cancel(self, now):
         self._finish(now, False, CANCELLED, 'cancelled: the robot was stopped')
 
+    def retune(self, regulator_params):
+        self.regulator_params = self.regulator.p = regulator_params
+
     # ---------------------------------------------------------------- state
     @property
-    def done(self):
-        return self.result is not None
+    def label(self):
+        if self.result is not None:
+            return DOCKED.value if self.result.success else FAILED.value
+        if self.state == FB_APPROACHING:
+            return self.regulator.status.value   # turning or driving
+        return FEEDBACK_LABELS[self.state]
+
+    @property
+    def goal_odom(self):
+        return self.regulator.goal_odom
 
     @property
     def distance(self):
@@ -199,9 +270,7 @@ class DockingSession:
         return self.last_target.fitness if self.last_target is not None else math.inf
 
     def _new_attempt(self, now):
-        self.controller = DockingController(self.controller_params)
-        for stamp, pose in self.odom.poses:
-            self.controller.add_odom(stamp, pose)
+        self.regulator = make_regulator(self.regulator_params, self.odom)
         self.attempt_started = now
         self.phase, self.phase_since = SEARCHING, now
         self.attempt_good = 0          # trusted Targets since this attempt began
@@ -209,8 +278,8 @@ class DockingSession:
 
     def _finish(self, now, success, code, message):
         if self.result is None:
-            self.result = DockOutcome(success, code, message, self.retries, docking_time=now - self.started)
-            still = getattr(self.controller, 'last_still', None)
+            self.result = Outcome(success, code, message, self.retries, docking_time=now - self.started)
+            still = self.regulator.last_still
             if still is not None:
                 self.result.final, self.result.final_spread = still
 
@@ -220,7 +289,7 @@ class DockingSession:
             self._finish(now, False, code, '%s (after %d retries)' % (message, self.retries))
             return
         robot = self.odom.latest()
-        goal = self.controller.goal_odom
+        goal = self.regulator.goal_odom
         self.retries += 1
         self.detail = 'retry %d of %d: %s' % (self.retries, self.p.max_retries, message)
         if robot is None or goal is None:
@@ -233,35 +302,36 @@ class DockingSession:
 
     # ---------------------------------------------------------------- output
     def step(self, now):
+        """The Twist for time `now`; zero whenever in doubt, and once done."""
         if self.result is not None:
-            return 0.0, 0.0
+            return STOP
         if now > self.deadline:
             self._finish(now, False, TIMEOUT, 'the goal took longer than its deadline (%.0f s): the robot was '
                          'stopped where it is' % (self.deadline - self.started))
-            return 0.0, 0.0
+            return STOP
         robot = self.odom.latest()
         if self.retreat is not None:
             if now - self.retreat_started > self.p.backoff_timeout:
                 self._finish(now, False, TIMEOUT, 'backing off to the staging pose took over %.0f s'
                              % self.p.backoff_timeout)
-                return 0.0, 0.0
+                return STOP
             if robot is None:
-                return 0.0, 0.0
+                return STOP
             v, w = self.retreat.step(self.odom, retreat_limits(self.p))
             if self.retreat.done:
                 self.retreat = None
                 self._new_attempt(now)
                 self.state = FB_RETRYING
-                return 0.0, 0.0
-            return v, w
-        if self.obstructed_since is not None and self.controller.state not in (SEARCHING, DOCKED, FAILED):
+                return STOP
+            return Twist(vx=v, wz=w)
+        if self.obstructed_since is not None and self.regulator.status not in (SEARCHING, DOCKED, FAILED):
             self.state = FB_WAITING
             waited = now - self.obstructed_since
             self.detail = 'something in the path for %.1f s: waiting' % waited
             if waited > self.p.obstacle_wait:
                 self._finish(now, False, OBSTRUCTED, 'something not in the reference stood in the path for over '
                              '%.0f s: clear the way to the dock and send the goal again' % self.p.obstacle_wait)
-            return 0.0, 0.0
+            return STOP
         if not self.checked_docked:
             if any(math.hypot(x, y) > self.p.surely_undocked for x, y, _ in self.still):
                 # One frame's noise is a millimetre: no average of frames this far off can be docked.
@@ -270,7 +340,7 @@ class DockingSession:
                 if now - self.attempt_started > self.p.acquire_timeout:
                     self.checked_docked = True
                 else:
-                    return 0.0, 0.0
+                    return STOP
             else:
                 self.checked_docked = True
                 x, y, angle = average_poses(self.still[:self.p.still_frames])
@@ -279,27 +349,26 @@ class DockingSession:
                     self._finish(now, True, NONE, 'already docked: %.1f mm, %.2f deg from the goal' % (
                         math.hypot(x, y) * 1e3, math.degrees(angle)))
                     self.result.final, self.result.final_spread = (x, y, angle), spread
-                    return 0.0, 0.0
-        v, w = self.controller.step(now)
-        state = self.controller.state
-        if state != self.phase:
-            self.phase, self.phase_since = state, now
-        if state == DOCKED:
-            self._finish(now, True, NONE, self.controller.detail)
-            return 0.0, 0.0
-        if state == FAILED:
-            self._fail_attempt(now, CONTROL_FAILED, self.controller.detail)
-            return 0.0, 0.0
-        if state == SEARCHING:
+                    return STOP
+        twist, status = self.regulator.step(now)
+        if status != self.phase:
+            self.phase, self.phase_since = status, now
+        if status == DOCKED:
+            self._finish(now, True, NONE, self.regulator.detail)
+            return STOP
+        if status == FAILED:
+            self._fail_attempt(now, CONTROL_FAILED, self.regulator.detail)
+            return STOP
+        if status == SEARCHING:
             self.state = FB_SEARCHING if self.retries == 0 else FB_RETRYING
             if self.attempt_good == 0:
                 if now - self.attempt_started > self.p.acquire_timeout:
                     self._fail_attempt(now, DOCK_NOT_SEEN, 'the dock did not fit within %.0f s: is the robot in '
                                        'front of it, the reference the right one?' % self.p.acquire_timeout)
-                return 0.0, 0.0
+                return STOP
         else:
-            self.state = {FINE: FB_FINE, FINAL_TURN: FB_FINAL_TURN}.get(state, FB_APPROACHING)
-        if self.lost_since is None and state != SEARCHING and now - self.last_good > self.p.lost_timeout:
+            self.state = {FINE: FB_FINE, FINAL_TURN: FB_FINAL_TURN}.get(status, FB_APPROACHING)
+        if self.lost_since is None and status != SEARCHING and now - self.last_good > self.p.lost_timeout:
             self.lost_since = now
         if self.lost_since is not None:
             # Still while the dock is not seen; back, the attempt starts again from the staging pose.
@@ -311,64 +380,65 @@ class DockingSession:
                              % self.p.lost_wait)
             else:
                 self.state, self.detail = FB_SEARCHING, 'the dock is lost: waiting for it'
-            return 0.0, 0.0
-        timeout = {FINE: self.p.fine_timeout, FINAL_TURN: self.p.final_turn_timeout}.get(state,
-                                                                                          self.p.approach_timeout)
-        if state != SEARCHING and now - self.phase_since > timeout:
-            self._fail_attempt(now, TIMEOUT, 'the %s phase took over %.0f s' % (state, timeout))
-            return 0.0, 0.0
-        self.detail = self.controller.detail
-        return v, w
+            return STOP
+        timeout = {FINE: self.p.fine_timeout, FINAL_TURN: self.p.final_turn_timeout}.get(status,
+                                                                                           self.p.approach_timeout)
+        if status != SEARCHING and now - self.phase_since > timeout:
+            self._fail_attempt(now, TIMEOUT, 'the %s phase took over %.0f s' % (status, timeout))
+            return STOP
+        self.detail = self.regulator.detail
+        return twist
 
 
-class UndockSession:
+class UndockSession(Session):
     """One Undock goal: straight back out along the dock axis to `distance`, on odometry."""
 
     def __init__(self, params, now, distance=0.0, fitness_threshold=0.0001):
-        self.p = params
-        self.fitness_threshold = fitness_threshold  # [m^2] the controller's gate: a Target to trust
-        self.started = now
+        super().__init__(params, now)
+        self.fitness_threshold = fitness_threshold  # [m^2] the regulator's gate: a Target to trust
         self.distance_goal = distance if distance > 0 else params.undock_distance
-        self.odom = OdomHistory()
         self.still = []
         self.start_pose = None
         self.retreat = None
-        self.result = None   # (success, code, message, distance driven)
         self.driven = 0.0
         self.deadline = now + params.acquire_timeout
         self.state = 'measuring'   # then 'undocking'
         self.detail = 'measuring where the dock is'
 
     @property
-    def done(self):
-        return self.result is not None
-
-    def add_odom(self, stamp, pose):
-        self.odom.add(stamp, pose)
+    def label(self):
+        return self.state
 
     def add_target(self, target):
         if target.fitness <= self.fitness_threshold and self.retreat is None and target.stamp >= self.started:
             self.still.append((target.x, target.y, target.angle))
 
+    def retune(self, regulator_params):
+        self.fitness_threshold = regulator_params.fitness_threshold
+
     def cancel(self, now):
+        self._end(now, False, UNDOCK_CANCELLED, 'cancelled: the robot was stopped')
+
+    def _end(self, now, success, code, message):
         if self.result is None:
-            self.result = (False, UNDOCK_CANCELLED, 'cancelled: the robot was stopped', self.driven)
+            self.result = Outcome(success, code, message, docking_time=now - self.started, distance=self.driven)
 
     def step(self, now):
+        """The Twist for time `now`; zero once done."""
         if self.result is not None:
-            return 0.0, 0.0
+            return STOP
         robot = self.odom.latest()
         if self.retreat is None:
             if len(self.still) < self.p.still_frames or robot is None:
                 if now > self.deadline:
-                    self.result = (False, UNDOCK_NOT_DOCKED, 'the dock did not fit within %.0f s: the robot is not '
-                                   'at a dock (nothing moved)' % self.p.acquire_timeout, 0.0)
-                return 0.0, 0.0
+                    self._end(now, False, UNDOCK_NOT_DOCKED, 'the dock did not fit within %.0f s: the robot is not '
+                              'at a dock (nothing moved)' % self.p.acquire_timeout)
+                return STOP
             x, y, angle = average_poses(self.still[:self.p.still_frames])
             if math.hypot(x, y) > self.p.undock_max_distance:
-                self.result = (False, UNDOCK_NOT_DOCKED, 'the robot is %.0f mm from the goal, not docked (nothing '
-                               'moved)' % (math.hypot(x, y) * 1e3), 0.0)
-                return 0.0, 0.0
+                self._end(now, False, UNDOCK_NOT_DOCKED, 'the robot is %.0f mm from the goal, not docked (nothing '
+                          'moved)' % (math.hypot(x, y) * 1e3))
+                return STOP
             # The dock's axis in odom: the goal seen from here, then straight back along its heading.
             goal = compose_se2(robot, (x, y, angle))
             self.start_pose = robot
@@ -377,9 +447,9 @@ class UndockSession:
             self.state, self.detail = 'undocking', 'backing out %.2f m' % self.distance_goal
         self.driven = math.hypot(robot[0] - self.start_pose[0], robot[1] - self.start_pose[1])
         if now > self.deadline:
-            self.result = (False, UNDOCK_TIMEOUT, 'undocking took over %.0f s' % self.p.backoff_timeout, self.driven)
-            return 0.0, 0.0
+            self._end(now, False, UNDOCK_TIMEOUT, 'undocking took over %.0f s' % self.p.backoff_timeout)
+            return STOP
         v, w = self.retreat.step(self.odom, retreat_limits(self.p))
         if self.retreat.done:
-            self.result = (True, UNDOCK_NONE, 'undocked %.2f m' % self.driven, self.driven)
-        return v, w
+            self._end(now, True, UNDOCK_NONE, 'undocked %.2f m' % self.driven)
+        return Twist(vx=v, wz=w)

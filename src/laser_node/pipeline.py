@@ -22,7 +22,7 @@ from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
-from laser_node.controller import ControllerParams, DockingController
+from laser_node.controller import REGULATORS
 from laser_node.docking import DockingParams
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
@@ -71,6 +71,8 @@ ALIGNER = node_rows('aligner',
 
 # ---------------------------------------------------------------- controller
 CONTROLLER_NODE = [
+    Param('profile', 'precise', '', 'the regulation (laser_node.controller.REGULATORS); its parameters are the rows '
+          'of its own dataclass, and config/controller*.yaml holds them', choices=tuple(REGULATORS)),
     Param('rate', 50.0, 'Hz', 'control loop rate', low=0.0, low_open=True, high=1000.0),
     Param('autostart', False, '', "dock to the default dock as soon as the pipeline runs (the thesis' "
           'experiment); false: wait for Dock goals'),
@@ -82,6 +84,8 @@ CONTROLLER_NODE = [
     Param('teach_scans', 100, '', 'scan pairs Teach averages when its goal gives none', low=10),
     Param('marker_rate', 2.0, 'Hz', "~markers for rviz (goal, staging pose, dock outline, state)", low=0.0,
           low_open=True, high=30.0),
+    Param('autostart_max_time', 180.0, 's', "with ~autostart: the deadline of the Dock goal sent at start",
+          low=0.0, low_open=True),
 ] + table(DockingParams) + table(ControllerHealthParams)
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}
@@ -155,15 +159,20 @@ def flatten(tree, prefix=''):
 
 
 def controller_table(profile=None):
-    """The controller's table with `profile`'s YAML values as its defaults (`_profile:=thesis` by rosrun).
+    """The controller's table under `profile` (None: the default): the node's rows and its regulator's.
 
-    None: the default profile. One not in CONTROLLER_PROFILES is refused (ParameterError naming them).
+    The regulator's parameter dataclass gives the defaults (`_profile:=thesis` by rosrun runs the thesis'
+    values); a profile not in REGULATORS is refused (ParameterError naming them).
     """
-    profile_row = next(r for r in table(ControllerParams) if r.name == 'profile')
+    profile_row = CONTROLLER_NODE[0]
     profile = profile_row.check(profile_row.default if profile is None else profile)
-    defaults = load_yaml(CONTROLLER_PROFILES[profile])
-    return [row.renamed(row.name, defaults.get(row.name, row.default))
-            for row in node_rows('controller', CONTROLLER_NODE, table(ControllerParams))]
+    rows = node_rows('controller', CONTROLLER_NODE, table(REGULATORS[profile].params_class))
+    return [row.renamed(row.name, profile) if row is profile_row else row for row in rows]
+
+
+def controller_yaml(profile=None):
+    """The controller's YAML under `profile` (pipeline.launch loads it instead of config/controller.yaml)."""
+    return CONTROLLER_PROFILES['precise' if profile is None else profile]
 
 
 def node_table(node, profile=None):
@@ -185,7 +194,7 @@ def node_values(node, overrides=None, profile=None):
     value); an override no row declares is refused (a test's misspelling).
     """
     rows = node_table(node, profile)
-    values = {} if node == 'controller' else load_yaml(NODE_YAML[node])
+    values = load_yaml(controller_yaml(profile) if node == 'controller' else NODE_YAML[node])
     if (node, profile) in PROFILE_YAML:
         values.update(load_yaml(PROFILE_YAML[node, profile]))
     values.update(flatten(overrides or {}))
@@ -212,8 +221,9 @@ def make_aligner(values, reference):
                        refinement)
 
 
-def make_controller(values):
-    return DockingController(build(ControllerParams, values))
+def make_regulator_params(values):
+    """The parameter dataclass of the regulator `values['profile']` names, from the controller's values."""
+    return build(REGULATORS[values['profile']].params_class, values)
 
 
 def make_docking_params(values=None):

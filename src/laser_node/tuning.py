@@ -16,7 +16,7 @@ next step of the running controller, and every goal started after, use it.
 import dataclasses
 
 from laser_node.aligner import AlignerParams
-from laser_node.controller import ControllerParams
+from laser_node.controller import PreciseParams
 from laser_node.params import ParameterError, table
 
 # Per node, the rows dynamic_reconfigure may change while it runs: speeds, gains, tolerances, gates.
@@ -27,8 +27,9 @@ TUNABLE = {
                    'fitness_threshold'),
     'aligner': ('lost_fitness', 'min_inlier_fraction'),
 }
-# The params dataclass whose rows they are (and whose instance a reconfigure replaces).
-PARAMS = {'controller': ControllerParams, 'aligner': AlignerParams}
+# The params dataclass whose rows they are (and whose instance a reconfigure replaces); the controller's is the
+# precise regulator's, which has every tunable row (the thesis regulator has the shared ones only).
+PARAMS = {'controller': PreciseParams, 'aligner': AlignerParams}
 
 
 def tunable_rows(node):

@@ -22,8 +22,7 @@ import diagnostic_updater
 import rospy
 from dynamic_reconfigure.server import Server
 
-from laser_node import docking, health, pipeline, tuning
-from laser_node.controller import DockingController
+from laser_node import health, pipeline, tuning
 from laser_node.pairing import SIDES
 from laser_node.params import build
 
@@ -116,32 +115,28 @@ class AlignerHealth(_NodeHealth):
 
 
 class ControllerHealth(_NodeHealth):
-    """The controller's state and detail; lost when a goal runs without a trusted Target. `node`: ControllerNode."""
+    """The controller's state and detail; lost when a goal runs without a trusted Target.
 
-    def __init__(self, node):
-        super().__init__(build(health.ControllerHealthParams, node.values))
-        self.node = node
+    `regulation`: the node's laser_node_ros.regulation.Regulation.
+    """
+
+    def __init__(self, regulation):
+        super().__init__(build(health.ControllerHealthParams, regulation.values))
+        self.regulation = regulation
         self.said = ('idle', '')
         self.add('docking', self.check)
 
     def check(self, now):
-        node = self.node
-        trusted = node.last_trusted
+        regulation = self.regulation
+        trusted = regulation.last_trusted
         state, detail = self.said
-        return health.controller_status(state, detail, node.driver is not None,
+        return health.controller_status(state, detail, regulation.session is not None,
                                         None if trusted is None else now - trusted.stamp,
-                                        node.controller_params.stale_timeout)
+                                        regulation.regulator_params.stale_timeout)
 
     def on_state(self, state, detail):
         with self.lock:
             self.said = (state, detail)
-
-
-def driver_detail(driver):
-    """What a person should read about a driver: its result's message once it has one, else its detail."""
-    result = getattr(driver, 'result', None)
-    message = result[2] if isinstance(result, tuple) else getattr(result, 'error_msg', '')
-    return message or getattr(driver, 'detail', '')
 
 
 class _Tuning:
@@ -172,25 +167,19 @@ class _Tuning:
 
 
 class ControllerTuning(_Tuning):
-    """Speeds, gains, tolerances and the fitness gate, live: the running controller's next step uses them, and so
-    does every goal started after (a session takes the node's params when it starts, and at each retry)."""
+    """Speeds, gains, tolerances and the fitness gate, live: the running session's next step uses them, and so
+    does every goal started after (a session takes the node's params when it starts, and at each retry).
+    The thesis regulator has the shared rows only; its reconfigure changes those. `regulation`: the node's."""
 
-    def __init__(self, node):
+    def __init__(self, regulation):
         from laser_node.cfg import ControllerConfig
-        self.node = node
-        super().__init__('controller', ControllerConfig, pipeline.live_tunable('controller', node.values['profile']),
-                         lambda: {n: getattr(node.controller_params, n) for n in tuning.TUNABLE['controller']})
+        self.regulation = regulation
+        rows = pipeline.live_tunable('controller', regulation.values['profile'])
+        super().__init__('controller', ControllerConfig, rows,
+                         lambda: {r.name: getattr(regulation.regulator_params, r.name) for r in rows})
 
     def install(self, values):
-        node = self.node
-        with node.lock:
-            node.controller_params = tuning.retuned(node.controller_params, values)
-            node.values.update(values)
-            driver = node.driver
-            if isinstance(driver, DockingController):
-                driver.p = node.controller_params
-            elif isinstance(driver, docking.DockingSession):
-                driver.controller_params = driver.controller.p = node.controller_params
+        self.regulation.retune(values)
 
 
 class AlignerTuning(_Tuning):

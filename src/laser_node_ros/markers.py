@@ -25,8 +25,8 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from laser_node import docking, icp, markers
-from laser_node.controller import DockingController, OdomHistory
+from laser_node import icp, markers
+from laser_node.controller import OdomHistory
 from laser_node.geometry import compose_se2, quaternion_yaw
 from laser_node.msg import Target as TargetMsg
 from laser_node.sim.messages import pose_msg
@@ -40,10 +40,15 @@ TEXT_HEIGHT = 0.12               # [m]
 
 
 class DockingMarkers:
-    """Publishes the controller `node`'s markers at `rate` [Hz] from a timer of its own."""
+    """Publishes the controller's markers at `rate` [Hz] from a timer of its own.
 
-    def __init__(self, node, rate):
-        self.node = node
+    `regulation`: the node's laser_node_ros.regulation.Regulation; `reference_in_use()`: the reference file the
+    docking server handed the aligner, or None (the default's).
+    """
+
+    def __init__(self, regulation, reference_in_use, rate):
+        self.regulation = regulation
+        self.reference_in_use = reference_in_use
         self.lock = threading.Lock()    # odometry comes in, Targets and the timer read it: three threads
         self.odom = OdomHistory()
         self.odom_frame, self.base_frame = 'odom', 'base_footprint'
@@ -64,7 +69,7 @@ class DockingMarkers:
                           (pose.position.x, pose.position.y, quaternion_yaw(pose.orientation)))
 
     def on_target(self, msg):
-        if not msg.fitness_score <= self.node.controller_params.fitness_threshold:   # NaN and inf too
+        if not msg.fitness_score <= self.regulation.regulator_params.fitness_threshold:   # NaN and inf too
             return
         with self.lock:
             robot = self.odom.at(msg.header.stamp.to_sec())
@@ -72,17 +77,15 @@ class DockingMarkers:
             self.seen_goal = compose_se2(robot, (msg.x, msg.y, msg.angle))
 
     def goal(self):
-        """The goal in odom: the running goal's (the controller's, of its turning centre), or the last seen."""
-        with self.node.lock:
-            driver = self.node.driver
-            controller = driver.controller if isinstance(driver, docking.DockingSession) else driver
-            if isinstance(controller, DockingController) and controller.goal_odom is not None:
-                return controller.goal_odom
-        return self.seen_goal
+        """The goal in odom: the running goal's (its regulator's, of the turning centre), or the last seen."""
+        with self.regulation.lock:
+            session = self.regulation.session
+            goal = session.goal_odom if session is not None else None
+        return goal if goal is not None else self.seen_goal
 
     def reference_points(self):
         """The points of the reference the aligner tracks (this node's last set_reference, or the default)."""
-        path = self.node.reference_in_use or path_value(self.node.values, 'reference_file')
+        path = self.reference_in_use() or path_value(self.regulation.values, 'reference_file')
         if path != self.reference[0]:
             try:
                 points = icp.read_pcd(path)
@@ -101,7 +104,7 @@ class DockingMarkers:
             out.markers += [self.deleted(ns) for ns in ('goal', 'staging', 'dock_outline')]
         else:
             out.markers.append(self.arrow('goal', goal, markers.GOAL_COLOUR, stamp))
-            staging = markers.staging_pose(goal, self.node.docking_params.staging_distance)
+            staging = markers.staging_pose(goal, self.regulation.docking_params.staging_distance)
             out.markers.append(self.arrow('staging', staging, markers.STAGING_COLOUR, stamp))
             reference = self.reference_points()
             if reference is None:
@@ -114,7 +117,7 @@ class DockingMarkers:
         text.scale.z = TEXT_HEIGHT
         with self.lock:
             robot = self.odom.latest()
-        text.text = markers.state_text(self.node.last_state or 'idle', robot, goal)
+        text.text = markers.state_text(self.regulation.last_state or 'idle', robot, goal)
         out.markers.append(text)
         try:
             self.pub.publish(out)

@@ -15,8 +15,8 @@ import math
 from dataclasses import dataclass, field
 from typing import List
 
-from laser_node import geometry, pipeline
-from laser_node.controller import DOCKED, FAILED, Target
+from laser_node import docking, geometry, pipeline
+from laser_node.controller import DOCKED, FAILED, SEARCHING, Target
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim.messages import laser_scan
 from laser_node.sim.simulation import GroundTruthOutput, OdomOutput, ScanOutput
@@ -50,10 +50,10 @@ def calibrate(sim, overrides=None, cycles=6):
 
 @dataclass
 class Run:
-    result: str                 # docked, failed or timeout
+    result: str                 # docked, failed or timeout (the session had not ended)
     time: float                 # [s] from the start to the end state
     final: tuple                # ground-truth pose at the end (world)
-    states: List[tuple] = field(default_factory=list)      # (t, state)
+    states: List[tuple] = field(default_factory=list)      # (t, ~state, detail) at each change
     trajectory: List[tuple] = field(default_factory=list)  # (t, x, y, yaw) ground truth
     frame_costs: List[float] = field(default_factory=list)  # [s] CPU per aligned frame
     seen: List[float] = field(default_factory=list)  # share of the reference seen, per good frame
@@ -61,38 +61,47 @@ class Run:
     moved_before_fit: bool = False
 
 
-def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0, settle=1.0):
-    """Dock from where the robot stands, as the thesis does (the controller alone); returns a Run.
+def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0, settle=1.0, events=None):
+    """Dock from where the robot stands as autostart does (a Dock goal onto the default dock); returns a Run.
 
-    config: {node: {parameter: value}} over each node's YAML, for 'scan_combiner', 'aligner' and
-    'controller'; profile: as pipeline.launch's (None: the default, precise).
+    config: {node: {parameter: value}} over each node's YAML, for 'scan_combiner', 'aligner',
+    'controller' and 'docking' (the controller's docking-server rows); profile: as pipeline.launch's
+    (None: the default, precise). The goal's deadline is the controller's ~autostart_max_time.
+    events(t, sim), if given, runs every step (as for dock_goal).
     """
-    controller = pipeline.make_controller(pipeline.node_values('controller', (config or {}).get('controller'),
-                                                               profile))
-    return run(sim, reference, right_to_left, controller, config, profile, timeout, settle)
+    config = config or {}
+    values = pipeline.node_values('controller', config.get('controller'), profile)
+    session = autostart_session(values, config.get('docking'), sim.time)
+    return run(sim, reference, right_to_left, session, config, profile, timeout, settle, events)
+
+
+def autostart_session(values, docking_overrides, now):
+    """The Dock goal autostart sends at `now`, from the controller's values (and overrides of its docking rows)."""
+    docking_values = dict(values)
+    docking_values.update(docking_overrides or {})
+    return docking.DockingSession(pipeline.make_docking_params(docking_values), pipeline.make_regulator_params(values),
+                                  now, values['autostart_max_time'])
 
 
 def dock_goal(sim, reference, right_to_left, config=None, profile=None, max_time=0.0, timeout=300.0,
               events=None, session=None):
-    """A Dock goal from where the robot stands (laser_node.docking); returns (Run, DockOutcome).
+    """A Dock goal from where the robot stands (laser_node.docking); returns (Run, Outcome).
 
     config may hold 'docking': overrides of the docking server's parameters. events(t, sim), if
     given, runs every step (to hide the dock, put a box down, ...). session: a DockingSession to
     run instead of a new one (its parameters are then its own).
     """
-    from laser_node import docking
     config = config or {}
     if session is None:
         controller_values = pipeline.node_values('controller', config.get('controller'), profile)
         session = docking.DockingSession(pipeline.make_docking_params(config.get('docking')),
-                                         pipeline.make_controller(controller_values).p, sim.time, max_time)
+                                         pipeline.make_regulator_params(controller_values), sim.time, max_time)
     out = run(sim, reference, right_to_left, session, config, profile, timeout, 1.0, events)
     return out, session.result
 
 
 def undock(sim, reference, right_to_left, config=None, distance=0.0, timeout=60.0):
-    """An Undock goal; returns (Run, (success, code, message, distance driven))."""
-    from laser_node import docking
+    """An Undock goal; returns (Run, Outcome)."""
     config = config or {}
     controller_values = pipeline.node_values('controller', config.get('controller'))
     session = docking.UndockSession(pipeline.make_docking_params(config.get('docking')), sim.time, distance,
@@ -100,18 +109,15 @@ def undock(sim, reference, right_to_left, config=None, distance=0.0, timeout=60.
     return run(sim, reference, right_to_left, session, config, None, timeout, 0.5), session.result
 
 
-def run(sim, reference, right_to_left, driver, config=None, profile=None, timeout=120.0, settle=1.0, events=None):
-    """The pipeline feeding `driver` (a DockingController or a docking session) until it ends; a Run."""
+def run(sim, reference, right_to_left, session, config=None, profile=None, timeout=120.0, settle=1.0, events=None):
+    """The pipeline feeding `session` (a laser_node.docking Session) until it ends; a Run."""
     import time as wall
-    from laser_node import docking
     config = config or {}
     combiner_values = pipeline.node_values('scan_combiner', config.get('scan_combiner'))
     controller_values = pipeline.node_values('controller', config.get('controller'), profile)
     pairing = pipeline.make_pairing(combiner_values)
     combiner = pipeline.make_combiner(combiner_values, right_to_left)
     aligner = pipeline.make_aligner(pipeline.node_values('aligner', config.get('aligner'), profile), reference)
-    is_controller = not hasattr(driver, 'done')
-    watch = getattr(driver, 'p', None) if hasattr(driver, 'set_obstruction') else None
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
     state = None
@@ -125,7 +131,7 @@ def run(sim, reference, right_to_left, driver, config=None, profile=None, timeou
         released = []
         for o in sim.advance_to(t):
             if isinstance(o, OdomOutput):
-                driver.add_odom(o.stamp, o.pose)
+                session.add_odom(o.stamp, o.pose)
             elif isinstance(o, GroundTruthOutput):
                 run.trajectory.append((o.stamp,) + tuple(o.pose))
             elif isinstance(o, ScanOutput):
@@ -144,29 +150,22 @@ def run(sim, reference, right_to_left, driver, config=None, profile=None, timeou
             if a.good:
                 run.seen.append(a.inlier_fraction)
             x, y, angle = a.pose
-            target = Target(x, y, angle, a.fitness_score if a.good else math.inf, r.stamp)
-            driver.add_target(target)
-            if watch is not None and a.good:
+            session.add_target(Target(x, y, angle, a.fitness_score if a.good else math.inf, r.stamp))
+            if a.good:   # the aligner publishes the aligned reference of a good fit; the node pairs it by stamp
                 seen = geometry.transform_points(a.goal_in_robot, aligner.reference)
-                driver.set_obstruction(docking.path_obstruction(points, seen, (x, y), watch.path_half_width,
-                                                                watch.obstacle_distance), t)
-        v, w = driver.step(t)
-        if (v or w) and is_controller and driver.state == 'searching':
+                session.check_path(points, seen, r.stamp, t)
+        twist = session.step(t)
+        label = session.label
+        if (twist.vx or twist.vy or twist.wz) and label == SEARCHING:
             run.moved_before_fit = True
-        sim.command(t, v, 0.0, w)
-        label = driver.state
-        detail = getattr(driver, 'detail', '')
+        sim.command(t, twist.vx, twist.vy, twist.wz)
+        detail = session.message
         if label != state or (run.states and detail != run.states[-1][2]):
             state = label
             run.states.append((t - start, state, detail))
-        finished = driver.state in (DOCKED, FAILED) if is_controller else driver.done
-        if finished and end_at is None:
+        if session.done and end_at is None:
             end_at = t
-            if is_controller:
-                run.result = state
-            else:
-                ok = driver.result.success if hasattr(driver.result, 'success') else driver.result[0]
-                run.result = DOCKED if ok else FAILED
+            run.result = DOCKED if session.result.success else FAILED
             run.time = t - start
         if end_at is not None and t - end_at >= settle:
             break

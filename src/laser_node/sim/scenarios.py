@@ -43,11 +43,13 @@ def reference_of(calibrator):
 
 
 def dock_from(sim, goal, start_in_goal, reference, right_to_left, profile='precise', timeout=120.0, aligner=None,
-              **controller):
-    """Put the robot down at `start_in_goal` (goal frame) and dock; `controller`, `aligner`: parameter overrides."""
+              docking=None, **controller):
+    """Put the robot down at `start_in_goal` (goal frame) and dock as autostart does (loop.dock); `controller`,
+    `aligner`, `docking` (the controller's docking-server rows): parameter overrides."""
     sim.set_pose(sim.time, *geometry.compose_se2(goal, start_in_goal))
     sim.advance_to(sim.time + 0.5)
-    return loop.dock(sim, reference, right_to_left, {'controller': controller, 'aligner': aligner}, profile,
+    return loop.dock(sim, reference, right_to_left, {'controller': controller, 'aligner': aligner, 'docking': docking},
+                     profile,
                      timeout=timeout)
 
 

@@ -1,0 +1,238 @@
+"""The controller node's docking server: the Dock, Undock and Teach actions and the dock database services.
+
+Part of the controller node (laser_node_ros.controller, which documents its
+actions, services and parameters). A Dock goal hands a named dock's
+reference to the aligner (its set_reference service), then runs a
+laser_node.docking session through the regulation (laser_node_ros.regulation)
+until it ends or is cancelled (a zero Twist at once); an Undock goal the
+same. One goal at a time, the autostart goal included. Teach averages still
+scan pairs at the goal into a named dock's reference.
+"""
+import threading
+
+import actionlib
+import rospy
+from sensor_msgs.msg import LaserScan
+
+from laser_node import docking, docks, pipeline
+from laser_node.msg import (DockAction, DockFeedback, DockResult, TeachAction, TeachFeedback, TeachResult,
+                            UndockAction, UndockFeedback, UndockResult)
+from laser_node.srv import ListDocks, ListDocksResponse, RemoveDock, RemoveDockResponse, SetReference
+from laser_node_ros.common import path_value
+
+GOAL_POLL = 0.02   # [s] how often a goal's thread looks for a cancel: a zero Twist within 0.2 s
+
+
+class DockingServer:
+    """The action servers and dock services over `regulation` (a laser_node_ros.regulation.Regulation)."""
+
+    def __init__(self, regulation):
+        self.regulation = regulation
+        self.values = regulation.values
+        self.lock = regulation.lock
+        self.docks = docks.DockDatabase(path_value(self.values, 'docks_dir'), path_value(self.values, 'reference_file'),
+                                        path_value(self.values, 'transform_file'))
+        self.teaching = None           # the Teacher while a Teach goal runs
+        self.reference_in_use = None   # the aligner's reference file, when this node set it
+        self.set_reference = rospy.ServiceProxy('aligner/set_reference', SetReference)
+        self.servers = {
+            'dock': actionlib.SimpleActionServer('~dock', DockAction, self.execute_dock, auto_start=False),
+            'undock': actionlib.SimpleActionServer('~undock', UndockAction, self.execute_undock, auto_start=False),
+            'teach': actionlib.SimpleActionServer('~teach', TeachAction, self.execute_teach, auto_start=False)}
+        for server in self.servers.values():
+            server.start()
+        rospy.Service('~list_docks', ListDocks, self.on_list_docks)
+        rospy.Service('~remove_dock', RemoveDock, self.on_remove_dock)
+
+    @property
+    def odom(self):
+        """(stamp, pose) of the last odometry, or None."""
+        return self.regulation.odom
+
+    def say_state(self, state, detail=''):
+        self.regulation.say_state(state, detail)
+
+    def busy(self, mine):
+        with self.lock:
+            return self.regulation.busy or self.teaching is not None or any(
+                s.is_active() for name, s in self.servers.items() if name != mine)
+
+    def wait_session(self, server, session, feedback):
+        """Poll until `session` ends or the goal is cancelled; feedback on the way."""
+        last_feedback = 0.0
+        while not rospy.is_shutdown():
+            if server.is_preempt_requested():
+                with self.lock:
+                    session.cancel(rospy.get_time())
+                self.regulation.stop_now()
+                return False
+            with self.lock:
+                if session.done:
+                    return True
+            now = rospy.get_time()
+            if now - last_feedback >= 0.2:
+                server.publish_feedback(feedback(session))
+                last_feedback = now
+            rospy.sleep(GOAL_POLL)
+        with self.lock:
+            session.cancel(rospy.get_time())
+        return False
+
+    def execute_dock(self, goal):
+        result = DockResult()
+        if self.busy('dock'):
+            result.error_code, result.error_msg = docking.BUSY, 'another goal is running: cancel it first'
+            self.servers['dock'].set_aborted(result, result.error_msg)
+            return
+        try:
+            reference = self.docks.reference_file(goal.dock_id)
+            self.use_reference(reference)
+        except docks.DockError as exc:
+            result.error_code, result.error_msg = exc.code, str(exc)
+            self.servers['dock'].set_aborted(result, result.error_msg)
+            return
+        except (rospy.ServiceException, rospy.ROSException) as exc:
+            result.error_code = docking.NOT_CALIBRATED
+            result.error_msg = 'the aligner did not take the reference %s: %s' % (reference, exc)
+            self.servers['dock'].set_aborted(result, result.error_msg)
+            return
+        session = self.regulation.dock_session(rospy.get_time(), goal.max_time)
+        self.regulation.start(session)
+
+        def feedback(s):
+            return DockFeedback(state=s.state, distance=s.distance, fitness_score=s.fitness,
+                                num_retries=s.retries, elapsed=rospy.get_time() - s.started)
+
+        finished = self.wait_session(self.servers['dock'], session, feedback)
+        outcome = session.result
+        result = DockResult(success=outcome.success, error_code=outcome.error_code, error_msg=outcome.error_msg,
+                            num_retries=outcome.num_retries, final_x=outcome.final[0], final_y=outcome.final[1],
+                            final_yaw=outcome.final[2], final_spread=outcome.final_spread,
+                            docking_time=outcome.docking_time)
+        self.end_goal(self.servers['dock'], finished, outcome.success, result, outcome.error_msg)
+
+    @staticmethod
+    def end_goal(server, finished, success, result, message):
+        """A session's goal ended: preempted when cancelled, else succeeded or aborted."""
+        if not finished:
+            server.set_preempted(result, message)
+        elif success:
+            server.set_succeeded(result, message)
+        else:
+            server.set_aborted(result, message)
+
+    def use_reference(self, reference):
+        if reference == self.reference_in_use:
+            return
+        self.set_reference.wait_for_service(5.0)
+        answer = self.set_reference(reference_file=reference)
+        if not answer.success:
+            raise rospy.ServiceException(answer.message)
+        self.reference_in_use = reference
+
+    def execute_undock(self, goal):
+        result = UndockResult()
+        if self.busy('undock'):
+            result.error_code, result.error_msg = docking.UNDOCK_BUSY, 'another goal is running: cancel it first'
+            self.servers['undock'].set_aborted(result, result.error_msg)
+            return
+        session = docking.UndockSession(self.regulation.docking_params, rospy.get_time(), goal.distance,
+                                        self.regulation.regulator_params.fitness_threshold)
+        self.regulation.start(session)
+        finished = self.wait_session(self.servers['undock'], session,
+                                     lambda s: UndockFeedback(distance=s.driven))
+        outcome = session.result
+        result = UndockResult(success=outcome.success, error_code=outcome.error_code, error_msg=outcome.error_msg,
+                              distance=outcome.distance)
+        self.end_goal(self.servers['undock'], finished, outcome.success, result, outcome.error_msg)
+
+    def execute_teach(self, goal):
+        server, result = self.servers['teach'], TeachResult()
+
+        def refuse(code, message):
+            result.error_code, result.error_msg = code, message
+            server.set_aborted(result, message)
+            rospy.logwarn('controller: teach %r refused: %s', goal.dock_id, message)
+
+        if self.busy('teach'):
+            return refuse(docks.TEACH_BUSY, 'another goal is running: cancel it first')
+        if not docks.ID_PATTERN.match(goal.dock_id or ''):
+            return refuse(docks.TEACH_BAD_ID, "dock id %r: use 1-64 letters, digits, '_' or '-'" % goal.dock_id)
+        if goal.dock_id in self.docks.ids() and not goal.overwrite:
+            return refuse(docks.TEACH_EXISTS, "dock '%s' exists: set overwrite to replace it" % goal.dock_id)
+        try:
+            right_to_left = self.docks.current_transform()
+        except docks.DockError as exc:
+            return refuse(docks.TEACH_NOT_CALIBRATED, str(exc))
+        values = pipeline.node_values('laser_calibration', {'left_to_base': list(self.values['left_to_base'])})
+        teacher = docks.Teacher(pipeline.make_calibrator(values), right_to_left)
+        wanted = goal.scans or self.values['teach_scans']
+        # Pairs only (averaging wants both scanners): a scan alone never goes.
+        pairing = pipeline.make_pairing({'pair_slop': values['pair_slop'], 'single_timeout': float('inf')})
+        batch = []
+        lock = threading.Lock()
+
+        def on_scan(scan, side):
+            with lock:
+                for r in pairing.add(side, scan, scan.header.stamp.to_sec(), rospy.get_time()):
+                    if r.left is not None and r.right is not None:
+                        batch.append((r.left, r.right))
+                pairing.take_notices()
+
+        with self.lock:
+            self.teaching = teacher
+        self.say_state('teaching')
+        subs = [rospy.Subscriber('laser_%s/scan' % side, LaserScan, on_scan, side, queue_size=10)
+                for side in ('left', 'right')]
+        deadline = rospy.get_time() + wanted / 10.0 * 2.0 + 5.0
+        try:
+            while teacher.scans < wanted and not rospy.is_shutdown():
+                if server.is_preempt_requested():
+                    result.error_code, result.error_msg = docks.TEACH_CANCELLED, 'cancelled'
+                    server.set_preempted(result, 'cancelled')
+                    return
+                if rospy.get_time() > deadline:
+                    return refuse(docks.TEACH_TIMEOUT, 'only %d of %d scan pairs came: are both scanners running?'
+                                  % (teacher.scans, wanted))
+                with lock:
+                    ready, batch[:] = (list(batch), []) if len(batch) >= 10 else ([], batch)
+                if ready:
+                    teacher.add([l for l, _ in ready], [r for _, r in ready])
+                    server.publish_feedback(TeachFeedback(scans=teacher.scans))
+                rospy.sleep(GOAL_POLL)
+            reference, problem = teacher.reference()
+            if problem:
+                return refuse(*problem)
+            odom = getattr(self, 'odom', None)
+            try:
+                path = self.docks.save(goal.dock_id, reference, right_to_left, teacher.scans,
+                                       odom[1] if odom else None, goal.overwrite)
+            except docks.DockError as exc:
+                return refuse(exc.code, str(exc))
+            except (OSError, ValueError) as exc:
+                return refuse(docks.TEACH_NOT_CALIBRATED, 'cannot write the dock: %s' % exc)
+            result.success, result.reference_file, result.points = True, path, len(reference)
+            result.error_msg = "dock '%s' taught: %d points from %d scan pairs" % (goal.dock_id, len(reference),
+                                                                                teacher.scans)
+            rospy.loginfo('controller: %s', result.error_msg)
+            server.set_succeeded(result, result.error_msg)
+        finally:
+            for sub in subs:
+                sub.unregister()
+            with self.lock:
+                self.teaching = None
+            self.say_state('idle')
+
+    def on_list_docks(self, _request):
+        ids = self.docks.ids()
+        try:
+            transform = self.docks.current_transform()
+        except docks.DockError:
+            transform = None
+        return ListDocksResponse(dock_ids=ids, taught=[str(self.docks.info(i).get('taught', '')) for i in ids],
+                                 stale=[transform is None or self.docks.stale(i, transform) for i in ids])
+
+    def on_remove_dock(self, request):
+        ok, message = self.docks.remove(request.dock_id)
+        return RemoveDockResponse(success=ok, message=message)
+

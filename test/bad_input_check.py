@@ -190,7 +190,8 @@ class BadInputCheck(unittest.TestCase):
         rospy.Subscriber('/bad_input/cmd_vel', Twist, lambda m: commands.append((m.linear.x, m.angular.z)))
         rospy.Subscriber('/controller_nan/state', String, lambda m: states.append(m.data))
         pub = rospy.Publisher('/target', Target, queue_size=5)
-        # autostart: the controller drives from the Targets at once (no Dock goal), as the thesis' experiment.
+        # autostart: the controller sends itself a Dock goal at start and drives from the Targets, as the thesis'
+        # experiment.
         proc = self.processes.start('controller_nan', ['rosrun', 'laser_node', 'controller', '__name:=controller_nan',
                                                        'cmd_vel:=/bad_input/cmd_vel', '_autostart:=true'])
 

@@ -1,5 +1,9 @@
 #!/usr/bin/python3
-"""rostest node: with the dock gone, the pipeline keeps the robot still and says it is searching."""
+"""rostest node: with the dock gone, the pipeline keeps the robot still and says it is searching.
+
+The autostart goal is a Dock goal: after ~acquire_timeout without a fit it retries (nothing to back off
+from: it looks again, and says 'retrying'), and fails after its last retry, past the 15 s watched here.
+"""
 import math
 import os
 import sys
@@ -43,7 +47,9 @@ class NoDockCheck(unittest.TestCase):
         self.assertLess(abs(dyaw), 0.005)
         self.assertTrue(commands, 'the controller published no Twist at all: zero commands are expected')
         self.assertEqual([c for c in commands if c != (0.0, 0.0)], [])
-        self.assertEqual({s for _, s in h.states}, {'searching'})
+        said = {s for _, s in h.states}
+        self.assertIn('searching', said)
+        self.assertLessEqual(said, {'searching', 'retrying'})
 
 
 if __name__ == '__main__':

@@ -293,7 +293,7 @@ class Harness:
         return goal
 
     def start_pipeline(self, transform_file, reference_file, profile='precise', extra=(), autostart=True):
-        # autostart: the thesis' experiment, docking as soon as the pipeline runs (no Dock goal).
+        # autostart: the thesis' experiment, docking as soon as the pipeline runs (the Dock goal autostart sends).
         cmd = ['roslaunch', 'laser_node', 'pipeline.launch', 'transform_file:=' + transform_file,
                'reference_file:=' + reference_file, 'profile:=' + profile,
                'autostart:=%s' % str(autostart).lower()] + list(extra)

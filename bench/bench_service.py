@@ -104,9 +104,10 @@ def run_in_process(plan, seed, tuning, label):
         sim.advance_to(sim.time + 0.5)
         run, result = loop.dock_goal(sim, reference, right_to_left, config)
         if result is None:
-            row = row_of(i, cycle, undone[0], False, -1, 0, goal, run.final, run.time, 'no result in %s' % run.result)
+            row = row_of(i, cycle, undone.success, False, -1, 0, goal, run.final, run.time,
+                         'no result in %s' % run.result)
         else:
-            row = row_of(i, cycle, undone[0], result.success, result.error_code, result.num_retries, goal,
+            row = row_of(i, cycle, undone.success, result.success, result.error_code, result.num_retries, goal,
                          run.final, result.docking_time, result.error_msg)
         rows.append(row)
         print_row(label, row)

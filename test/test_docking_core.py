@@ -288,3 +288,41 @@ def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
         assert statuses[-1].good, 'the aligner did not find the dock again'
         expected = geometry.relative_se2(package_frame(sim, moved), package_frame(sim, goal))
         assert statuses[-1].pose[0] == pytest.approx(expected[0], abs=0.003)
+
+
+# ---------------------------------------------------------------- the motion layer
+def test_the_staging_plan_backs_off_along_the_goal_axis_with_the_dock_ahead():
+    from laser_node.motion import staging_plan
+    goal = (1.0, 0.5, 0.3)
+    robot = geometry.compose_se2(goal, (-0.05, 0.02, 0.1))
+    plan = staging_plan(robot, goal, 0.5)
+    staging = geometry.compose_se2(goal, (-0.5, 0.0, 0.0))
+    assert [kind for kind, _ in plan] == ['turn', 'move', 'turn']
+    np.testing.assert_allclose(plan[1][1], staging[:2])
+    ahead, aside, _ = geometry.relative_se2((robot[0], robot[1], plan[0][1]), staging)
+    assert ahead < 0.0 and abs(aside) < 1e-9   # straight back to it: the dock stays in front
+    assert plan[2][1] == goal[2]
+    assert staging_plan(staging, goal, 0.5) == [('turn', goal[2])]   # already there: only the heading
+
+
+@pytest.mark.parametrize('limits, position, heading', [('fine', 0.002, 0.005), ('retreat', 0.02, 0.05)])
+def test_odometry_moves_end_where_the_plan_says(limits, position, heading):
+    """A base obeying the executor at 50 Hz one step late, with no dynamics: back off to a staging pose and in
+    again, to the fine stage's millimetres (within 2 mm, 0.3 deg) or the retreat's coarse centimetres."""
+    from laser_node import docking
+    from laser_node.controller import OdomHistory, PreciseParams, fine_move_limits
+    from laser_node.motion import OdomMoves, staging_plan
+    p = fine_move_limits(PreciseParams()) if limits == 'fine' else docking.retreat_limits(docking.DockingParams())
+    goal = (0.3, -0.2, 0.4)
+    odom, pose, command, t = OdomHistory(), (0.0, 0.0, 0.0), (0.0, 0.0), 0.0
+    moves = OdomMoves(staging_plan(pose, goal, 0.1) + [('move', goal[:2])])
+    odom.add(t, pose)
+    while not moves.done and t < 60.0:
+        v, w = command
+        pose = geometry.compose_se2(pose, (v * 0.02, 0.0, w * 0.02))
+        t += 0.02
+        odom.add(t, pose)
+        command = moves.step(odom, p)
+    assert moves.done, 'the plan did not end in 60 s'
+    dx, dy, dyaw = geometry.relative_se2(goal, pose)
+    assert math.hypot(dx, dy) < position and abs(dyaw) < heading, (dx, dy, dyaw)

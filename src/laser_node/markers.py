@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from laser_node.geometry import compose_se2, relative_se2, se2_to_matrix, transform_points
+from laser_node.geometry import relative_se2, se2_to_matrix, transform_points
+from laser_node.motion import staging_pose  # noqa: F401 (rviz shows the staging pose the retries drive to)
 
 GOAL_COLOUR = (1.0, 0.0, 1.0, 1.0)       # magenta
 STAGING_COLOUR = (0.0, 1.0, 1.0, 1.0)    # cyan
@@ -26,11 +27,6 @@ TEXT_COLOUR = (1.0, 1.0, 1.0, 1.0)
 # OUTLINE_MAX_GAP apart: farther, they are separate surfaces (a board's end, a shadow) and are not joined.
 OUTLINE_SPACING = 0.01   # [m]
 OUTLINE_MAX_GAP = 0.05   # [m]
-
-
-def staging_pose(goal, distance):
-    """The staging pose: `distance` [m] behind `goal` on the dock's axis, facing the dock (as the goal)."""
-    return compose_se2(goal, (-distance, 0.0, 0.0))
 
 
 def dock_outline(reference, goal=(0.0, 0.0, 0.0), spacing=OUTLINE_SPACING, max_gap=OUTLINE_MAX_GAP):

@@ -9,7 +9,7 @@ import pytest
 
 from laser_node import geometry, pipeline
 from laser_node.combiner import ScanCombiner
-from laser_node.controller import ControllerParams, DockingController, Target
+from laser_node.controller import STOP, PreciseParams, PreciseRegulator, Status, Target
 from laser_node.scan import laser_scan_to_points
 from laser_node.sim import loop
 
@@ -87,7 +87,7 @@ def test_a_fine_stage_that_gives_up_stops_at_the_goal_heading(told_wrong):
     heading, stops, and says how far it is."""
     sim, goal, reference, right_to_left = told_wrong
     run = dock_from(sim, goal, (-0.3, 0.01, 0.05), reference, right_to_left, fine_tolerance=0.00005,
-                    max_fine_iterations=3)
+                    max_fine_iterations=3, docking={'max_retries': 0})   # a goal would retry from the staging pose
     position, heading = final_error(goal, run)
     assert run.result == 'failed', run.states[-5:]
     assert 'after 3 corrections' in run.states[-1][2] and 'mm from the goal at its heading' in run.states[-1][2]
@@ -222,34 +222,34 @@ def test_calibration_refuses_without_the_dock():
 
 class TestControllerSafety:
     def make(self, **kw):
-        c = DockingController(ControllerParams(**kw))
+        c = PreciseRegulator(PreciseParams(**kw))
         for i in range(20):
             c.add_odom(i * 0.02, (0.0, 0.0, 0.0))
         return c
 
     def test_no_motion_without_target_or_with_poor_fit(self):
         c = self.make()
-        assert c.step(0.4) == (0.0, 0.0) and c.state == 'searching'
+        assert c.step(0.4) == (STOP, 'searching')
         c.add_target(Target(1.0, 0.0, 0.0, 0.01, 0.38))  # 10 cm RMS: poor for the precise gate
-        assert c.step(0.4) == (0.0, 0.0) and c.state == 'searching'
+        assert c.step(0.4) == (STOP, 'searching')
 
     def test_stale_target_stops(self):
         c = self.make()
         c.add_target(Target(1.0, 0.2, 0.0, 1e-5, 0.38))
-        v, w = c.step(0.40)
-        assert w != 0.0
-        assert c.step(0.38 + 0.36) == (0.0, 0.0)
+        twist, status = c.step(0.40)
+        assert twist.wz != 0.0 and status == Status.TURNING
+        assert c.step(0.38 + 0.36)[0] == STOP
 
     def test_infinite_fitness_is_no_fit(self):
         c = self.make()
         c.add_target(Target(1.0, 0.2, 0.0, math.inf, 0.38))
-        assert c.step(0.40) == (0.0, 0.0)
+        assert c.step(0.40)[0] == STOP
 
     def test_docked_stays_still(self):
         c = self.make()
-        c.state = 'docked'
+        c.status = Status.DOCKED
         c.add_target(Target(1.0, 0.2, 0.3, 1e-5, 0.38))
-        assert c.step(0.40) == (0.0, 0.0)
+        assert c.step(0.40) == (STOP, 'docked')
 
 
 def test_combiner_crops_and_removes_the_robot():
@@ -288,3 +288,41 @@ def test_aligner_rejects_a_jump_and_finds_the_dock_again(calibrated):
         assert statuses[-1].good, 'the aligner did not find the dock again'
         expected = geometry.relative_se2(package_frame(sim, moved), package_frame(sim, goal))
         assert statuses[-1].pose[0] == pytest.approx(expected[0], abs=0.003)
+
+
+# ---------------------------------------------------------------- the motion layer
+def test_the_staging_plan_backs_off_along_the_goal_axis_with_the_dock_ahead():
+    from laser_node.motion import staging_plan
+    goal = (1.0, 0.5, 0.3)
+    robot = geometry.compose_se2(goal, (-0.05, 0.02, 0.1))
+    plan = staging_plan(robot, goal, 0.5)
+    staging = geometry.compose_se2(goal, (-0.5, 0.0, 0.0))
+    assert [kind for kind, _ in plan] == ['turn', 'move', 'turn']
+    np.testing.assert_allclose(plan[1][1], staging[:2])
+    ahead, aside, _ = geometry.relative_se2((robot[0], robot[1], plan[0][1]), staging)
+    assert ahead < 0.0 and abs(aside) < 1e-9   # straight back to it: the dock stays in front
+    assert plan[2][1] == goal[2]
+    assert staging_plan(staging, goal, 0.5) == [('turn', goal[2])]   # already there: only the heading
+
+
+@pytest.mark.parametrize('limits, position, heading', [('fine', 0.002, 0.005), ('retreat', 0.02, 0.05)])
+def test_odometry_moves_end_where_the_plan_says(limits, position, heading):
+    """A base obeying the executor at 50 Hz one step late, with no dynamics: back off to a staging pose and in
+    again, to the fine stage's millimetres (within 2 mm, 0.3 deg) or the retreat's coarse centimetres."""
+    from laser_node import docking
+    from laser_node.controller import OdomHistory, PreciseParams, fine_move_limits
+    from laser_node.motion import OdomMoves, staging_plan
+    p = fine_move_limits(PreciseParams()) if limits == 'fine' else docking.retreat_limits(docking.DockingParams())
+    goal = (0.3, -0.2, 0.4)
+    odom, pose, command, t = OdomHistory(), (0.0, 0.0, 0.0), (0.0, 0.0), 0.0
+    moves = OdomMoves(staging_plan(pose, goal, 0.1) + [('move', goal[:2])])
+    odom.add(t, pose)
+    while not moves.done and t < 60.0:
+        v, w = command
+        pose = geometry.compose_se2(pose, (v * 0.02, 0.0, w * 0.02))
+        t += 0.02
+        odom.add(t, pose)
+        command = moves.step(odom, p)
+    assert moves.done, 'the plan did not end in 60 s'
+    dx, dy, dyaw = geometry.relative_se2(goal, pose)
+    assert math.hypot(dx, dy) < position and abs(dyaw) < heading, (dx, dy, dyaw)

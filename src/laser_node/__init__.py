@@ -14,9 +14,10 @@ Modules:
   params       Param rows: a parameter's default, unit, range and doc; values checked against them
   pairing      which left and right scans become one combined cloud (thesis 4.2)
   combiner     both scans in base_footprint, cropped, the robot's own body dropped (thesis 4.2)
-  calibration  the two scanners' extrinsic calibration and the reference scan (thesis 4.1)
+  calibration  the scanners' extrinsic calibration and the reference scan (thesis 4.1), one module per stage
   aligner      the goal seen from the robot: ICP of the reference onto each combined cloud (thesis 4.3)
-  controller   the docking regulation (thesis 4.4) as a state machine
+  controller   the docking regulations (thesis 4.4) behind one interface: the thesis' and the precise one
+  motion       odometry moves (turns and straight lines) under one set of limits; the staging geometry
   docking      Dock and Undock goals: retries, deadlines, the obstacle check
   docks        the dock database: a folder per taught dock, and teaching one
   health       OK / WARN / ERROR of the pipeline from its numbers, in words a person acts on

@@ -24,14 +24,14 @@ from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
-from laser_node.controller import ControllerParams, DockingController
+from laser_node.controller import REGULATORS
 from laser_node.docking import DockingParams
 from laser_node.docks import Teacher
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
 from laser_node.pairing import ScanPairing
-from laser_node.params import Param, ParameterError, build, check_values, table
+from laser_node.params import Param, ParameterError, build, check_values, node_rows, table
 from laser_node.tuning import TUNABLE
 
 
@@ -50,13 +50,13 @@ def icp_settings(values, prefix):
 # laser_left's mounting from the robot's URDF (robot_state_publisher) instead of ~left_to_base.
 TF_ROWS = [Param('use_tf', False, '', 'read ~left_to_base once at start from TF (base_footprint -> laser_left)'),
            Param('tf_timeout', 5.0, 's', 'with ~use_tf: how long to wait for that transform', low=0.0, low_open=True)]
-SCAN_COMBINER = TF_ROWS + [
+SCAN_COMBINER = node_rows('scan_combiner', TF_ROWS, [
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'right -> left 4x4 from calibration'),
     Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
     Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner, or whose other scanner has '
           'been silent this long (> its 0.1 s period), is published alone',
           low=0.0, low_open=True),
-] + table(CombinerParams) + table(ScanHealthParams)
+], table(CombinerParams), table(ScanHealthParams))
 
 # ---------------------------------------------------------------- aligner
 # Point-to-line from afar; tracking is warm-started and runs the final stage alone.
@@ -66,10 +66,11 @@ ALIGNER_ICP = {'fitness_max_range': 0.03}
 ALIGNER_REFINEMENT_ICP = {'metric': 'point_to_point', 'max_iterations': 30, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.03,
                           'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
-ALIGNER = ([Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
-            Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')]
-           + table(AlignerParams) + icp_rows('icp/', ALIGNER_ICP) + icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP)
-           + table(AlignerHealthParams))
+ALIGNER = node_rows('aligner',
+                    [Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
+                     Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')],
+                    table(AlignerParams), icp_rows('icp/', ALIGNER_ICP), icp_rows('icp_refine/', ALIGNER_REFINEMENT_ICP),
+                    table(AlignerHealthParams))
 
 # ---------------------------------------------------------------- controller
 # How far apart in time two scans may be to pair, where only pairs are used (the calibration, Teach).
@@ -91,6 +92,8 @@ def _teach_rows():
 
 TEACH_ROWS = _teach_rows()
 CONTROLLER_NODE = [
+    Param('profile', 'precise', '', 'the regulation (laser_node.controller.REGULATORS); its parameters are the rows '
+          'of its own dataclass, and config/controller*.yaml holds them', choices=tuple(REGULATORS)),
     Param('rate', 50.0, 'Hz', 'control loop rate', low=0.0, low_open=True, high=1000.0),
     Param('autostart', False, '', "dock to the default dock as soon as the pipeline runs (the thesis' "
           'experiment); false: wait for Dock goals'),
@@ -102,6 +105,8 @@ CONTROLLER_NODE = [
     Param('teach_scans', 100, '', 'scan pairs Teach averages when its goal gives none', low=10),
     Param('marker_rate', 2.0, 'Hz', "~markers for rviz (goal, staging pose, dock outline, state)", low=0.0,
           low_open=True, high=30.0),
+    Param('autostart_max_time', 180.0, 's', "with ~autostart: the deadline of the Dock goal sent at start",
+          low=0.0, low_open=True),
 ] + table(DockingParams) + table(ControllerHealthParams) + TEACH_ROWS
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}
@@ -111,7 +116,7 @@ CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesi
 CALIBRATION_COARSE_ICP = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
                           'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
-CALIBRATION = ([
+CALIBRATION = node_rows('laser_calibration', [
     # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
     Param('cycles', 0, '', 'exit after this many cycles (0: the default length, until the target 1-sigma); a '
           'cycle is accepted only when it agrees with the one before it, so 1 can never succeed',
@@ -129,7 +134,7 @@ CALIBRATION = ([
           '(with ~save_transform false, <reference>_report.yaml)'),
     Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
           '-> laser_left unless ~use_tf); false where a URDF already publishes them'),
-] + TF_ROWS + table(CalibrationParams) + icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
+], TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
 
 # The YAML each node's launch loads (config/), the controller's by profile.
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
@@ -175,15 +180,20 @@ def flatten(tree, prefix=''):
 
 
 def controller_table(profile=None):
-    """The controller's table with `profile`'s YAML values as its defaults (`_profile:=thesis` by rosrun).
+    """The controller's table under `profile` (None: the default): the node's rows and its regulator's.
 
-    None: the default profile. One not in CONTROLLER_PROFILES is refused (ParameterError naming them).
+    The regulator's parameter dataclass gives the defaults (`_profile:=thesis` by rosrun runs the thesis'
+    values); a profile not in REGULATORS is refused (ParameterError naming them).
     """
-    profile_row = next(r for r in table(ControllerParams) if r.name == 'profile')
+    profile_row = CONTROLLER_NODE[0]
     profile = profile_row.check(profile_row.default if profile is None else profile)
-    defaults = load_yaml(CONTROLLER_PROFILES[profile])
-    return [row.renamed(row.name, defaults.get(row.name, row.default))
-            for row in CONTROLLER_NODE + table(ControllerParams)]
+    rows = node_rows('controller', CONTROLLER_NODE, table(REGULATORS[profile].params_class))
+    return [row.renamed(row.name, profile) if row is profile_row else row for row in rows]
+
+
+def controller_yaml(profile=None):
+    """The controller's YAML under `profile` (pipeline.launch loads it instead of config/controller.yaml)."""
+    return CONTROLLER_PROFILES['precise' if profile is None else profile]
 
 
 def node_table(node, profile=None):
@@ -205,7 +215,7 @@ def node_values(node, overrides=None, profile=None):
     value); an override no row declares is refused (a test's misspelling).
     """
     rows = node_table(node, profile)
-    values = {} if node == 'controller' else load_yaml(NODE_YAML[node])
+    values = load_yaml(controller_yaml(profile) if node == 'controller' else NODE_YAML[node])
     if (node, profile) in PROFILE_YAML:
         values.update(load_yaml(PROFILE_YAML[node, profile]))
     values.update(flatten(overrides or {}))
@@ -232,8 +242,9 @@ def make_aligner(values, reference):
                        refinement)
 
 
-def make_controller(values):
-    return DockingController(build(ControllerParams, values))
+def make_regulator_params(values):
+    """The parameter dataclass of the regulator `values['profile']` names, from the controller's values."""
+    return build(REGULATORS[values['profile']].params_class, values)
 
 
 def make_docking_params(values=None):

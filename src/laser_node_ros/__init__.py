@@ -8,6 +8,8 @@ Nodes (each with a main()):
   scan_combiner        both scans merged into one cloud in base_footprint
   aligner              ICP of the reference onto each combined cloud; publishes the Target
   controller           drives the robot onto the goal; the docking server (Dock, Undock, Teach)
+    regulation         its first part: the session it steps, cmd_vel, ~state, the obstacle check
+    docking_server     its second part: the Dock, Undock and Teach actions, the dock database services
   calibration          the unattended calibration of the two scanners and the reference (laser_calibration)
   simulator            the simulated robot in place of the scanner and base drivers
   experiments          the thesis' docking experiments in the simulator

@@ -122,7 +122,7 @@ def test_a_box_put_in_the_path_of_an_autostart_docking_stops_the_robot_before_co
         if 'box' not in seen and t >= started + 4.0:
             pose = sim.true_pose()
             seen['box'] = t
-            seen['centre'] = geometry.compose_se2(pose, (sim.radius + 0.15 + 0.1, 0.0, 0.0))
+            seen['centre'] = geometry.compose_se2(pose, (sim.body.bounding_radius + 0.15 + 0.1, 0.0, 0.0))
             sim.put_box(t, 'box', seen['centre'][:2], (0.2, 0.2), pose[2])
 
     run = loop.dock(sim, reference, right_to_left, {'docking': {'obstacle_wait': 3.0}}, timeout=30.0,

@@ -65,6 +65,20 @@ publish_world_tf: true         # world -> odom so that world -> base_footprint i
 ground_truth_rate: 50.0        # [Hz] (> 0.0 and <= 1000.0) ground_truth/pose, the Vicon stand-in
 ground_truth_sigma_xy: 0.0003  # [m] (>= 0.0 and <= 0.1) its position noise (sub-millimetre)
 ground_truth_sigma_yaw: 0.0005 # [rad] (>= 0.0 and <= 0.1) its heading noise
+map_frame: ''                  # a perfect localizer: map_frame -> odom on TF in place of world -> odom, and
+                               # world -> map_frame the identity, so map_frame -> base_footprint is the
+                               # ground truth (the navigation stand-in nav_standin needs `map`); '' = no map
+
+# ---------------------------------------------------------------- charging contacts of the docks
+# A world file may give a dock `contacts` (src/laser_node/sim/world.py): where base_footprint is
+# when they just touch. They mate while the robot stands in this window (a dock's own `window`
+# wins); sprung, they do not stop the body.
+contacts_across: 0.004         # [m] (> 0.0 and <= 1.0) at most this far across the approach
+contacts_yaw: 0.01745          # [rad] (> 0.0 and <= pi) heading at most this far off (1 deg)
+contacts_press: [0.002, 0.005] # [m] (2 numbers, each >= 0.0 and <= 1.0) [min, max] pressed along the approach
+battery_state_rate: 5.0        # [Hz] (> 0.0 and <= 1000.0) battery_state (sensor_msgs/BatteryState):
+                               # CHARGING while mated, else DISCHARGING; a world without contacts
+                               # publishes none
 
 # ---------------------------------------------------------------- scanners of any model, any number
 # [] is the TurtleBot: laser_left and laser_right, URG-04LX-UG01, with the rows below. Otherwise a list,

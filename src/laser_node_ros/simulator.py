@@ -33,8 +33,15 @@ Published topics
       the wheel speeds (drifts), twist in base_footprint
   ground_truth/pose (geometry_msgs/PoseStamped)  50 Hz, true pose in world with
       sub-millimetre noise
-  tf (tf2_msgs/TFMessage)                   50 Hz: odom -> base_footprint, world -> odom
-  tf_static (tf2_msgs/TFMessage)            base_footprint -> each scanner, as told
+  tf (tf2_msgs/TFMessage)                   50 Hz: odom -> base_footprint, world -> odom (with
+      ~map_frame: map -> odom instead, a perfect localizer)
+  tf_static (tf2_msgs/TFMessage)            base_footprint -> each scanner, as told; with ~map_frame
+      world -> map, the identity
+  battery_state (sensor_msgs/BatteryState)  only in a world whose docks declare contacts, at
+      ~battery_state_rate and on every change: power_supply_status CHARGING while base_footprint
+      lies in a dock's mating window (~contacts_*; the dock's own window wins), location the
+      contacts' name; else DISCHARGING, location "". A world without contacts has no charger:
+      nothing is published
   ~world_markers (visualization_msgs/MarkerArray)  latched: walls, goal, robot body (red
       while it touches something), the boxes put down with ~put_box (namespace boxes/NAME);
       sent again whenever a box comes or goes or the contact changes
@@ -83,7 +90,7 @@ from geometry_msgs.msg import Pose2D, PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from tf2_msgs.msg import TFMessage
-from sensor_msgs.msg import LaserScan
+from sensor_msgs.msg import BatteryState, LaserScan
 from std_msgs.msg import Bool, String
 
 from laser_node.pipeline import parameter_doc
@@ -147,6 +154,11 @@ class SimulatorNode(object):
         self.clock_pub = pub('/clock', Clock, 10) if self.publish_clock else None
         self.contact_pub = rospy.Publisher('~contact', String, queue_size=1, latch=True)
         self.contact_pub.publish(String(data=', '.join(self.sim.touching)))
+        # The docks' charging contacts: a world without them has no charger and no battery_state.
+        self.battery_pub = pub('battery_state', BatteryState, 5) if self.world.contacts else None
+        self._battery_period = 1.0 / float(cfg['battery_state_rate'])
+        self._next_battery = 0.0
+        self._mated = None
         self._boxes_drawn = set()
         self._markers_version = None
         self.static_tf = tf2_ros.StaticTransformBroadcaster()
@@ -306,8 +318,10 @@ class SimulatorNode(object):
         stamp = self._stamp(0.0)
         # The mountings as the robot's description tells them (a URDF), not the true ones:
         # what the package knows of this robot must come from measuring it.
-        self.static_tf.sendTransform([messages.transform(stamp, cfg['base_frame'], s.frame_id, s.told_mount)
-                                      for s in self.sim.scanners])
+        fixed = [messages.transform(stamp, cfg['base_frame'], s.frame_id, s.told_mount) for s in self.sim.scanners]
+        if cfg['map_frame']:
+            fixed.append(messages.transform(stamp, cfg['world_frame'], cfg['map_frame'], (0.0, 0.0, 0.0)))
+        self.static_tf.sendTransform(fixed)
         self._publish_markers()
 
     def _publish_markers(self):
@@ -335,8 +349,8 @@ class SimulatorNode(object):
                 if cfg['publish_odom_tf']:
                     transforms.append(messages.transform(stamp, cfg['odom_frame'], cfg['base_frame'], out.pose))
                 if cfg['publish_world_tf']:
-                    transforms.append(messages.transform(stamp, cfg['world_frame'], cfg['odom_frame'],
-                                                         out.world_to_odom))
+                    transforms.append(messages.transform(stamp, cfg['map_frame'] or cfg['world_frame'],
+                                                         cfg['odom_frame'], out.world_to_odom))
                 if transforms:
                     self.tf_pub.publish(TFMessage(transforms=transforms))
             elif out.kind == 'ground_truth':
@@ -347,6 +361,26 @@ class SimulatorNode(object):
                 self.applied_pub.publish(messages.twist_stamped(stamp, cfg['base_frame'], out.twist))
         if self._markers_version != (self.sim.geometry_version, self.sim.touching):
             self._publish_markers()
+        if self.battery_pub is not None:
+            self._publish_battery()
+
+    def _publish_battery(self):
+        """battery_state when its period is due or the contacts mated or parted, stamped with the sim time."""
+        sim = self.sim
+        mated = sim.mated_contacts()
+        if mated != self._mated:
+            x, y, yaw = sim.true_pose()
+            if mated:
+                rospy.loginfo('simulator: contacts %s mated at [%.4f, %.4f, %.5f]: charging', mated, x, y, yaw)
+            else:
+                rospy.loginfo('simulator: contacts %s parted at [%.4f, %.4f, %.5f]: not charging',
+                              self._mated, x, y, yaw)
+        elif sim.time < self._next_battery:
+            return
+        self._mated = mated
+        self.battery_pub.publish(messages.battery_state(self._stamp(sim.time), self.cfg['base_frame'], mated))
+        while self._next_battery <= sim.time:
+            self._next_battery += self._battery_period
 
     def _report_contact(self, out):
         self.contact_pub.publish(String(data=', '.join(out.touching)))
@@ -374,6 +408,8 @@ class SimulatorNode(object):
             self._feed_inputs()
             self._publish(self.sim.advance_to(target))
             wake = self.sim.next_output_time()
+            if self.battery_pub is not None:
+                wake = min(wake, self._next_battery)
             if self.publish_clock:
                 self.clock.reached(target)
                 # After the outputs: a node that sees the clock pass a stamp has that message.

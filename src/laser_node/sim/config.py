@@ -104,6 +104,20 @@ ODOMETRY = [
     Param('ground_truth_sigma_xy', 0.0003, 'm', 'position noise of ground_truth/pose (sub-millimetre)', low=0.0,
           high=0.1),
     Param('ground_truth_sigma_yaw', 0.0005, 'rad', 'heading noise of ground_truth/pose', low=0.0, high=0.1),
+    Param('map_frame', '', '', "a perfect localizer: map_frame -> odom on TF in place of world -> odom, and "
+          "world -> map_frame the identity, so map_frame -> base_footprint is the ground truth (the navigation "
+          "stand-in, nav_standin, needs map); '' publishes no map"),
+]
+# The charging contacts a world declares on its docks (world.py: DockContacts); a dock's own window wins.
+CONTACTS = [
+    Param('contacts_across', 0.004, 'm', 'the contacts mate while base_footprint lies at most this far across '
+          'the approach from where they touch', low=0.0, low_open=True, high=1.0),
+    Param('contacts_yaw', 0.01745, 'rad', 'and its heading at most this far from the one they touch at',
+          low=0.0, low_open=True, high=math.pi),
+    Param('contacts_press', [0.002, 0.005], 'm', '[min, max] and it has pressed them this far along the '
+          'approach (the springs give; the body is not stopped)', low=0.0, high=1.0, lengths=(2,)),
+    Param('battery_state_rate', 5.0, 'Hz', 'battery_state (sensor_msgs/BatteryState, CHARGING while mated, else '
+          'DISCHARGING); a world without contacts publishes none', low=0.0, low_open=True, high=1000.0),
 ]
 
 
@@ -233,6 +247,7 @@ GROUPS = [('World and body', WORLD), ('Base (Kobuki; with base_type omni a mecan
            'as ~true/<scanner>_pose for each scanner, ~true/turning_centre, ~true/wheel_scale_errors)',
            ROBOT_AS_BUILT),
           ('Odometry, ground truth, TF', ODOMETRY),
+          ('Charging contacts of the docks (a world file declares them)', CONTACTS),
           ('Scanners of any model, any number (the industrial robot)', SCANNER_LIST),
           ('Scanners (URG-04LX-UG01 under hokuyo_node)', SCANNERS),
           ('Time', TIME)]
@@ -263,6 +278,12 @@ def make_config(overrides=None):
 def check_config(cfg):
     """Raise ConfigError naming the parameters of the first rule between rows that `cfg` breaks."""
     check_scanner_rules(cfg)
+    press_min, press_max = cfg['contacts_press']
+    if not press_min < press_max:
+        raise ConfigError('~contacts_press (%r m) must be [min, max] with min < max' % (cfg['contacts_press'],))
+    if cfg['map_frame'] and cfg['map_frame'] in (cfg['world_frame'], cfg['odom_frame'], cfg['base_frame']):
+        raise ConfigError('~map_frame (%r) must differ from ~world_frame, ~odom_frame and ~base_frame (%r, %r, %r)'
+                          % (cfg['map_frame'], cfg['world_frame'], cfg['odom_frame'], cfg['base_frame']))
     wheels = 4 if cfg['base_type'] == 'omni' else 2
     if len(cfg['wheel_scale_errors']) not in (0, wheels):
         raise ConfigError('~wheel_scale_errors (%r) must give %d numbers for a %s base, or [] to draw them'

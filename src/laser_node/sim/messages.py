@@ -9,7 +9,7 @@ import sys
 import genpy
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import LaserScan
+from sensor_msgs.msg import BatteryState, LaserScan
 from std_msgs.msg import Header
 
 # kobuki_node's odometry covariance: 0.1 m^2 in x and y, a huge value for the
@@ -74,6 +74,19 @@ def twist_stamped(stamp, frame, twist):
     msg = TwistStamped(header=Header(stamp=stamp, frame_id=frame))
     msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z = twist
     return msg
+
+
+def battery_state(stamp, frame, mated):
+    """sensor_msgs/BatteryState of the dock contacts: CHARGING while `mated` (the contacts' name, then in
+    `location`), else DISCHARGING; what the simulator does not model is NaN, as the message asks."""
+    nan = float('nan')
+    return BatteryState(header=Header(stamp=stamp, frame_id=frame), voltage=nan, temperature=nan, current=nan,
+                        charge=nan, capacity=nan, design_capacity=nan, percentage=nan,
+                        power_supply_status=(BatteryState.POWER_SUPPLY_STATUS_CHARGING if mated
+                                             else BatteryState.POWER_SUPPLY_STATUS_DISCHARGING),
+                        power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN,
+                        power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN,
+                        present=True, location=mated or '')
 
 
 def transform(stamp, parent, child, pose):

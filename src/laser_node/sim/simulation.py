@@ -17,7 +17,9 @@ Boxes can be put down and taken away while it runs (`put_box`, `remove_box`):
 the scanners see them from the beam taken at that time on, and the body, a
 disc of robot_radius, cannot enter them nor the world's walls (base.py).
 Whenever what the body touches changes, a ContactOutput says what it touches
-now (also kept in `contacts`).
+now (also kept in `contacts`). A dock's charging contacts, which the world
+file declares, are not part of the body's collisions: `mated_contacts` says
+which are mated now (the node reports it as a BatteryState).
 """
 import bisect
 import heapq
@@ -317,6 +319,17 @@ class Simulation(object):
     def world_to_odom(self):
         """Pose of the odom frame in world such that world -> odom -> base is the truth."""
         return compose_se2(self.true_pose(), invert_se2(self.odom_pose()))
+
+    def mated_contacts(self, pose=None):
+        """Name of the dock contacts (world.contacts) mated with the robot at `pose` (default: where it is),
+        or None: base_footprint within the dock's window (its own, else the ~contacts_* rows)."""
+        pose = self.true_pose() if pose is None else pose
+        cfg = self.cfg
+        for contacts in self._world.contacts:
+            if contacts.mated(pose, float(cfg['contacts_across']), float(cfg['contacts_yaw']),
+                              cfg['contacts_press']):
+                return contacts.name
+        return None
 
     @property
     def in_contact(self):

@@ -76,6 +76,7 @@ catkin_install_python(PROGRAMS
   scripts/aligner
   scripts/controller
   scripts/simulator
+  scripts/nav_standin
   scripts/experiments
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

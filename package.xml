@@ -37,6 +37,8 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
+  <!-- the navigation interface (MoveBaseAction): the simulator's stand-in serves it -->
+  <exec_depend>move_base_msgs</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>

@@ -4,7 +4,10 @@
      /mobile_base/commands/velocity; boxes put down and taken away with the services
      /NAME/put_box, /NAME/remove_box, what the body touches on /NAME/contact.
      Defaults: config/simulator.yaml.
-     roslaunch laser_node simulator.launch world:=no_dock.yaml rviz:=true -->
+     nav_standin:=true adds the navigation stack's stand-in (a move_base action server, not part of
+     the package's runtime) and the map frame it needs (the simulator's ~map_frame map).
+     roslaunch laser_node simulator.launch world:=no_dock.yaml rviz:=true
+     roslaunch laser_node simulator.launch world:=floor.yaml nav_standin:=true -->
 <launch>
   <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- path, or a name in config/worlds/ -->
   <arg name="config" default="$(find laser_node)/config/simulator.yaml"/>
@@ -18,6 +21,8 @@
   <arg name="seed" default="-1"/>
   <arg name="params" default="{}"/>              <!-- any other ~params, e.g. "{wheel_slip_sigma: 0.0}" -->
   <arg name="node_name" default="simulator"/>    <!-- the ~set_pose topic is /NAME/set_pose, and so on -->
+  <arg name="nav_standin" default="false"/>      <!-- the move_base stand-in (nav_standin) and map -> odom -->
+  <arg name="nav_params" default="{}"/>          <!-- its ~params, e.g. "{refuse_goals: true}" -->
   <arg name="rviz" default="false"/>
   <arg name="output" default="screen"/>
 
@@ -37,7 +42,18 @@
       seed: $(arg seed)
     </rosparam>
     <rosparam if="$(eval initial_pose != '')" param="initial_pose" subst_value="true">$(arg initial_pose)</rosparam>
+    <rosparam if="$(arg nav_standin)">map_frame: map</rosparam>
     <rosparam subst_value="true">$(arg params)</rosparam>
+  </node>
+
+  <node if="$(arg nav_standin)" pkg="laser_node" type="nav_standin" name="nav_standin" output="$(arg output)"
+        required="true">
+    <rosparam command="load" file="$(find laser_node)/config/nav_standin.yaml"/>
+    <rosparam subst_value="true">
+      world_file: $(arg world)
+      map_frame: map
+    </rosparam>
+    <rosparam subst_value="true">$(arg nav_params)</rosparam>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find laser_node)/launch/docking.rviz"/>

@@ -272,6 +272,7 @@ def _shown(default):
 def parameter_reference():
     """doc/parameters.md: every node's table in markdown (`python3 -m laser_node.pipeline` writes it)."""
     from laser_node.sim.config import SIMULATOR
+    from laser_node.sim.navigation import NAV_STANDIN
     out = ['# Parameters', '',
            'Generated from the tables in `laser_node.pipeline` and `laser_node.sim.config` by',
            '`./run.sh shell /usr/bin/python3 -m laser_node.pipeline > doc/parameters.md`; a test fails when it',
@@ -283,7 +284,9 @@ def parameter_reference():
                 ('controller', "config/controller.yaml; the thesis profile's defaults are config/controller_thesis.yaml",
                  node_table('controller')),
                 ('laser_calibration', 'config/calibration.yaml', node_table('laser_calibration')),
-                ('simulator', 'config/simulator.yaml', SIMULATOR)]
+                ('simulator', 'config/simulator.yaml', SIMULATOR),
+                ('nav_standin', "config/nav_standin.yaml (the simulator's stand-in for the navigation stack)",
+                 NAV_STANDIN)]
     for node, source, rows in sections:
         out += ['## %s' % node, '', source, '', '| parameter | default | unit | range | meaning |', '|---|---|---|---|---|']
         for row in rows:

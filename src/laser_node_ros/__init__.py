@@ -10,6 +10,7 @@ Nodes (each with a main()):
   controller           drives the robot onto the goal; the docking server (Dock, Undock, Teach)
   calibration          the unattended calibration of the two scanners and the reference (laser_calibration)
   simulator            the simulated robot in place of the scanner and base drivers
+  nav_standin          the simulator's stand-in for the navigation stack (a move_base action server)
   experiments          the thesis' docking experiments in the simulator
 Shared:
   common               reading a node's parameter table, throttled logs, a clean start, TF

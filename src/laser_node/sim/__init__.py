@@ -12,8 +12,9 @@ Modules:
   messages    genpy messages of the outputs, shaped as the real drivers shape them
   loop        the docking pipeline's core objects wired to a Simulation in one process
   scenarios   the scenes the tests and benchmarks start from: calibrated at the goal, put down to dock
+  navigation  the navigation stand-in's planner on the world's walls and its path follower
 
-The ROS node is laser_node_ros.simulator.
+The ROS nodes are laser_node_ros.simulator and laser_node_ros.nav_standin.
 """
 from laser_node.sim.config import DEFAULTS, SIMULATOR, make_config  # noqa: F401
 from laser_node.sim.simulation import Simulation  # noqa: F401

@@ -1,0 +1,114 @@
+"""The navigation stand-in's core (laser_node.sim.navigation) driving the simulator core, no ROS master."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from laser_node.sim import Simulation, load_world
+from laser_node.sim.navigation import NAV_STANDIN, NavigationError, PathFollower, Planner, wall_distances
+from laser_node.sim.world import parse_world
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+WORLDS = CONFIG / 'worlds'
+
+
+@pytest.fixture(scope='module')
+def floor():
+    world = load_world(str(WORLDS / 'floor.yaml'))
+    return world, Planner(world)
+
+
+def drive(world, start, goal, corners, seed=4, limit=120.0):
+    """Follow `corners` to `goal` in a simulated floor at 20 Hz on the true pose; (status, sim, closest wall)."""
+    sim = Simulation(world, {'seed': seed, 'initial_pose': list(start)})
+    follower = PathFollower(corners, goal[2])
+    t, closest = 0.0, math.inf
+    while t < limit:
+        v, w, status = follower.step(sim.true_pose())
+        if status != 'active':
+            return status, sim, closest
+        sim.command(t, v, 0.0, w)
+        t += 0.05
+        sim.advance_to(t)
+        closest = min(closest, sim.clearance())
+    return 'timeout', sim, closest
+
+
+@pytest.mark.slow
+def test_a_goal_5_m_away_behind_a_pillar_is_reached_within_a_few_cm_without_touching(floor):
+    world, planner = floor
+    start, goal = (4.0, 3.0, 0.0), (9.0, 3.0, 0.5)
+    corners = planner.plan(start, goal)
+    assert len(corners) >= 3, 'the straight line crosses pillar_west: the plan must turn around it'
+    status, sim, closest = drive(world, start, goal, corners)
+    x, y, yaw = sim.true_pose()
+    assert status == 'arrived'
+    assert math.hypot(x - goal[0], y - goal[1]) < 0.03 and abs(yaw - goal[2]) < 0.035
+    assert not sim.contacts and closest > 0.1, 'the body came %.3f m from a wall' % closest
+
+
+@pytest.mark.slow
+def test_from_inside_a_dock_into_the_corridor_beside_another(floor):
+    world, planner = floor
+    start = world.contacts[0].mated_pose((0.002, 0.005))      # bay_1, pressed onto its contacts
+    goal = (11.0, 8.9, math.pi / 2)                             # 0.55 m in front of bay_3
+    corners = planner.plan(start, goal)
+    status, sim, closest = drive(world, start, goal, corners, limit=150.0)
+    x, y, _ = sim.true_pose()
+    assert status == 'arrived' and math.hypot(x - goal[0], y - goal[1]) < 0.03
+    assert not sim.contacts and closest > 0.05
+    # every leg of the plan keeps the disc clear of every wall
+    for a, b in zip(corners, corners[1:]):
+        t = np.linspace(0.0, 1.0, 200)[:, None]
+        points = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
+        assert wall_distances(points, world.segments).min() > planner.blocked_below - 1e-6
+
+
+@pytest.mark.parametrize('goal, words', [
+    ((6.0, 3.0), 'inside an obstacle'),       # the centre of pillar_west
+    ((15.95, 5.0), 'inside an obstacle'),     # in the east wall
+    ((8.0, 8.0), 'inside an obstacle'),       # on the corridor wall
+    ((30.0, 30.0), 'off the map'),
+])
+def test_a_goal_inside_a_wall_or_off_the_map_is_refused_saying_why(floor, goal, words):
+    _, planner = floor
+    with pytest.raises(NavigationError, match=words):
+        planner.plan((4.0, 3.0, 0.0), goal)
+
+
+def test_a_goal_no_free_path_reaches_is_refused():
+    world = parse_world({'goal': [0, 0, 0], 'initial_pose': [0, 0, 0],
+                         'polylines': [{'points': [[-2, -2], [6, -2], [6, 2], [-2, 2]], 'closed': True}],
+                         'boxes': [{'center': [4.0, 0.0], 'size': [1.5, 1.5]}],       # a closed room...
+                         'segments': [[2.5, -2.0, 2.5, 2.0]]})                       # ...behind a wall
+    planner = Planner(world)
+    with pytest.raises(NavigationError, match='no free path'):
+        planner.plan((0.0, 0.0, 0.0), (3.2, 1.5))
+
+
+def test_the_follower_turns_in_place_then_drives_and_stops_at_the_goal_heading():
+    follower = PathFollower([(0.0, 0.0), (1.0, 1.0)], 0.0)
+    v, w, status = follower.step((0.0, 0.0, 0.0))
+    assert status == 'active' and v == 0.0 and w > 0.0           # facing away: turn first
+    v, w, status = follower.step((0.0, 0.0, math.pi / 4))
+    assert v > 0.0 and abs(w) < 0.01                             # facing it: drive
+    v, w, status = follower.step((1.0, 1.0, math.pi / 4))
+    v, w, status = follower.step((1.0, 1.0, math.pi / 4))
+    assert v == 0.0 and w < 0.0                                  # at the corner: turn to the goal heading
+    assert follower.step((1.0, 1.0, 0.001)) == (0.0, 0.0, 'arrived')
+
+
+def test_nav_standin_yaml_holds_exactly_the_table_defaults():
+    with open(str(CONFIG / 'nav_standin.yaml')) as f:
+        data = yaml.safe_load(f)
+    assert set(data) == {row.name for row in NAV_STANDIN}
+    for row in NAV_STANDIN:
+        assert data[row.name] == row.default and row.check(data[row.name]) == row.default, row.name
+
+
+def test_node_docstring_lists_every_parameter():
+    doc = __import__('laser_node_ros.nav_standin', fromlist=['x']).__doc__
+    for row in NAV_STANDIN:
+        assert '~%s (' % row.name in doc and row.doc in doc, row.name

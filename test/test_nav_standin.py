@@ -7,7 +7,8 @@ import pytest
 import yaml
 
 from laser_node.sim import Simulation, load_world
-from laser_node.sim.navigation import NAV_STANDIN, NavigationError, PathFollower, Planner, wall_distances
+from laser_node.sim.navigation import (NAV_STANDIN, NavigationError, PathFollower, Planner, drive_to,
+                                       wall_distances)
 from laser_node.sim.world import parse_world
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
@@ -20,33 +21,22 @@ def floor():
     return world, Planner(world)
 
 
-def drive(world, start, goal, corners, seed=4, limit=120.0):
-    """Follow `corners` to `goal` in a simulated floor at 20 Hz on the true pose; (status, sim, closest wall)."""
+def drive(world, start, goal, planner, seed=4):
+    """drive_to `goal` in a simulated floor from `start`: (outcome, sim)."""
     sim = Simulation(world, {'seed': seed, 'initial_pose': list(start)})
-    follower = PathFollower(corners, goal[2])
-    t, closest = 0.0, math.inf
-    while t < limit:
-        v, w, status = follower.step(sim.true_pose())
-        if status != 'active':
-            return status, sim, closest
-        sim.command(t, v, 0.0, w)
-        t += 0.05
-        sim.advance_to(t)
-        closest = min(closest, sim.clearance())
-    return 'timeout', sim, closest
+    return drive_to(sim, planner, goal, timeout=150.0), sim
 
 
 @pytest.mark.slow
 def test_a_goal_5_m_away_behind_a_pillar_is_reached_within_a_few_cm_without_touching(floor):
     world, planner = floor
     start, goal = (4.0, 3.0, 0.0), (9.0, 3.0, 0.5)
-    corners = planner.plan(start, goal)
-    assert len(corners) >= 3, 'the straight line crosses pillar_west: the plan must turn around it'
-    status, sim, closest = drive(world, start, goal, corners)
+    outcome, sim = drive(world, start, goal, planner)
+    assert len(outcome.corners) >= 3, 'the straight line crosses pillar_west: the plan must turn around it'
     x, y, yaw = sim.true_pose()
-    assert status == 'arrived'
+    assert outcome.status == 'arrived'
     assert math.hypot(x - goal[0], y - goal[1]) < 0.03 and abs(yaw - goal[2]) < 0.035
-    assert not sim.contacts and closest > 0.1, 'the body came %.3f m from a wall' % closest
+    assert not sim.contacts and outcome.closest > 0.1, 'the body came %.3f m from a wall' % outcome.closest
 
 
 @pytest.mark.slow
@@ -54,13 +44,13 @@ def test_from_inside_a_dock_into_the_corridor_beside_another(floor):
     world, planner = floor
     start = world.contacts[0].mated_pose((0.002, 0.005))      # bay_1, pressed onto its contacts
     goal = (11.0, 8.9, math.pi / 2)                             # 0.55 m in front of bay_3
-    corners = planner.plan(start, goal)
-    status, sim, closest = drive(world, start, goal, corners, limit=150.0)
+    outcome, sim = drive(world, start, goal, planner)
     x, y, _ = sim.true_pose()
-    assert status == 'arrived' and math.hypot(x - goal[0], y - goal[1]) < 0.03
-    assert not sim.contacts and closest > 0.05
+    assert outcome.status == 'arrived' and math.hypot(x - goal[0], y - goal[1]) < 0.03
+    assert not sim.contacts and outcome.closest > 0.05
+    assert sim.mated_contacts() is None
     # every leg of the plan keeps the disc clear of every wall
-    for a, b in zip(corners, corners[1:]):
+    for a, b in zip(outcome.corners, outcome.corners[1:]):
         t = np.linspace(0.0, 1.0, 200)[:, None]
         points = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
         assert wall_distances(points, world.segments).min() > planner.blocked_below - 1e-6

@@ -167,7 +167,8 @@ def readme_parameter_rows():
 def test_every_parameter_the_readme_names_exists():
     from laser_node.sim.config import SIMULATOR
     known = {r.name for node in pipeline.NODES for r in pipeline.node_table(node)}
-    known |= {r.name for r in SIMULATOR} | {'set_pose', 'laser_left_enabled', 'laser_right_enabled', 'state',
+    from laser_node.sim.navigation import NAV_STANDIN
+    known |= {r.name for r in SIMULATOR + NAV_STANDIN} | {'set_pose', 'laser_left_enabled', 'laser_right_enabled', 'state',
                                            'world_markers', 'applied_command'}
     prose = {'crop_raduis', 'name'}  # its example of a misspelling; `~name` for any parameter
     text = (PACKAGE_ROOT / 'README.md').read_text()

@@ -20,7 +20,8 @@ path is refused, saying which.
 Following (PathFollower): turn in place towards the next corner, drive to
 it with the heading corrected on the way and the speed ramped down to
 stop there, and at the goal turn to its heading; judged on the pose it is
-given (the node: TF map -> base_footprint).
+given (the node: TF map -> base_footprint; drive_to, in process: the
+simulation's true pose).
 """
 import heapq
 import math
@@ -290,3 +291,35 @@ class PathFollower(object):
             self.phase = 'failed'
             return 0.0, 0.0, 'failed'
         return 0.0, 0.0, 'active'
+
+
+class DriveOutcome(object):
+    """How drive_to ended: status 'arrived', 'failed' or 'timeout'; the corners driven; the closest the body
+    came to a wall or box [m]; the simulated time it took [s]."""
+    __slots__ = ('status', 'corners', 'closest', 'duration')
+
+    def __init__(self, status, corners, closest, duration):
+        self.status, self.corners, self.closest, self.duration = status, corners, closest, duration
+
+
+def drive_to(sim, planner, goal, cfg=None, timeout=300.0):
+    """Navigate the robot of a Simulation to `goal` (x, y, yaw) in its world, in process: as nav_standin does
+    with a perfect localizer (the true pose), commands at ~control_rate. Raises NavigationError for a goal
+    the planner refuses; returns a DriveOutcome."""
+    cfg = dict(NAV_DEFAULTS, **(cfg or {}))
+    corners = planner.plan(sim.true_pose(), goal)
+    follower = PathFollower(corners, goal[2], cfg)
+    period = 1.0 / float(cfg['control_rate'])
+    start = t = sim.time
+    closest = sim.clearance()
+    while t - start < timeout:
+        v, w, status = follower.step(sim.true_pose())
+        if status != 'active':
+            sim.command(t, 0.0, 0.0, 0.0)
+            return DriveOutcome(status, corners, closest, t - start)
+        sim.command(t, v, 0.0, w)
+        t += period
+        sim.advance_to(t)
+        closest = min(closest, sim.clearance())
+    sim.command(t, 0.0, 0.0, 0.0)
+    return DriveOutcome('timeout', corners, closest, t - start)

@@ -43,7 +43,7 @@ def test_a_goal_5_m_away_behind_a_pillar_is_reached_within_a_few_cm_without_touc
 def test_from_inside_a_dock_into_the_corridor_beside_another(floor):
     world, planner = floor
     start = world.contacts[0].mated_pose((0.002, 0.005))      # bay_1, pressed onto its contacts
-    goal = (11.0, 8.9, math.pi / 2)                             # 0.55 m in front of bay_3
+    goal = (10.0, 8.9, math.pi / 2)                             # 0.55 m back from bay_3's goal
     outcome, sim = drive(world, start, goal, planner)
     x, y, _ = sim.true_pose()
     assert outcome.status == 'arrived' and math.hypot(x - goal[0], y - goal[1]) < 0.03

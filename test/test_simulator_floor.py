@@ -123,3 +123,16 @@ def test_contacts_press_and_map_frame_are_checked():
     with pytest.raises(ConfigError, match='map_frame'):
         make_config({'map_frame': 'odom'})
     assert make_config({'map_frame': 'map'})['map_frame'] == 'map'
+
+
+@pytest.mark.slow
+def test_docking_at_bay_1_from_a_metre_away_mates_its_contacts():
+    """The thesis' dock on the floor: calibrated and taught at its goal, docked from 0.8 m: charging."""
+    from laser_node.sim import scenarios
+    sim, calibrator, goal = scenarios.calibrated_sim(world='floor.yaml', seed=3, for_docking=True)
+    assert sim.mated_contacts() == 'bay_1'
+    reference, right_to_left = scenarios.reference_of(calibrator)
+    run = scenarios.dock_from(sim, goal, (-0.8, 0.15, 0.2), reference, right_to_left)
+    assert run.result == 'docked'
+    assert sim.mated_contacts() == 'bay_1', 'docked at %r, contacts %r' % (
+        run.final, sim.world.contacts[0].offsets(sim.true_pose()))

@@ -6,8 +6,8 @@ description: >
   A 16 m x 8 m hall with a 2 m wide corridor along its north side (open to the hall at the west
   end, x < 3 m), two pillars and a shelf. Four docks of two shapes: bay_1 and bay_2 are the thesis'
   right-angle dock (two 1 m boards, battens at irregular spacing, each bay its own pattern); bay_3
-  is a flat station face with one notch, on the corridor's north wall, 1 m beside a look-alike block
-  of the same size whose notch sits mirrored; bay_4 is a flat station like bay_3 on the hall's west
+  is a flat station (a 1 m block with one notch) on the corridor's north wall, 1 m beside a
+  look-alike block of the same size whose notch sits mirrored; bay_4 is a flat station like bay_3 on the hall's west
   wall whose contacts mate only within +-0.3 mm and +-0.05 deg (narrower than any docking
   tolerance: the dock where charging fails).
 
@@ -70,24 +70,25 @@ groups:
           - {name: batten_2, center: [0.72, -0.0175], size: [0.045, 0.035]}
 
   - name: bay_3
-    # A flat station on the corridor's north wall: a 1.6 m block standing 0.1 m proud of the wall,
-    # one notch 0.10 m wide and 0.04 m deep off-centre. Origin on the face's centre; local x points
+    # A flat station on the corridor's north wall: a 1.0 m block standing 0.1 m proud of the wall
+    # (its ends within the reference radius fix the position along the face), one notch 0.12 m
+    # wide and 0.04 m deep off-centre. Origin on the face's centre; local x points
     # into the station (north), local y to the robot's left (west).
     pose: [10.0, 9.9, 1.57079633]
     # base_footprint 0.45 m from the face when the contacts are pressed 3.5 mm
     contacts: {pose: [-0.4535, 0.0, 0.0]}
     polylines:
       - name: face_with_notch
-        points: [[0.1, -0.8], [0.0, -0.8], [0.0, 0.10], [0.04, 0.10], [0.04, 0.20], [0.0, 0.20], [0.0, 0.8],
-                 [0.1, 0.8]]
+        points: [[0.1, -0.5], [0.0, -0.5], [0.0, 0.08], [0.04, 0.08], [0.04, 0.20], [0.0, 0.20], [0.0, 0.5],
+                 [0.1, 0.5]]
 
   - name: lookalike
     # Not a dock: 1 m east of bay_3 a block of the same size and depth, its notch mirrored.
-    pose: [12.6, 9.9, 1.57079633]
+    pose: [12.0, 9.9, 1.57079633]
     polylines:
       - name: face_with_notch
-        points: [[0.1, -0.8], [0.0, -0.8], [0.0, -0.20], [0.04, -0.20], [0.04, -0.10], [0.0, -0.10], [0.0, 0.8],
-                 [0.1, 0.8]]
+        points: [[0.1, -0.5], [0.0, -0.5], [0.0, -0.20], [0.04, -0.20], [0.04, -0.08], [0.0, -0.08], [0.0, 0.5],
+                 [0.1, 0.5]]
 
   - name: bay_4
     # bay_3's shape on the hall's west wall, facing east; contacts too narrow to mate by docking.
@@ -97,5 +98,5 @@ groups:
       window: {across: 0.0003, yaw: 0.00087, press: [0.0033, 0.0037]}
     polylines:
       - name: face_with_notch
-        points: [[0.1, -0.8], [0.0, -0.8], [0.0, 0.10], [0.04, 0.10], [0.04, 0.20], [0.0, 0.20], [0.0, 0.8],
-                 [0.1, 0.8]]
+        points: [[0.1, -0.5], [0.0, -0.5], [0.0, 0.08], [0.04, 0.08], [0.04, 0.20], [0.0, 0.20], [0.0, 0.5],
+                 [0.1, 0.5]]

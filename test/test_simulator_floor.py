@@ -136,3 +136,18 @@ def test_docking_at_bay_1_from_a_metre_away_mates_its_contacts():
     assert run.result == 'docked'
     assert sim.mated_contacts() == 'bay_1', 'docked at %r, contacts %r' % (
         run.final, sim.world.contacts[0].offsets(sim.true_pose()))
+
+
+def test_world_markers_draw_each_docks_contacts_green_while_mated(floor):
+    import genpy
+    from laser_node.sim import messages
+    world, _ = floor
+    markers = {m.ns: m for m in messages.world_markers(world, 'world', 'base_footprint', 0.178, genpy.Time(),
+                                                       mated='bay_3').markers}
+    assert {'contacts/bay_1', 'contacts/bay_2', 'contacts/bay_3', 'contacts/bay_4'} <= set(markers)
+    assert markers['contacts/bay_3'].color.g > 0.8 and markers['contacts/bay_3'].color.r < 0.2
+    assert markers['contacts/bay_1'].color.r > 0.8
+    assert markers['contacts/bay_1'].pose.position.x == pytest.approx(world.contacts[0].pose[0])
+    thesis = load_world(str(WORLDS / 'thesis_dock.yaml'))
+    assert not [m for m in messages.world_markers(thesis, 'world', 'base_footprint', 0.178, genpy.Time()).markers
+                if m.ns.startswith('contacts/')]

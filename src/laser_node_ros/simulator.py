@@ -43,8 +43,9 @@ Published topics
       contacts' name; else DISCHARGING, location "". A world without contacts has no charger:
       nothing is published
   ~world_markers (visualization_msgs/MarkerArray)  latched: walls, goal, robot body (red
-      while it touches something), the boxes put down with ~put_box (namespace boxes/NAME);
-      sent again whenever a box comes or goes or the contact changes
+      while it touches something), the boxes put down with ~put_box (namespace boxes/NAME),
+      the docks' contacts (namespace contacts/NAME, green while mated); sent again whenever a
+      box comes or goes, the contact changes or contacts mate or part
   ~contact (std_msgs/String)                latched: what the robot body touches, the
       names sorted and joined by ", " (world groups such as "room" or "dock", box names);
       "" while it touches nothing. Sent at start and on every change, with a log line.
@@ -332,9 +333,9 @@ class SimulatorNode(object):
         self.marker_pub.publish(messages.world_markers(
             self.world, cfg['world_frame'], cfg['base_frame'], float(cfg['robot_radius']), genpy.Time(),
             boxes=sim.boxes, removed=self._boxes_drawn - set(sim.boxes), touching=sim.in_contact,
-            footprint=cfg['footprint'] or None))
+            footprint=cfg['footprint'] or None, mated=self._mated))
         self._boxes_drawn |= set(sim.boxes)
-        self._markers_version = (sim.geometry_version, sim.touching)
+        self._markers_version = (sim.geometry_version, sim.touching, self._mated)
 
     def _publish(self, outputs):
         cfg = self.cfg
@@ -359,7 +360,7 @@ class SimulatorNode(object):
                 self._report_contact(out)
             elif self.applied_pub.get_num_connections():
                 self.applied_pub.publish(messages.twist_stamped(stamp, cfg['base_frame'], out.twist))
-        if self._markers_version != (self.sim.geometry_version, self.sim.touching):
+        if self._markers_version != (self.sim.geometry_version, self.sim.touching, self._mated):
             self._publish_markers()
         if self.battery_pub is not None:
             self._publish_battery()

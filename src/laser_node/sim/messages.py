@@ -106,18 +106,22 @@ _OTHER_COLOURS = [(0.3, 0.6, 0.9), (0.5, 0.8, 0.4), (0.9, 0.4, 0.4)]
 
 # Boxes put down at run time; the body while it touches something.
 _BOX_COLOUR = (0.9, 0.5, 0.1)
+_CONTACTS_COLOUR = (0.95, 0.85, 0.1)   # a dock's contacts, not mated
+_MATED_COLOUR = (0.1, 0.9, 0.2)
 _BODY_COLOUR, _BODY_CONTACT_COLOUR = (0.2, 0.2, 0.2), (0.9, 0.1, 0.1)
 _BOX_HEIGHT = 0.3  # [m] drawn only: the world is 2D
 
 
 def world_markers(world, world_frame, base_frame, robot_radius, stamp, boxes=None, removed=(),
-                  touching=False, footprint=None):
-    """visualization_msgs/MarkerArray of the walls, the goal, the boxes and the robot body.
+                  touching=False, footprint=None, mated=None):
+    """visualization_msgs/MarkerArray of the walls, the goal, the boxes, the robot body and the docks' contacts.
 
     boxes: {name: (centre, size, yaw)} put down at run time, one marker each
     (namespace boxes/NAME); removed: names of boxes taken away, whose markers
     are deleted. touching: the body is drawn red. footprint: [length, width] [m] of
-    a rectangular body, drawn as a block instead of the disc of robot_radius. Raises ImportError when
+    a rectangular body, drawn as a block instead of the disc of robot_radius. Each of world.contacts is
+    an arrow (namespace contacts/NAME) where base_footprint is when they touch, pointing the way they are
+    pressed, green while `mated` names them, else yellow. Raises ImportError when
     visualization_msgs is not installed (the caller then does without markers).
     """
     from geometry_msgs.msg import Point
@@ -164,6 +168,13 @@ def world_markers(world, world_frame, base_frame, robot_radius, stamp, boxes=Non
         box.scale.x, box.scale.y, box.scale.z = size[0], size[1], _BOX_HEIGHT
         box.color = ColorRGBA(*(_BOX_COLOUR + (0.9,)))
         markers.markers.append(box)
+    for contacts in world.contacts:
+        arrow = Marker(header=Header(stamp=stamp, frame_id=world_frame), ns='contacts/' + contacts.name, id=0,
+                       type=Marker.ARROW, action=Marker.ADD)
+        arrow.pose = pose_msg(*contacts.pose[:2], contacts.pose[2] + (0.0 if contacts.press_sign > 0 else math.pi))
+        arrow.scale.x, arrow.scale.y, arrow.scale.z = 0.12, 0.02, 0.02
+        arrow.color = ColorRGBA(*(_MATED_COLOUR if mated == contacts.name else _CONTACTS_COLOUR) + (0.9,))
+        markers.markers.append(arrow)
     for name in sorted(set(removed) - set(boxes or {})):
         markers.markers.append(Marker(header=Header(stamp=stamp, frame_id=world_frame), ns='boxes/' + name,
                                       id=0, action=Marker.DELETE))

@@ -25,5 +25,10 @@ min_angular_velocity: 0.08     # [rad/s] (> 0.0 and <= 1.0) slowest turn command
 xy_goal_tolerance: 0.03        # [m] (>= 0.001 and <= 1.0) reached: base_footprint this near the goal
 yaw_goal_tolerance: 0.035      # [rad] (>= 0.001 and <= pi) and its heading this near (2 deg)
 control_rate: 20.0             # [Hz] (>= 1.0 and <= 200.0) commands while a goal runs; none while idle
+arrival_error_max: [0.0, 0.0, 0.0]  # [m, m, rad] (3 numbers, each >= 0.0 and <= 1.0) each goal is driven
+                               # to with an offset drawn up to this (uniform, in the goal frame: along,
+                               # across, heading), as a navigation stack arrives anywhere within its
+                               # tolerance; zeros: exactly
+seed: -1                       # (-1, or >= 0) random seed of those offsets; -1 draws one
 max_goal_time: 180.0           # [s] (>= 1.0 and <= 3600.0) not reached by then: aborted
 refuse_goals: false            # true: abort every goal at once, without motion (navigation failing)

@@ -102,3 +102,16 @@ def test_node_docstring_lists_every_parameter():
     doc = __import__('laser_node_ros.nav_standin', fromlist=['x']).__doc__
     for row in NAV_STANDIN:
         assert '~%s (' % row.name in doc and row.doc in doc, row.name
+
+
+def test_arrival_offsets_stay_within_their_limits_and_zeros_aim_at_the_goal():
+    from laser_node.geometry import relative_se2
+    from laser_node.sim.navigation import ArrivalOffsets
+    goal = (3.0, 2.0, 1.0)
+    assert ArrivalOffsets().aim(goal) == goal
+    arrival = ArrivalOffsets({'arrival_error_max': [0.1, 0.05, 0.08], 'seed': 2})
+    offsets = np.array([relative_se2(goal, arrival.aim(goal)) for _ in range(200)])
+    assert np.all(np.abs(offsets) <= [0.1, 0.05, 0.08])
+    assert np.all(np.abs(offsets).max(axis=0) > [0.08, 0.04, 0.06])     # they spread over the range
+    limits = {'arrival_error_max': [0.1, 0.05, 0.08], 'seed': 5}
+    assert ArrivalOffsets(limits).aim(goal) == ArrivalOffsets(limits).aim(goal)   # a seed draws the same

@@ -16,7 +16,8 @@ and does not avoid them: a goal through one ends against it, aborted after
 Action server
   move_base (move_base_msgs/MoveBaseAction)  goal: target_pose in ~map_frame (or any frame TF
       relates to it; an empty frame_id is ~map_frame). Succeeded when base_footprint is within
-      ~xy_goal_tolerance and ~yaw_goal_tolerance of it; aborted, with the reason as the result
+      ~xy_goal_tolerance and ~yaw_goal_tolerance of it (of it moved by an offset drawn within
+      ~arrival_error_max, a navigation stack's imprecision, when that is not zero); aborted, with the reason as the result
       text, for a goal inside an obstacle (nearer a wall than ~robot_radius + ~min_clearance),
       off the map or without a free path, no TF, a goal not reached in ~max_goal_time, and every
       goal with ~refuse_goals (at once, without motion); preempted on cancel (the robot stops).
@@ -43,7 +44,7 @@ from nav_msgs.msg import Path
 from laser_node.geometry import compose_se2
 from laser_node.pipeline import parameter_doc
 from laser_node.sim import messages
-from laser_node.sim.navigation import NAV_STANDIN, NavigationError, PathFollower, Planner
+from laser_node.sim.navigation import NAV_STANDIN, ArrivalOffsets, NavigationError, PathFollower, Planner
 from laser_node.sim.world import WorldFileError, load_world, resolve_world_file
 from laser_node_ros.common import ParameterError, read_params
 
@@ -75,6 +76,7 @@ class NavStandin(object):
         self.world = load_world(resolve_world_file(cfg['world_file'], config_dir + '/worlds'))
         started = rospy.get_time()
         self.planner = Planner(self.world, cfg)
+        self.arrival = ArrivalOffsets(cfg)
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.cmd_pub = rospy.Publisher('mobile_base/commands/velocity', Twist, queue_size=1)
@@ -123,7 +125,7 @@ class NavStandin(object):
             self.abort('refusing every goal (~refuse_goals is true)')
             return
         try:
-            target = self.goal_in_map(goal.target_pose)
+            target = self.arrival.aim(self.goal_in_map(goal.target_pose))
             start = self.robot_pose()
             corners = self.planner.plan(start, target)
         except NavigationError as exc:

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from laser_node.geometry import wrap_angle
+from laser_node.geometry import compose_se2, wrap_angle
 from laser_node.params import Param
 from laser_node.sim.raycast import segment_distances
 
@@ -60,6 +60,10 @@ NAV_STANDIN = [
           high=math.pi),
     Param('control_rate', 20.0, 'Hz', 'velocity commands while a goal runs (none while idle)', low=1.0,
           high=200.0),
+    Param('arrival_error_max', [0.0, 0.0, 0.0], 'm, m, rad', 'each goal is driven to with an offset drawn up to '
+          'this per component (uniform, in the goal frame: along, across, heading), as a navigation stack '
+          'arrives anywhere within its tolerance; zeros: exactly', low=0.0, high=1.0, lengths=(3,)),
+    Param('seed', -1, '', 'random seed of the arrival offsets; -1 draws one', low=0, also=(-1,)),
     Param('max_goal_time', 180.0, 's', 'a goal not reached in this long is aborted', low=1.0, high=3600.0),
     Param('refuse_goals', False, '', 'true: abort every goal at once, without motion (navigation failing, for '
           'the tests)'),
@@ -302,11 +306,31 @@ class DriveOutcome(object):
         self.status, self.corners, self.closest, self.duration = status, corners, closest, duration
 
 
-def drive_to(sim, planner, goal, cfg=None, timeout=300.0):
+class ArrivalOffsets(object):
+    """The pose each goal is driven to: the goal moved by an offset drawn within ~arrival_error_max."""
+
+    def __init__(self, cfg=None):
+        cfg = dict(NAV_DEFAULTS, **(cfg or {}))
+        self.limits = np.asarray(cfg['arrival_error_max'], dtype=float)
+        seed = int(cfg['seed'])
+        self.rng = np.random.default_rng(None if seed < 0 else seed)
+
+    def aim(self, goal):
+        """(x, y, yaw) to drive to for `goal`: the goal itself when every limit is zero."""
+        if not self.limits.any():
+            return tuple(goal)
+        offset = self.rng.uniform(-1.0, 1.0, 3) * self.limits
+        return compose_se2(goal, tuple(offset))
+
+
+def drive_to(sim, planner, goal, cfg=None, timeout=300.0, arrival=None):
     """Navigate the robot of a Simulation to `goal` (x, y, yaw) in its world, in process: as nav_standin does
-    with a perfect localizer (the true pose), commands at ~control_rate. Raises NavigationError for a goal
-    the planner refuses; returns a DriveOutcome."""
+    with a perfect localizer (the true pose), commands at ~control_rate. arrival: an ArrivalOffsets to drive
+    to the goal moved as it draws (None: exactly). Raises NavigationError for a goal the planner refuses;
+    returns a DriveOutcome."""
     cfg = dict(NAV_DEFAULTS, **(cfg or {}))
+    if arrival is not None:
+        goal = arrival.aim(goal)
     corners = planner.plan(sim.true_pose(), goal)
     follower = PathFollower(corners, goal[2], cfg)
     period = 1.0 / float(cfg['control_rate'])

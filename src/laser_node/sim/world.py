@@ -30,7 +30,7 @@ import os
 import numpy as np
 import yaml
 
-from laser_node.geometry import compose_se2, invert_se2, wrap_angle
+from laser_node.geometry import compose_se2, relative_se2
 
 _GROUP_KEYS = {'name', 'pose', 'segments', 'polylines', 'boxes', 'groups', 'description', 'contacts'}
 _TOP_KEYS = _GROUP_KEYS | {'goal', 'initial_pose'}
@@ -85,8 +85,8 @@ class DockContacts(object):
 
     def offsets(self, robot_pose):
         """(press [m], across [m], yaw [rad]) of base_footprint at `robot_pose` from the touching pose."""
-        dx, dy, dyaw = compose_se2(invert_se2(self.pose), robot_pose)
-        return self.press_sign * dx, dy, wrap_angle(dyaw)
+        d_along, d_across, d_yaw = relative_se2(self.pose, robot_pose)
+        return self.press_sign * d_along, d_across, d_yaw
 
     def mating_window(self, across, yaw, press):
         """(across, yaw, (press_min, press_max)) of this dock: its own values, else the ones given."""
@@ -94,7 +94,7 @@ class DockContacts(object):
                 tuple(self.window.get('press', press)))
 
     def mated(self, robot_pose, across, yaw, press):
-        """True while base_footprint at `robot_pose` lies in the window (defaults: the arguments)."""
+        """True while base_footprint at `robot_pose` lies in the window: the dock's own values, else these."""
         across, yaw, (press_min, press_max) = self.mating_window(across, yaw, press)
         d_press, d_across, d_yaw = self.offsets(robot_pose)
         return abs(d_across) <= across and abs(d_yaw) <= yaw and press_min <= d_press <= press_max

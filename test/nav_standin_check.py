@@ -112,6 +112,20 @@ class NavStandinCheck(unittest.TestCase):
         msg = self.battery.last()
         self.assertEqual(msg.power_supply_status, DISCHARGING)
 
+    def test_6_a_cancelled_goal_is_preempted_and_the_robot_stops(self):
+        self.move_base.send_goal(goal_at(9.0, 4.5, 0.0))
+        time.sleep(2.0)
+        self.move_base.cancel_goal()
+        self.assertTrue(self.move_base.wait_for_result(rospy.Duration(5.0)))
+        self.assertEqual(self.move_base.get_state(), GoalStatus.PREEMPTED)
+        time.sleep(1.0)   # the base ramps down
+        before = self.truth_pose()
+        time.sleep(1.0)
+        after = self.truth_pose()
+        self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.002)
+        self.assertLess(abs(math.remainder(after[2] - before[2], 2 * math.pi)), 0.005)
+        self.assertGreater(math.hypot(before[0] - 9.0, before[1] - 4.5), 0.5, 'it stopped on the way')
+
 
 if __name__ == '__main__':
     rostest.rosrun('laser_node', 'nav_standin_check', NavStandinCheck)

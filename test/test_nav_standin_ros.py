@@ -18,5 +18,6 @@ def test_contacts_map_frame_and_the_move_base_stand_in(tmp_path):
                      'test_2_map_to_base_footprint_is_the_ground_truth',
                      'test_3_a_goal_inside_a_pillar_is_aborted_without_motion',
                      'test_4_the_refusing_stand_in_aborts_at_once',
-                     'test_5_out_of_the_dock_to_a_pose_2_5_m_away'):
+                     'test_5_out_of_the_dock_to_a_pose_2_5_m_away',
+                     'test_6_a_cancelled_goal_is_preempted_and_the_robot_stops'):
         assert expected in names, 'test case %s did not run: %s' % (expected, sorted(names))

@@ -115,3 +115,22 @@ def test_arrival_offsets_stay_within_their_limits_and_zeros_aim_at_the_goal():
     assert np.all(np.abs(offsets).max(axis=0) > [0.08, 0.04, 0.06])     # they spread over the range
     limits = {'arrival_error_max': [0.1, 0.05, 0.08], 'seed': 5}
     assert ArrivalOffsets(limits).aim(goal) == ArrivalOffsets(limits).aim(goal)   # a seed draws the same
+
+
+@pytest.mark.slow
+def test_from_10_m_out_of_view_navigated_to_bay_1s_staging_pose_then_docked_it_charges():
+    """The chain a Dock goal with navigation runs: stand-in to the staging pose (arriving off it), dock."""
+    from laser_node.geometry import compose_se2, relative_se2
+    from laser_node.sim import scenarios
+    from laser_node.sim.navigation import ArrivalOffsets
+    sim, calibrator, goal = scenarios.calibrated_sim(world='floor.yaml', seed=3, for_docking=True)
+    reference, right_to_left = scenarios.reference_of(calibrator)
+    sim.set_pose(sim.time, *sim.world.initial_pose)       # 10.7 m away, the dock out of the scanners' range
+    sim.advance_to(sim.time + 0.5)
+    staging = compose_se2(goal, (-0.8, 0.0, 0.0))
+    arrival = ArrivalOffsets({'arrival_error_max': [0.05, 0.05, 0.05], 'seed': 1})
+    outcome = drive_to(sim, Planner(sim.world), staging, arrival=arrival)
+    assert outcome.status == 'arrived' and not sim.contacts
+    # dock_from puts the robot down where it is: it docks from where the stand-in left it
+    run = scenarios.dock_from(sim, goal, relative_se2(goal, sim.true_pose()), reference, right_to_left)
+    assert run.result == 'docked' and sim.mated_contacts() == 'bay_1'

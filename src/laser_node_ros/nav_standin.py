@@ -41,7 +41,7 @@ from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
 from nav_msgs.msg import Path
 
-from laser_node.geometry import compose_se2
+from laser_node.geometry import compose_se2, quaternion_yaw
 from laser_node.pipeline import parameter_doc
 from laser_node.sim import messages
 from laser_node.sim.navigation import NAV_STANDIN, ArrivalOffsets, NavigationError, PathFollower, Planner
@@ -54,18 +54,18 @@ __doc__ %= parameter_doc(NAV_STANDIN, '  ')
 _TF_WAIT = 2.0
 
 
-def yaw_of(q):
-    """Heading [rad] of a quaternion about z, or None when it is not a rotation about z of unit length."""
+def planar_yaw(q):
+    """Heading [rad] of a quaternion, or None when it is not a rotation about z of unit length (a goal on the
+    floor turns about z only)."""
     norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
     if not 0.99 < norm < 1.01 or abs(q.x) > 1e-3 * norm or abs(q.y) > 1e-3 * norm:
         return None
-    return 2.0 * math.atan2(q.z, q.w)
+    return quaternion_yaw(q)
 
 
 def pose_of(transform):
     """(x, y, yaw) of a geometry_msgs/Transform (planar)."""
-    t, q = transform.translation, transform.rotation
-    return (t.x, t.y, 2.0 * math.atan2(q.z, q.w))
+    return (transform.translation.x, transform.translation.y, quaternion_yaw(transform.rotation))
 
 
 class NavStandin(object):
@@ -96,7 +96,7 @@ class NavStandin(object):
     def goal_in_map(self, target):
         """(x, y, yaw) of a PoseStamped in ~map_frame; raises NavigationError saying what is wrong."""
         p = target.pose
-        yaw = yaw_of(p.orientation)
+        yaw = planar_yaw(p.orientation)
         if yaw is None or not all(math.isfinite(v) for v in (p.position.x, p.position.y)):
             raise NavigationError('goal pose must be finite with a unit quaternion about z, got position [%r, %r], '
                                   'orientation %r' % (p.position.x, p.position.y, p.orientation))

@@ -12,6 +12,7 @@ Nodes (each with a main()):
     docking_server     its second part: the Dock, Undock and Teach actions, the dock database services
   calibration          the unattended calibration of the two scanners and the reference (laser_calibration)
   simulator            the simulated robot in place of the scanner and base drivers
+  nav_standin          the simulator's stand-in for the navigation stack (a move_base action server)
   experiments          the thesis' docking experiments in the simulator
 Shared:
   common               reading a node's parameter table, throttled logs, a clean start, TF

@@ -130,7 +130,7 @@ def test_the_urg04lx_model_file_holds_the_turtlebot_scanner_rows_bit_for_bit():
 
 
 def test_s300_and_ust10lx_scans_have_their_datasheet_figures():
-    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], scanners=[
+    sim = industrial(open_floor(), initial_pose=[0.0, 0.0, 0.0], seed=7, scanners=[
         {'name': 'safety', 'model': 'sick_s300.yaml', 'pose': [1.0, 0.5, 0.7854], 'phase': 0.0},
         {'name': 'fast', 'model': 'hokuyo_ust10lx.yaml', 'pose': [-1.0, -0.5, -2.3562], 'phase': 0.0}])
     room = World([[x1, y1, x2, y2] for (x1, y1), (x2, y2) in

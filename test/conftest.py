@@ -1,8 +1,14 @@
-"""Test tiers, as pytest markers (`./run.sh test -m "unit and not slow"` is the quick tier).
+"""Test tiers, as pytest markers, and the fixtures the ROS tests share.
 
 unit  numpy, the binding and the simulator core, no ROS master or tool: every test not marked ros
-ros   a ROS tool or master (rostest suites, roslaunch): modules say `pytestmark = pytest.mark.ros`
-slow  more than a few seconds (closed-loop dockings, long calibrations), in either tier
+ros   a ROS tool or master (rostest suites, roslaunch, rosrun): modules say `pytestmark = pytest.mark.ros`
+slow  more than a few seconds: closed-loop dockings, long calibrations, and the rostests that run either
+
+The tiers, each a `-m` expression (`./run.sh test -m "..."`):
+  "unit and not slow"  the quick tier, well under a minute
+  "ros and not slow"   the ROS smoke tier, under 3 minutes: the launch files, the simulator node, the
+                       calibration node and a pipeline that must not move without its dock
+  (none)               everything, what CI runs
 """
 import sys
 from pathlib import Path

@@ -18,7 +18,7 @@ from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world
 
-from docking_fixtures import CONFIG, config
+from docking_fixtures import CONFIG, config, on_every_core
 
 BAG = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'calibration_cases' / 'asymmetric_100deg_dock.bag'
 # The bag's README: true mountings, and what the operator measured.
@@ -223,24 +223,33 @@ def test_the_default_length_saves_at_the_target_and_refuses_what_it_cannot_reach
     assert report(stuck, p, 0.0, 1.0, refusal=reason)['reason'] == reason
 
 
+def calibrate_thesis_dock_at_the_default_length(seed):
+    """(decision, reason, cycles run, (dx [mm], dy [mm], dyaw [deg]) of the saved result or None) of one
+    calibration of the thesis' dock and mounting with noise seed `seed`, at the default length."""
+    cal = config('calibration.yaml')
+    w = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
+    sim = Simulation(w, {'initial_pose': list(w.goal), 'seed': seed})
+    calibrator = make_calibrator()
+    decision, reason, run_cycles, saved = calibrate_to_target(
+        calibrator, lambda _: loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05)),
+        cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
+    if saved is None:
+        return decision, reason, run_cycles, None
+    dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left(sim)) @ saved.right_to_left)
+    return decision, reason, run_cycles, (dx * 1e3, dy * 1e3, math.degrees(dyaw))
+
+
 @pytest.mark.slow
 def test_ten_calibrations_in_a_row_at_the_default_length_agree():
     """The issue: ten calibrations in a row agree within 1 mm and 0.05 deg, each within 2 mm / 0.05 deg of the
     true mounting, at the default length (the stopping rule: until the 1-sigma is at the target). The thesis'
-    dock and mounting, ten noise seeds."""
-    cal = config('calibration.yaml')
-    w = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
+    dock and mounting, ten noise seeds, calibrated on the machine's cores at once (each seed is its own
+    simulation: the results are those of one after the other)."""
     errors, cycles = [], []
-    for seed in range(300, 310):
-        sim = Simulation(w, {'initial_pose': list(w.goal), 'seed': seed})
-        calibrator = make_calibrator()
-        decision, reason, run_cycles, saved = calibrate_to_target(
-            calibrator, lambda _: loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05)),
-            cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
+    for decision, reason, run_cycles, error in on_every_core(calibrate_thesis_dock_at_the_default_length,
+                                                             range(300, 310)):
         assert decision == 'save', reason
-        truth = true_right_to_left(sim)
-        dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(truth) @ saved.right_to_left)
-        errors.append((dx * 1e3, dy * 1e3, math.degrees(dyaw)))
+        errors.append(error)
         cycles.append(run_cycles)
     errors = np.array(errors)
     assert np.hypot(errors[:, 0], errors[:, 1]).max() < 2.0 and np.abs(errors[:, 2]).max() < 0.05, errors

@@ -9,6 +9,7 @@ from rostest_util import PACKAGE_ROOT, run_rostest
 pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 
+@pytest.mark.slow
 def test_docking_closed_loop_same_at_real_time_and_three_times_faster(tmp_path):
     """Docks from 0.5 m, stops on a dead scanner; at speed factor 1 and 3 (the simulator's
     recommended one) the final poses agree within the noise of docking itself."""
@@ -27,6 +28,7 @@ def test_no_dock_no_motion(tmp_path):
     run_rostest(PACKAGE_ROOT / 'test' / 'no_dock.test', tmp_path, timeout=300, min_cases=1)
 
 
+@pytest.mark.slow
 def test_inexact_robot_docks_from_the_left_board(tmp_path):
     """Mountings told 5 mm / 1 deg wrong, a turning centre off base_footprint: docked within 2 mm
     at the goal heading (the old fine stage ended such starts turned 160-175 deg away)."""

@@ -174,6 +174,7 @@ def recorded_run(tmp_path_factory):
         kill_leftovers(uri)
 
 
+@pytest.mark.slow
 def test_run_docks_both_families_and_the_report_agrees_with_the_csv(recorded_run):
     run = recorded_run
     assert run.proc.returncode == 0, describe(run.proc)
@@ -258,6 +259,7 @@ def check_png(path, colours):
         assert n >= 30, '%s shows no %s (%d pixels of %s)' % (path.name, what, n, colour)
 
 
+@pytest.mark.slow
 def test_every_figure_of_the_report_is_a_png_showing_data(recorded_run):
     run = recorded_run
     assert run.proc.returncode == 0, describe(run.proc)
@@ -270,6 +272,7 @@ def test_every_figure_of_the_report_is_a_png_showing_data(recorded_run):
         check_png(path, FIGURE_COLOURS.get(name, {}))
 
 
+@pytest.mark.slow
 def test_replay_of_the_recording_makes_the_same_table(recorded_run):
     run = recorded_run
     assert run.proc.returncode == 0, describe(run.proc)
@@ -291,6 +294,7 @@ def test_replay_of_the_recording_makes_the_same_table(recorded_run):
     assert (run.out / 'replayed_report.md').is_file()
 
 
+@pytest.mark.slow
 def test_an_existing_folder_is_refused_without_resume(recorded_run):
     run = recorded_run
     assert run.proc.returncode == 0, describe(run.proc)
@@ -302,6 +306,7 @@ def test_an_existing_folder_is_refused_without_resume(recorded_run):
     assert csv_path.read_bytes() == before and csv_path.stat().st_mtime_ns == mtime
 
 
+@pytest.mark.slow
 def test_resume_adds_only_the_missing_family(recorded_run, tmp_path):
     run = recorded_run
     assert run.proc.returncode == 0, describe(run.proc)

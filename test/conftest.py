@@ -29,3 +29,11 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if item.get_closest_marker('ros') is None:
             item.add_marker(pytest.mark.unit)
+
+
+@pytest.fixture(scope='session')
+def thesis_robot_calibration(tmp_path_factory):
+    """A calibration folder for the rostests that run the thesis' dock with simulator seed 11
+    (docking.test, health.test), passed as their `calibration_dir:=`: the first suite calibrates
+    into it with the calibration node, the others dock on that calibration."""
+    return tmp_path_factory.mktemp('thesis_robot_calibration')

@@ -22,7 +22,11 @@ GOAL = (4.73, 2.1, 0.0)
 
 
 class CalibratedAtTheGoal(unittest.TestCase):
-    """Calibrated with the real calibration node at GOAL before the first test (node `node_name`)."""
+    """Calibrated with the real calibration node at GOAL before the first test (node `node_name`).
+
+    `~calibration_dir` (optional): a folder shared by the suites that run the same simulated robot
+    (world and seed): the first one calibrates into it, the later ones dock on that calibration.
+    """
     node_name = 'docking_check'
 
     @classmethod
@@ -35,13 +39,25 @@ class CalibratedAtTheGoal(unittest.TestCase):
         cls.addClassCleanup(cls.processes.stop_all)
         cls.h = Harness(cls.out, cls.processes, init_node=False)
         cls.h.wait_ground_truth(60.0)
-        cls.transform = os.path.join(cls.out, 'transform.txt')
-        cls.reference = os.path.join(cls.out, 'reference.pcd')
+        shared = rospy.get_param('~calibration_dir', '')
+        folder = shared or cls.out
+        cls.transform = os.path.join(folder, 'transform.txt')
+        cls.reference = os.path.join(folder, 'reference.pcd')
+        # Written last, once both files are: a folder without it holds no calibration.
+        goal_file = os.path.join(folder, 'goal.json')
         cls.h.place(GOAL)
+        if os.path.exists(goal_file):
+            with open(goal_file) as f:
+                cls.goal = tuple(json.load(f)['goal'])
+            return
         # 6 short cycles (50 pairs, 5 s each; the experiments calibrate as briefly): their yaw 1-sigma is above
         # the default gate (a calibration kept for good), but docking shares the transform with its reference
         # and does not need it: the looser gate.
         cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6, ['_max_sigma_yaw:=0.005', '_scans_per_cycle:=50'])
+        if shared:
+            with open(goal_file + '.tmp', 'w') as f:
+                json.dump({'goal': list(cls.goal), 'calibrated_by': cls.node_name}, f)
+            os.replace(goal_file + '.tmp', goal_file)
 
     def wait_state(self, wanted, timeout):
         """The controller's last state of those `wanted`, once it has said one within `timeout` [s ROS], or None."""

@@ -10,13 +10,15 @@ pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 
 @pytest.mark.slow
-def test_docking_closed_loop_same_at_real_time_and_three_times_faster(tmp_path):
+def test_docking_closed_loop_same_at_real_time_and_three_times_faster(tmp_path, thesis_robot_calibration):
     """Docks from 0.5 m, stops on a dead scanner; at speed factor 1 and 3 (the simulator's
-    recommended one) the final poses agree within the noise of docking itself."""
+    recommended one) the final poses agree within the noise of docking itself. Both dock on one
+    calibration (made at factor 3 unless a suite before made it), so that the comparison is the docking's."""
     finals = {}
-    for factor in (1.0, 3.0):
+    for factor in (3.0, 1.0):
         folder = tmp_path / ('factor_%g' % factor)
-        run_rostest(PACKAGE_ROOT / 'test' / 'docking.test', folder, args=['speed_factor:=%g' % factor],
+        run_rostest(PACKAGE_ROOT / 'test' / 'docking.test', folder,
+                    args=['speed_factor:=%g' % factor, 'calibration_dir:=%s' % thesis_robot_calibration],
                     timeout=600, min_cases=2)
         finals[factor] = json.loads((folder / 'docking_result.json').read_text())
     a, b = finals[1.0], finals[3.0]

@@ -5,8 +5,12 @@ before writing results (Debian's hztest under a wrong PATH does). The XML
 that rostest writes per suite records such a node as an error, so that is what
 we assert on.
 """
+import json
 import os
+import queue
 import subprocess
+import threading
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -93,3 +97,71 @@ def run_captured(cmd, timeout=60):
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
                           timeout=timeout)
     return proc.returncode, proc.stdout
+
+
+# Runs in the ROS interpreter: each line read is a JSON string of Python code, run as `python3 -c`
+# would (fresh globals, sys.argv ['-c']); its last printed line is answered after REPLY.
+_SNIPPET_RUNNER = r'''
+import contextlib, io, json, sys, traceback
+for line in sys.stdin:
+    sys.argv = ['-c']
+    printed = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(printed):
+            exec(compile(json.loads(line), '<snippet>', 'exec'), {'__name__': '__main__'})
+        lines = printed.getvalue().strip().splitlines()
+        reply = {'value': lines[-1] if lines else None}
+    except BaseException:
+        reply = {'error': printed.getvalue() + traceback.format_exc()}
+    sys.stdout.write('%s%s\n' % (REPLY, json.dumps(reply)))
+    sys.stdout.flush()
+'''
+_REPLY = '@@snippet-reply@@ '
+
+
+class RosPython:
+    """One ROS Python interpreter (/usr/bin/python3, ros_env) that runs code snippets one after the other.
+
+    For many short, independent checks (roslaunch's loader and check): each snippet runs as a
+    `python3 -c` of its own would see it (fresh globals, sys.argv ['-c']), without the second of
+    interpreter start and ROS imports each.
+    """
+
+    def __init__(self, env):
+        self.proc = subprocess.Popen(['/usr/bin/python3', '-u', '-c', 'REPLY = %r\n%s' % (_REPLY, _SNIPPET_RUNNER)],
+                                     env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, universal_newlines=True, bufsize=1)
+        self.lines = queue.Queue()   # what the interpreter printed, line by line; None once it exited
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.put(line)
+        self.lines.put(None)
+
+    def run(self, code, timeout=60.0):
+        """The last line `code` printed, or AssertionError with its traceback and all the interpreter said."""
+        assert self.proc.poll() is None, 'the ROS Python interpreter exited (%d)' % self.proc.returncode
+        self.proc.stdin.write(json.dumps(code) + '\n')
+        self.proc.stdin.flush()
+        said = []
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                line = self.lines.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
+                raise AssertionError('no answer in %g s to:\n%s\n%s' % (timeout, code, ''.join(said))) from None
+            assert line is not None, 'the ROS Python interpreter exited (%s):\n%s' % (self.proc.poll(), ''.join(said))
+            if line.startswith(_REPLY):
+                reply = json.loads(line[len(_REPLY):])
+                assert 'error' not in reply, '%s%s' % (''.join(said), reply['error'])
+                return reply['value']
+            said.append(line)
+
+    def close(self):
+        self.proc.stdin.close()
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()

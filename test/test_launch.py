@@ -1,12 +1,10 @@
 """Launch files: roslaunch's own check, and what each branch starts (no master needed)."""
 import json
-import subprocess
-import sys
 import textwrap
 
 import pytest
 
-from rostest_util import PACKAGE_ROOT, ros_env
+from rostest_util import PACKAGE_ROOT, RosPython, ros_env
 
 pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
@@ -47,14 +45,24 @@ def driver_stand_ins(tmp_path_factory):
     return root
 
 
+_interpreters = {}   # stand-ins folder (or None): the RosPython that sees those packages
+
+
+@pytest.fixture(scope='module', autouse=True)
+def stop_interpreters():
+    yield
+    while _interpreters:
+        _interpreters.popitem()[1].close()
+
+
 def in_ros(code, stand_ins=None):
-    env = ros_env()
-    if stand_ins:
-        env['ROS_PACKAGE_PATH'] = '%s:%s' % (stand_ins, env.get('ROS_PACKAGE_PATH', ''))
-    out = subprocess.run([sys.executable if sys.executable.startswith('/usr/bin') else '/usr/bin/python3', '-c', code],
-                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
-    assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    """What `code` prints last, as JSON, run in ROS's Python (with the stand-in packages on ROS_PACKAGE_PATH)."""
+    if stand_ins not in _interpreters:
+        env = ros_env()
+        if stand_ins:
+            env['ROS_PACKAGE_PATH'] = '%s:%s' % (stand_ins, env.get('ROS_PACKAGE_PATH', ''))
+        _interpreters[stand_ins] = RosPython(env)
+    return json.loads(_interpreters[stand_ins].run(code))
 
 
 @pytest.mark.parametrize('name', ['docking.launch', 'pipeline.launch', 'calibration.launch', 'drivers.launch',

@@ -22,7 +22,7 @@ from std_msgs.msg import Header, String
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from docking_fixtures import write_calibration  # noqa: E402
-from rostest_util import run_captured as run  # noqa: E402
+from rostest_util import run_all_captured, run_captured as run  # noqa: E402
 from laser_node import cloud, icp  # noqa: E402
 from laser_node.msg import Target  # noqa: E402
 from laser_node_ros.harness import Harness, Processes, wait_for, wait_until  # noqa: E402
@@ -258,8 +258,9 @@ class BadInputCheck(unittest.TestCase):
             (['calibration', '_cycles:=-1'], '~cycles'),
             (['calibration', '_cycles:=1'], '1 can never succeed'),
         ]
-        for i, (args, words) in enumerate(cases):
-            status, output = run(['rosrun', 'laser_node', args[0], '__name:=refused_%d' % i] + args[1:])
+        results = run_all_captured([['rosrun', 'laser_node', args[0], '__name:=refused_%d' % i] + args[1:]
+                                    for i, (args, _) in enumerate(cases)])
+        for (_, words), (status, output) in zip(cases, results):
             self.assertEqual(status, 1, output)
             self.assertNotIn('Traceback', output)
             lines = [l for l in output.splitlines() if words in l]
@@ -313,10 +314,10 @@ class BadInputCheck(unittest.TestCase):
         absurd = os.path.join(self.out, 'absurd.txt')
         with open(absurd, 'w') as f:
             f.write('1 0 0 1e300\n0 1 0 0\n0 0 1 0\n0 0 0 1\n')
-        for i, (path, words) in enumerate([(missing, 'does not exist'), (mirrored, 'mirror image'),
-                                           (absurd, 'not a mounting')]):
-            status, output = run(['rosrun', 'laser_node', 'scan_combiner', '__name:=combiner_transform_%d' % i,
-                                  '_transform_file:=' + path])
+        cases = [(missing, 'does not exist'), (mirrored, 'mirror image'), (absurd, 'not a mounting')]
+        results = run_all_captured([['rosrun', 'laser_node', 'scan_combiner', '__name:=combiner_transform_%d' % i,
+                                     '_transform_file:=' + path] for i, (path, _) in enumerate(cases)])
+        for (path, words), (status, output) in zip(cases, results):
             self.assertEqual(status, 1, output)
             self.assertIn(words, output)
             self.assertIn(path, output)

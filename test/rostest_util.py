@@ -5,6 +5,7 @@ before writing results (Debian's hztest under a wrong PATH does). The XML
 that rostest writes per suite records such a node as an error, so that is what
 we assert on.
 """
+import concurrent.futures
 import json
 import os
 import queue
@@ -97,6 +98,13 @@ def run_captured(cmd, timeout=60):
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
                           timeout=timeout)
     return proc.returncode, proc.stdout
+
+
+def run_all_captured(cmds, timeout=60):
+    """[run_captured(cmd) for cmd in cmds], one command per core at a time: for commands that end by
+    themselves and time nothing (a node refusing its parameters), never beside a timed check."""
+    with concurrent.futures.ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0))) as pool:
+        return list(pool.map(lambda cmd: run_captured(cmd, timeout), cmds))
 
 
 # Runs in the ROS interpreter: each line read is a JSON string of Python code, run as `python3 -c`

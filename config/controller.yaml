@@ -22,18 +22,18 @@ drive_speed: 0.07         # [m/s] (> 0.0) approach speed within slow_distance of
 far_drive_speed: 0.2      # [m/s] (> 0.0 and <= 0.3) approach speed farther out (TurtleBot 2: 0.7 top). Bounded
                           # by stopping: a dead scanner is known ~single_timeout after its last scan, plus the
                           # aligner and the control (~0.2 s on a loaded machine), the base brakes at ~1 m/s^2
-                          # after 0.04 s, and the robot must be at rest within 0.5 s: 0.25 m/s overran. Motion
+                          # after 0.04 s, and the robot must be at rest within 0.5 s: faster, it is not. Motion
                           # skew of the clouds is ~1.4 cm over a 240 deg sweep, under the gate; the aligner
                           # calls goal motion faster than 0.3 m/s a jump
 slow_distance: 0.2        # [m] (>= 0.0) where the approach begins to slow, in proportion to the distance
-                          # left, down to drive_speed (a step to drive_speed here took 1.3 s longer)
+                          # left, down to drive_speed (it arrives sooner than with a step down to drive_speed)
 drive_heading_kp: 1.0     # [1/s] (>= 0.0) steering on the bearing while driving
 retarget_bearing: 0.2     # [rad] (> 0.0) a bearing error beyond this stops the drive for a new turn
 approach_tolerance: 0.03  # [m] (> 0.0) distance that ends the approach (thesis: 2 cm; 3 cm: the few mm the
                           # moving estimate is off sideways need a smaller turn, not a back-off)
 fine_speed: 0.04          # [m/s] (> 0.0) creep speed of the fine moves (above the wheel dead band)
 fine_tolerance: 0.001     # [m] (> 0.0) position error that ends the fine stage (a still measurement
-                          # averages 10 alignments: ~0.3 mm; the issue allows 2 mm at most)
+                          # averages 10 alignments, ~0.3 mm 1-sigma; the docking target is 1 mm mean, 2 mm max)
 approach_staging_distance: 0.25  # [m] (>= 0.0) a robot outside the corridor first drives to the dock's axis this far
                           # behind the goal and turns there: it arrives along the axis, and the final
                           # turn (which costs position) is small
@@ -48,7 +48,7 @@ turning_centre: [0.0, 0.0]        # [m] prior of the point the base turns about,
 turning_centre_prior_sigma: 0.01  # [m] (> 0.0) 1 sigma of that prior; each still measurement refines it
 still_measurement_sigma: 0.0007   # [m] (> 0.0) 1 sigma of a still measurement (averaged alignments)
 max_turning_centre: 0.05  # [m] (> 0.0) an estimate farther than this from base_footprint is refused
-final_tolerance: 0.003    # [rad] (> 0.0) heading error that ends the final turn (0.17 deg; the issue allows 0.3)
+final_tolerance: 0.003    # [rad] (> 0.0) heading error that ends the final turn (0.17 deg, inside the 0.3 deg target)
 settle_time: 0.2          # [s] (>= 0.0) wait after stopping before a still measurement (the moves end at
                           # rest on odometry; 0.2 s covers the 0.04 s latency and the frame's sway)
 measure_frames: 10        # (>= 1) alignments averaged per still measurement

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rostest node: bad input gives one clear message, never a crash, a frozen node or motion.
 
-For every bad input (issue 10, item 4) the node under test is fed it between
+For every bad input the node under test is fed it between
 good messages and must: stay alive, keep processing the good messages that
 follow, say so once (throttled, however many bad messages come), and never
 let a Target enable motion (no non-zero Twist; an untrusted Target).

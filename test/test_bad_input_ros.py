@@ -1,4 +1,4 @@
-"""Bad input through ROS (issue 10 item 4): scans, clouds, Targets, parameters, files. Judged by the rostest XML."""
+"""Bad input through ROS: scans, clouds, Targets, parameters, files. Judged by the rostest XML."""
 import pytest
 
 from rostest_util import PACKAGE_ROOT, run_rostest

@@ -29,7 +29,7 @@ def final_error(goal, run):
 
 
 def docked_within_issue_bounds(fixture, start):
-    """Dock from `start` (goal frame); assert docked within 2 mm and 0.3 deg (issue 10); the Run."""
+    """Dock from `start` (goal frame); assert docked within 2 mm and 0.3 deg; the Run."""
     sim, goal, reference, right_to_left = fixture
     run = dock_from(sim, goal, start, reference, right_to_left)
     position, heading = final_error(goal, run)

@@ -1,4 +1,4 @@
-"""The docking server (issue 13) in closed loop through ROS, judged by its rostest result XML."""
+"""The docking server in closed loop through ROS, judged by its rostest result XML."""
 import pytest
 
 from rostest_util import PACKAGE_ROOT, run_rostest

@@ -1,4 +1,4 @@
-"""Health and tuning without ROS (issue 13): status levels and messages from numbers; checked live tuning."""
+"""Health and tuning without ROS: status levels and messages from numbers; checked live tuning."""
 import dataclasses
 import math
 

@@ -1,4 +1,4 @@
-"""/diagnostics and dynamic_reconfigure of the running pipeline (issue 13, part 6), judged by the rostest XML."""
+"""/diagnostics and dynamic_reconfigure of the running pipeline, judged by the rostest XML."""
 import pytest
 
 from rostest_util import PACKAGE_ROOT, run_rostest

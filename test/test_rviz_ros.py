@@ -1,4 +1,4 @@
-"""rviz with launch/docking.rviz in a real X server (Xvfb) shows the docking (issue 13), by its rostest XML."""
+"""rviz with launch/docking.rviz in a real X server (Xvfb) shows the docking, by its rostest XML."""
 import shutil
 
 import pytest

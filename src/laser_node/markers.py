@@ -1,4 +1,4 @@
-"""What rviz shows of a docking (issue 13): the goal, the staging pose, the dock's outline, the state. No ROS.
+"""What rviz shows of a docking: the goal, the staging pose, the dock's outline, the state. No ROS.
 
 The poses are planar (x, y, yaw) in one frame, the caller's (odom: the
 controller's goal lives there, and it stays put while the robot drives).

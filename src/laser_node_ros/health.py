@@ -1,4 +1,4 @@
-"""Health and tuning of the nodes (issue 13): diagnostic_updater on /diagnostics, dynamic_reconfigure.
+"""Health and tuning of the nodes: diagnostic_updater on /diagnostics, dynamic_reconfigure.
 
 Each node builds its *Health in __init__ and tells it, from its callbacks,
 what came and went; a timer of its own runs diagnostic_updater, which

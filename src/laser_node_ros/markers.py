@@ -1,4 +1,4 @@
-"""The controller's rviz markers (issue 13): goal, staging pose, dock outline and state, on ~markers.
+"""The controller's rviz markers: goal, staging pose, dock outline and state, on ~markers.
 
 Part of the controller node (laser_node_ros.controller builds one DockingMarkers); the geometry is
 laser_node.markers'.

@@ -92,9 +92,11 @@ class BeamAverager:
 
 
 
-class ScanPairAverage:
-    """The two scanners' beam averages at the robot's current pose, restarted together when it moves.
+class ScanSetAverage:
+    """Every scanner's beam averages at the robot's current pose, restarted together when it moves.
 
+    `count`: scanners (2 for laser_left and laser_right, 4 for the industrial
+    robot's corners), in the order their batches are passed to `add`.
     `scene_change` [m], `scene_change_share`: BeamAverager.changed's test of
     a moved robot. `poses`: static poses kept for one fit (1: a move drops
     the old average); with more, a finished pose averaged over at least
@@ -102,36 +104,53 @@ class ScanPairAverage:
     is saved) always among them.
     """
 
-    def __init__(self, scene_change, scene_change_share, poses=1, min_pose_scans=1):
+    def __init__(self, count, scene_change, scene_change_share, poses=1, min_pose_scans=1):
         self.scene_change, self.scene_change_share = scene_change, scene_change_share
         self.poses, self.min_pose_scans = poses, min_pose_scans
-        self.left = BeamAverager()
-        self.right = BeamAverager()
-        self.previous_poses = []  # (left, right) BeamAverager of the earlier static poses (poses > 1)
+        self.current = tuple(BeamAverager() for _ in range(count))
+        self.previous_poses = []  # tuples of each scanner's BeamAverager at the earlier static poses (poses > 1)
 
     @property
     def scans(self):
-        """Scans averaged at the current pose by both scanners (the fewer of the two)."""
-        return min(self.left.scans, self.right.scans)
+        """Scans averaged at the current pose by every scanner (the fewest of them)."""
+        return min(a.scans for a in self.current)
 
-    def add(self, left_scans, right_scans):
-        """Feed one batch of each scanner's scans; True if the robot moved (a new average started)."""
-        moved = (self.left.changed(left_scans, self.scene_change, self.scene_change_share)
-                 or self.right.changed(right_scans, self.scene_change, self.scene_change_share))
+    def add(self, *batches):
+        """Feed one batch of each scanner's scans (in scanner order); True if the robot moved (a new average
+        started)."""
+        if len(batches) != len(self.current):
+            raise ValueError('%d batches of scans for %d scanners: pass one batch per scanner, in order'
+                             % (len(batches), len(self.current)))
+        moved = any(a.changed(b, self.scene_change, self.scene_change_share) for a, b in zip(self.current, batches))
         if moved:
             if self.poses > 1 and self.scans >= self.min_pose_scans:
                 # The first pose is the goal, whose reference is saved: never the one dropped.
-                kept = self.previous_poses + [(self.left, self.right)]
+                kept = self.previous_poses + [self.current]
                 if len(kept) > self.poses - 1:
                     kept = kept[:1] + (kept[len(kept) - (self.poses - 2):] if self.poses > 2 else [])
                 self.previous_poses = kept
             elif self.poses <= 1:
                 self.previous_poses = []
-            self.left, self.right = BeamAverager(), BeamAverager()
-        self.left.add(left_scans)
-        self.right.add(right_scans)
+            self.current = tuple(BeamAverager() for _ in self.current)
+        for a, b in zip(self.current, batches):
+            a.add(b)
         return moved
 
     def all_poses(self):
-        """(left, right) BeamAverager of every pose in use, the first (the goal) first."""
-        return self.previous_poses + [(self.left, self.right)]
+        """Tuples of each scanner's BeamAverager at every pose in use, the first (the goal) first."""
+        return self.previous_poses + [self.current]
+
+
+class ScanPairAverage(ScanSetAverage):
+    """laser_left's and laser_right's beam averages (ScanSetAverage of two): `left`, `right`."""
+
+    def __init__(self, scene_change, scene_change_share, poses=1, min_pose_scans=1):
+        super().__init__(2, scene_change, scene_change_share, poses, min_pose_scans)
+
+    @property
+    def left(self):
+        return self.current[0]
+
+    @property
+    def right(self):
+        return self.current[1]

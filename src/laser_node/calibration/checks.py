@@ -36,6 +36,8 @@ class SceneEvidence:
     params: object          # CalibrationParams
     left_dock: int          # laser_left's points within reference_radius of the robot (not the robot itself)
     right_points: int       # laser_right's valid averaged points
+    left_name: str = 'laser_left'    # the scanner held at its measured mounting (the joint solve's gauge)
+    right_name: str = 'laser_right'  # the scanner whose points are counted
 
 
 @dataclass
@@ -53,6 +55,7 @@ class ResultEvidence:
     weak_deg: float         # [deg] its direction in base_footprint (0 = forward)
     change_xy: Optional[float]   # [m] from the previous cycle's result (None: no previous cycle)
     change_yaw: Optional[float]  # [rad]
+    name: str = 'laser_right'    # the scanner whose mounting is judged
 
 
 def first_refusal(checks, evidence):
@@ -65,28 +68,28 @@ def first_refusal(checks, evidence):
 
 def _left_sees_dock(e):
     p = e.params
-    return ('laser_left sees %d points within %.2f m of the robot (need %d): is the robot standing in front of '
-            'the dock?' % (e.left_dock, p.reference_radius, p.min_dock_points))
+    return ('%s sees %d points within %.2f m of the robot (need %d): is the robot standing in front of '
+            'the dock?' % (e.left_name, e.left_dock, p.reference_radius, p.min_dock_points))
 
 
 SCENE_CHECKS = (
     Check('left_sees_dock', lambda e: e.left_dock < e.params.min_dock_points, _left_sees_dock),
     Check('right_has_points', lambda e: e.right_points < e.params.min_dock_points,
-          lambda e: 'laser_right has %d valid points (need %d)' % (e.right_points, e.params.min_dock_points)),
+          lambda e: '%s has %d valid points (need %d)' % (e.right_name, e.right_points, e.params.min_dock_points)),
 )
 
 
 def _right_sees_dock(e):
     p = e.params
-    return ('laser_right sees %d points within %.2f m of the robot (need %d): the dock must be in view of both '
-            'scanners' % (e.right_dock, p.reference_radius, p.min_dock_points))
+    return ('%s sees %d points within %.2f m of the robot (need %d): the dock must be in view of both '
+            'scanners' % (e.name, e.right_dock, p.reference_radius, p.min_dock_points))
 
 
 def _mounting(e):
     p = e.params
-    return ('the alignment puts laser_right %.0f mm from where the mounting puts it (limit %.0f mm): it is wrong, '
+    return ('the alignment puts %s %.0f mm from where the mounting puts it (limit %.0f mm): it is wrong, '
             'or ~initial_translation / ~left_to_base are %s'
-            % (e.offset * 1e3, p.max_translation_offset * 1e3,
+            % (e.name, e.offset * 1e3, p.max_translation_offset * 1e3,
                'wrong' if len(p.initial_translation) == 2 else 'not mirror images (set ~initial_translation)'))
 
 
@@ -97,8 +100,9 @@ def _free_space(e):
 
 def _overlap(e):
     p = e.params
-    return ('only %d right points overlap the left cloud within %.0f mm (need %d): the scanners do not see the '
-            'same part of the dock' % (e.overlap_points, p.overlap_distance * 1e3, p.min_overlap_points))
+    return ('only %d %s points overlap the %s within %.0f mm (need %d): the scanners do not see the '
+            'same part of the dock' % (e.overlap_points, 'right' if e.name == 'laser_right' else e.name,
+                                      'left cloud' if e.name == 'laser_right' else "other scanners' clouds", p.overlap_distance * 1e3, p.min_overlap_points))
 
 
 def _ambiguous(e):

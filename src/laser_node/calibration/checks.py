@@ -56,6 +56,7 @@ class ResultEvidence:
     change_xy: Optional[float]   # [m] from the previous cycle's result (None: no previous cycle)
     change_yaw: Optional[float]  # [rad]
     name: str = 'laser_right'    # the scanner whose mounting is judged
+    told: Optional[str] = None   # where its measured mounting was given, when not ~initial_translation
 
 
 def first_refusal(checks, evidence):
@@ -87,6 +88,11 @@ def _right_sees_dock(e):
 
 def _mounting(e):
     p = e.params
+    if e.told is not None:
+        return ('the alignment puts %s %.0f mm from where its measured mounting puts it (limit %.0f mm): it is '
+                'wrong, the scene leaves it free (turn the robot in place between batches, ~poses > 1), or %s '
+                'is wrong'
+                % (e.name, e.offset * 1e3, p.max_translation_offset * 1e3, e.told))
     return ('the alignment puts %s %.0f mm from where the mounting puts it (limit %.0f mm): it is wrong, '
             'or ~initial_translation / ~left_to_base are %s'
             % (e.name, e.offset * 1e3, p.max_translation_offset * 1e3,

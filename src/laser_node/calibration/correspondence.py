@@ -14,16 +14,25 @@ them pair by pair. No ROS.
 import numpy as np
 
 
-def free_space_violations(points, ranges, angle_min, angle_increment, margin):
+def free_space_violations(points, ranges, angle_min, angle_increment, margin, neighbours=0):
     """Share of `points` (in a scanner's frame) lying where that scanner saw through.
 
     A point at range r on beam i violates free space when beam i returned
     beyond r + margin: the scanner looked past the place where the point is.
     Points outside the field of view or on beams with no return say nothing.
+    `neighbours` > 0: only when beams i - neighbours .. i + neighbours all
+    did (the nearest of them counts): far from the scanner a wall seen at a
+    grazing angle changes its range by decimetres from one beam to the next,
+    and a point of another scanner falls between two beams.
     """
     r = np.hypot(points[:, 0], points[:, 1])
     idx = np.round((np.arctan2(points[:, 1], points[:, 0]) - angle_min) / angle_increment).astype(int)
     inside = (idx >= 0) & (idx < len(ranges))
+    if neighbours > 0:
+        padded = np.concatenate((np.full(neighbours, np.inf), np.where(np.isfinite(ranges), ranges, np.inf),
+                                 np.full(neighbours, np.inf)))
+        ranges = np.min([padded[k:k + len(ranges)] for k in range(2 * neighbours + 1)], axis=0)
+        ranges[~np.isfinite(ranges)] = np.nan
     beam = np.full(len(points), np.nan)
     beam[inside] = ranges[idx[inside]]
     seen = np.isfinite(beam)

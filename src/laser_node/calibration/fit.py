@@ -30,29 +30,11 @@ pairs' residuals against the noise's prediction (the reduced chi-square).
 With several poses each pose's pairs are weighted by the inverse of their
 noise (_pose_weights).
 
-N scanners and a joint solve. The industrial robot (four scanners, each
-mounting in base_footprint from the pairwise overlaps, solved at once so the
-chain closes, with scipy's least_squares and a robust loss) changes this
-module and keeps the rest of the package:
-* stays: the averaging (one BeamAverager per scanner and pose,
-  laser_node.calibration.averaging), the correspondence search
-  (laser_node.calibration.correspondence, used pair by pair), the line model
-  and the point-to-line residual of one overlapping pair (_pairs: one
-  scanner's points onto another's lines, both ways), the trimming, the
-  per-point noise and its correlation (_line_noise, _noise_correlation), the
-  cycle's named checks (laser_node.calibration.checks, evaluated per
-  scanner or per overlapping pair), the stopping rule and the report (they
-  read a 1-sigma and a weakest direction per result);
-* changes: the parametrisation, from one (x, y, yaw) of right in left to one
-  (x, y, yaw) per scanner in base_footprint (one held fixed, or all tied to
-  their measured mountings by a prior), and the residual stacking, from the
-  two directions of one pair to both directions of every overlapping pair,
-  each pair's Jacobian block placed in the columns of its two scanners. The
-  Gauss-Newton loop of fine_alignment becomes that stacked residual handed
-  to least_squares (its loss replacing _trimmed's hard cut), and
-  _covariance's H and middle term grow to 3N x 3N with the same per-point
-  sensitivities (_gradient_noise), each point counted in the blocks of its
-  own scanner's pairs.
+N scanners: laser_node.calibration.joint solves every scanner's mounting in
+base_footprint at once, from the same line model and the same point-to-line
+residual of one overlapping pair (both ways, every ordered pair), stacked
+for scipy's least_squares with a robust loss in place of _trimmed's hard
+cut; this module stays the two-scanner fit, result for result.
 
 No ROS: numpy and laser_node.lines.
 """

@@ -38,19 +38,18 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from laser_node import geometry, lines
-from laser_node.calibration.correspondence import BearingIndex
+from laser_node.calibration.averaging import ScanSetAverage
+from laser_node.calibration.calibrator import Calibrator
+from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCENE_ADVICE, ResultEvidence,
+                                           SceneEvidence, first_refusal)
+from laser_node.calibration.correspondence import BearingIndex, free_space_violations
+from laser_node.calibration.reference import near_robot
 
 
 def _perp(v):
     return np.column_stack((-v[:, 1], v[:, 0]))
-
-
-def _rotations(yaw):
-    c, s = np.cos(yaw), np.sin(yaw)
-    return c, s
 
 
 def _rotate(c, s, v):
@@ -132,8 +131,8 @@ def find_pairs(clouds, mountings, window):
 class _Stack:
     """Every block's pairs as one residual vector on the free scanners' (x, y, yaw)."""
 
-    def __init__(self, blocks, gauge, count):
-        self.free = [s for s in range(count) if s != gauge]
+    def __init__(self, blocks, gauge, count, present):
+        self.free = [s for s in sorted(present) if s != gauge]
         self.column = {s: 3 * i for i, s in enumerate(self.free)}
         self.p = np.vstack([b.points for b in blocks])
         self.m = np.vstack([b.model for b in blocks])
@@ -151,8 +150,8 @@ class _Stack:
     def residuals(self, mountings):
         """(r, rotated normal N, source point turned into base P_rot, target point turned M_rot, P moved)."""
         ma, mb = mountings[self.a], mountings[self.b]
-        ca, sa = _rotations(ma[:, 2])
-        cb, sb = _rotations(mb[:, 2])
+        ca, sa = np.cos(ma[:, 2]), np.sin(ma[:, 2])
+        cb, sb = np.cos(mb[:, 2]), np.sin(mb[:, 2])
         p_rot = _rotate(ca, sa, self.p)
         n_rot = _rotate(cb, sb, self.n)
         m_rot = _rotate(cb, sb, self.m)
@@ -206,25 +205,29 @@ class JointFit:
         return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
 
 
-def joint_alignment(clouds, mountings, gauge, windows, max_iterations):
+def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=None):
     """The joint solve from `mountings` ((S, 3) start, the gauge's held) -> JointFit.
 
     `clouds`: per pose, a ScannerCloud per scanner (None: not in view at that
     pose). Per window, correspondences are found at the current mountings and
     least_squares solves at fixed correspondences, until a solve moves no
     scanner by more than 1 um / 1 urad or `max_iterations` solves.
-    Raises ValueError when the pairs cannot fix every free scanner.
+    Raises ValueError when the pairs cannot fix every free scanner (`names`:
+    the scanners' names for its message).
     """
+    # scipy is imported by the joint solve alone: the two-scanner nodes start without it
+    from scipy.optimize import least_squares
     fixed = np.array(mountings, dtype=float)
     count = len(fixed)
+    present = {k for pose in clouds for k, cloud in enumerate(pose) if cloud is not None}
     current = fixed.copy()
     converged = False
     for window in windows:
         converged = False
         for _ in range(max_iterations):
             blocks = find_pairs(clouds, current, window)
-            stack = _Stack(blocks, gauge, count) if blocks else None
-            _require_constrained(stack, blocks, gauge, count, window)
+            stack = _Stack(blocks, gauge, count, present) if blocks else None
+            _require_constrained(stack, blocks, window, names)
             x0 = np.concatenate([current[s] for s in stack.free])
             scale = robust_scale(stack.residuals(current)[0])
             solved = least_squares(lambda x: stack.residuals(stack.mountings(x, fixed))[0], x0,
@@ -238,8 +241,8 @@ def joint_alignment(clouds, mountings, gauge, windows, max_iterations):
                 break
     window = windows[-1]
     blocks = find_pairs(clouds, current, window)
-    stack = _Stack(blocks, gauge, count) if blocks else None
-    _require_constrained(stack, blocks, gauge, count, window)
+    stack = _Stack(blocks, gauge, count, present) if blocks else None
+    _require_constrained(stack, blocks, window, names)
     covariance, inflation = _covariance(stack, blocks, current, count)
     r = stack.residuals(current)[0]
     pairs, residuals, cost, offset = {}, {}, 0.0, 0
@@ -259,14 +262,15 @@ def joint_alignment(clouds, mountings, gauge, windows, max_iterations):
                     inflation)
 
 
-def _require_constrained(stack, blocks, gauge, count, window):
+def _require_constrained(stack, blocks, window, names):
     """ValueError naming the scanner the pairs within `window` leave free."""
     if stack is None:
         raise ValueError('no point-to-line pairs within %.0f mm between any two scanners' % (window * 1e3))
     for s in stack.free:
         involved = sum(len(b.points) for b in blocks if s in (b.source, b.target))
         if involved < 3:
-            raise ValueError('scanner %d has fewer than 3 point-to-line pairs within %.0f mm' % (s, window * 1e3))
+            raise ValueError('%s has %d point-to-line pairs within %.0f mm of the other scanners (need 3)'
+                             % (names[s] if names else 'scanner %d' % s, involved, window * 1e3))
 
 
 def _covariance(stack, blocks, mountings, count):
@@ -296,3 +300,282 @@ def _covariance(stack, blocks, mountings, count):
         c = stack.column[s]
         out[s] = full[c:c + 3, c:c + 3]
     return out, inflation
+
+
+# ------------------------------------------------------------------ the cycle: candidates, checks, loop closure
+
+@dataclass
+class JointCycle:
+    """One joint calibration cycle's outcome."""
+    cycle: int
+    accepted: bool
+    reason: str                          # why it was refused, or 'ok'
+    check: Optional[str] = None          # name of the check that refused (None: accepted or no alignment)
+    scanner: Optional[str] = None        # the scanner it refused for (None: the whole rig)
+    mountings: Dict[str, tuple] = field(default_factory=dict)          # name -> (x m, y m, yaw rad) in base
+    covariances: Dict[str, np.ndarray] = field(default_factory=dict)   # name -> 3x3 of (x, y, yaw)
+    loop_closure: Optional[tuple] = None  # (x m, y m, yaw rad) of the pairwise fits composed around the ring
+    loop_sigma: Optional[tuple] = None    # (xy m, yaw rad) 1-sigma of that closure, from the pairwise fits
+    overlap: Dict[str, int] = field(default_factory=dict)  # name -> its pairs within ~overlap_distance
+    poses: int = 1
+    pose_scans: tuple = ()
+
+    def describe(self):
+        rows = ', '.join('%s [%.4f, %.4f, %.3f deg]' % (name, x, y, math.degrees(yaw))
+                         for name, (x, y, yaw) in self.mountings.items())
+        return 'joint cycle %d (%d pose%s): %s; %s' % (
+            self.cycle, self.poses, '' if self.poses == 1 else 's', rows or 'no alignment',
+            'accepted' if self.accepted else 'refused, ' + self.reason)
+
+
+class _ScannerView:
+    """One scanner of a JointFit as the named checks read a fit: right_to_left (its mounting in
+    base_footprint), sigma, cost, weakest()."""
+
+    def __init__(self, fit, scanner):
+        self.fit, self.scanner = fit, scanner
+        self.right_to_left = geometry.se2_to_matrix(*fit.mountings[scanner])
+        self.sigma = fit.sigma(scanner)
+        self.cost = fit.cost
+
+    def weakest(self):
+        return self.fit.weakest(self.scanner)
+
+
+def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None):
+    """((x, y, yaw) of the ring's pairwise fits composed, (xy, yaw) 1-sigma) around `ring` (scanner indices).
+
+    Each neighbouring pair (a, b) of the ring is fitted alone (b held, a free,
+    from `mountings`): a's pose in b's frame. Composed around the ring they
+    give the identity when the pairwise overlaps agree; the 1-sigma is the
+    pair fits' own, added in quadrature (their yaw through lever arms of a
+    couple of metres moves the translation by a small fraction of it).
+    Raises ValueError when a pair alone cannot be fitted.
+    """
+    product = np.eye(4)
+    var_xy = var_yaw = 0.0
+    for a, b in zip(ring, ring[1:] + ring[:1]):
+        only = [[cloud if k in (a, b) else None for k, cloud in enumerate(pose)] for pose in clouds]
+        fit = joint_alignment(only, mountings, b, windows, max_iterations, names)
+        a_in_b = geometry.invert(geometry.se2_to_matrix(*fit.mountings[b])) @ geometry.se2_to_matrix(
+            *fit.mountings[a])
+        product = a_in_b @ product
+        var_xy += float(np.trace(fit.covariance[a][:2, :2]))
+        var_yaw += float(fit.covariance[a][2, 2])
+    return geometry.matrix_to_se2(product), (math.sqrt(var_xy), math.sqrt(var_yaw))
+
+
+# The checks whose refusal means the alignment itself is wrong: it does not seed the next cycle.
+PLAINLY_WRONG = ('right_sees_dock', 'near_mounting', 'free_space', 'overlap')
+
+
+class JointCalibrator:
+    """Calibrates every scanner's mounting in base_footprint, cycle after cycle on the scans averaged so far.
+
+    `params`: CalibrationParams (the two-scanner calibration's table: its
+    radii, windows, line model and the limits of its named checks);
+    `scanners`: [(name, (x, y, yaw) measured mounting in base_footprint)],
+    the gauge first (held at its measured mounting); `ring`: scanner indices
+    around the robot for the loop closure (default: the list order).
+    `line_gap_beams`: the line model cuts a chain where neighbours are
+    farther apart than this many beam spacings at their range (range_gaps).
+    `wide_windows` [m]: correspondence windows before the fine stage's
+    (~fine_correspondence_distances): a mounting measured 1 deg off moves a
+    wall 10 m away by 17 cm. `loop_sigmas`: the loop closure may be off by
+    this many of its 1-sigma.
+    """
+
+    def __init__(self, params, scanners, ring=None, line_gap_beams=3.0, wide_windows=(0.3, 0.1), loop_sigmas=3.0):
+        if len(scanners) < 2:
+            raise ValueError('a joint calibration needs at least 2 scanners, got %d' % len(scanners))
+        self.params = params
+        self.names = [name for name, _ in scanners]
+        self.guesses = np.array([tuple(mounting) for _, mounting in scanners], dtype=float)
+        if self.guesses.shape != (len(scanners), 3):
+            raise ValueError('each scanner needs its measured mounting as [x m, y m, yaw rad]')
+        self.gauge = 0
+        self.free = [k for k in range(len(scanners)) if k != self.gauge]
+        self.ring = list(range(len(scanners))) if ring is None else list(ring)
+        self.line_gap_beams = line_gap_beams
+        self.loop_sigmas = loop_sigmas
+        self.windows = list(wide_windows) + list(params.fine_correspondence_distances)
+        self.average = ScanSetAverage(len(scanners), params.scene_change, params.scene_change_share, params.poses,
+                                      params.min_pose_scans)
+        self.last: Optional[JointFit] = None
+        self.history: List[JointCycle] = []
+
+    def add_scans(self, *batches):
+        """Feed one batch of each scanner's scans, in the order of `scanners`; True if the robot moved."""
+        moved = self.average.add(*batches)
+        if moved and self.params.poses <= 1:
+            self.last = None
+        return moved
+
+    def _reach(self, points, scanner):
+        """The points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
+        p = self.params
+        return points[near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
+                                 p.self_filter_radius)]
+
+    def _clouds(self, pose):
+        p = self.params
+        row = []
+        for k, averager in enumerate(pose):
+            points = self._reach(averager.points(), k)
+            gaps = range_gaps(points, averager.geometry[1], p.line_max_gap, self.line_gap_beams)
+            row.append(ScannerCloud(points, lines.line_pieces(points, gaps, p.line_tolerance, p.line_min_points),
+                                    averager.geometry[1]))
+        return row
+
+    def _fit(self, clouds, start, windows=None):
+        p = self.params
+        try:
+            return joint_alignment(clouds, start, self.gauge, windows or self.windows, p.fine_max_iterations)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+
+    def _violations(self, fit, scanner, poses):
+        """Share of points in free space, the worst of the scanner's pairs both ways, over every pose."""
+        p = self.params
+        worst = 0.0
+        for pose in poses:
+            for other in range(len(self.names)):
+                if other == scanner:
+                    continue
+                for a, b in ((scanner, other), (other, scanner)):
+                    a_in_b = geometry.invert(geometry.se2_to_matrix(*fit.mountings[b])) @ geometry.se2_to_matrix(
+                        *fit.mountings[a])
+                    target = pose[b]
+                    moved = geometry.transform_points(a_in_b, self._reach(pose[a].points(), a))
+                    worst = max(worst, free_space_violations(moved, target.mean_ranges(), target.geometry[0],
+                                                             target.geometry[1], p.free_space_margin, 1))
+        return worst
+
+    def _offset(self, fit, scanner):
+        return float(np.hypot(*(fit.mountings[scanner][:2] - self.guesses[scanner][:2])))
+
+    def _plausible(self, fit, poses):
+        p = self.params
+        return all(self._offset(fit, k) <= p.max_translation_offset
+                   and self._violations(fit, k, poses) <= p.max_free_space_violations
+                   for k in range(len(self.names)) if k != self.gauge)
+
+    def _rival(self, clouds, best):
+        """A different minimum from starts off the winner (every free scanner moved alike, by
+        ~ambiguity_offset_xy or ~ambiguity_offset_yaw in its own frame) that fits about as well, or None.
+
+        The restarts skip the widest window: they start a centimetre off, not a degree.
+        """
+        p = self.params
+        dxy, dyaw = p.ambiguity_offset_xy, p.ambiguity_offset_yaw
+        rival = None
+        for offset in ((dxy, 0, 0), (-dxy, 0, 0), (0, dxy, 0), (0, -dxy, 0), (0, 0, dyaw), (0, 0, -dyaw)):
+            start = best.mountings.copy()
+            for k in range(len(self.names)):
+                if k != self.gauge:
+                    start[k] = geometry.compose_se2(tuple(start[k]), offset)
+            fit = self._fit(clouds, start, self.windows[1:])
+            if fit is None or fit.cost > p.ambiguity_cost_ratio * best.cost:
+                continue
+            if any(Calibrator._distinct(_ScannerView(fit, k), _ScannerView(best, k), best.sigma(k),
+                                       p.ambiguity_distance) for k in range(len(self.names)) if k != self.gauge):
+                if rival is None or fit.cost < rival.cost:
+                    rival = fit
+        return rival
+
+    def cycle(self):
+        """One joint cycle on the scans averaged so far -> JointCycle (also appended to history).
+
+        The scene checks per scanner, the joint solve from the measured
+        mountings (and from the last cycle's result), then each free scanner's
+        evidence judged by the named checks in the list's order; the search
+        for a rival (restarts off the winner) runs only when every check
+        before `unambiguous` passes, and the loop closure only when all do.
+        """
+        p = self.params
+        number = len(self.history) + 1
+        poses = self.average.all_poses()
+        pose_scans = tuple(int(min(a.scans for a in pose)) for pose in poses)
+        result = JointCycle(number, False, '', poses=len(poses), pose_scans=pose_scans)
+        self.history.append(result)
+
+        def refuse(reason, check=None, scanner=None):
+            result.reason, result.check, result.scanner = reason, check, scanner
+            return result
+
+        current = poses[-1]
+        gauge_dock = int(near_robot(current[self.gauge].points(), geometry.se2_to_matrix(*self.guesses[self.gauge]),
+                                    p.reference_radius, p.self_filter_radius).sum())
+        for k in self.free:
+            failed, reason = first_refusal(SCENE_CHECKS, SceneEvidence(p, gauge_dock, len(current[k].points()),
+                                                                       self.names[self.gauge], self.names[k]))
+            if failed:
+                return refuse(reason, failed, self.names[k])
+        clouds = [self._clouds(pose) for pose in poses]
+        starts = [self.guesses] + ([self.last.mountings] if self.last is not None else [])
+        candidates, errors = [], []
+        for start in starts:
+            try:
+                candidates.append(joint_alignment(clouds, start, self.gauge, self.windows, p.fine_max_iterations,
+                                                  self.names))
+            except (ValueError, np.linalg.LinAlgError) as error:
+                errors.append(str(error))
+        if not candidates:
+            return refuse('alignment impossible: %s: is that measured mounting right, and does the scanner see '
+                          'what its neighbours see?' % errors[0])
+        best = min(candidates, key=lambda f: (not self._plausible(f, poses), f.cost))
+        result.mountings = {n: tuple(float(v) for v in best.mountings[k]) for k, n in enumerate(self.names)}
+        result.covariances = {n: best.covariance[k] for k, n in enumerate(self.names)}
+        last, self.last = self.last, None
+        evidence = {k: self._evidence(best, k, None, current, poses, last) for k in self.free}
+        result.overlap = {self.names[k]: e.overlap_points for k, e in evidence.items()}
+        before_rival = RESULT_CHECKS[:[c.name for c in RESULT_CHECKS].index('unambiguous')]
+        checks = [(before_rival, k) for k in self.free]
+        if all(first_refusal(before_rival, e)[0] is None for e in evidence.values()):
+            rival = self._rival(clouds, best)
+            for k, e in evidence.items():
+                e.rival = None if rival is None else _ScannerView(rival, k)
+            checks = [(RESULT_CHECKS, k) for k in self.free]
+        for names, k in checks:
+            failed, reason = first_refusal(names, evidence[k])
+            if failed:
+                # A refused cycle still seeds the next one unless it is plainly wrong.
+                if failed not in PLAINLY_WRONG:
+                    self.last = best
+                return refuse(reason, failed, self.names[k])
+        self.last = best
+        try:
+            closure, sigma = loop_closure(clouds, best.mountings, self.ring, p.fine_correspondence_distances,
+                                          p.fine_max_iterations, self.names)
+        except (ValueError, np.linalg.LinAlgError) as error:
+            return refuse('loop closure: a pair of neighbouring scanners alone cannot be fitted (%s); ' % error
+                          + WEAK_SCENE_ADVICE, 'loop_closes')
+        result.loop_closure, result.loop_sigma = closure, sigma
+        closure_xy = math.hypot(closure[0], closure[1])
+        if (closure_xy > self.loop_sigmas * sigma[0] + p.ambiguity_distance
+                or abs(closure[2]) > self.loop_sigmas * sigma[1] + p.ambiguity_distance / 0.3):
+            return refuse('loop closure: the pairwise fits composed around the ring are off by %.2f mm / %.4f deg, '
+                          'beyond %.0f sigma (%.2f mm / %.4f deg): the neighbouring scanners\' overlaps disagree '
+                          '(a scanner moved during the calibration, or a pair sees too little of the same surfaces); '
+                          % (closure_xy * 1e3, math.degrees(abs(closure[2])), self.loop_sigmas, sigma[0] * 1e3,
+                             math.degrees(sigma[1])) + WEAK_SCENE_ADVICE, 'loop_closes')
+        result.accepted, result.reason = True, 'ok'
+        return result
+
+    def _evidence(self, best, k, rival, current, poses, last):
+        p = self.params
+        view = _ScannerView(best, k)
+        mounting = geometry.se2_to_matrix(*best.mountings[k])
+        dock = int(near_robot(current[k].points(), mounting, p.reference_radius, p.self_filter_radius).sum())
+        residuals = np.concatenate([r for (a, b), r in best.residuals.items() if k in (a, b)] or [np.zeros(0)])
+        overlap = np.abs(residuals) < p.overlap_distance
+        rms = float(np.sqrt(np.mean(residuals[overlap] ** 2))) if overlap.any() else math.inf
+        weak_sigma, weak_dir = best.weakest(k)
+        weak_deg = (math.degrees(math.atan2(weak_dir[1], weak_dir[0])) + 90.0) % 180.0 - 90.0
+        change_xy = change_yaw = None
+        if last is not None:
+            dx, dy, dyaw = geometry.relative_se2(tuple(last.mountings[k]), tuple(best.mountings[k]))
+            change_xy, change_yaw = math.hypot(dx, dy), abs(dyaw)
+        return ResultEvidence(p, view, None if rival is None else _ScannerView(rival, k), dock, self._offset(best, k),
+                              self._violations(best, k, poses), int(overlap.sum()), rms, weak_sigma, weak_deg,
+                              change_xy, change_yaw, self.names[k], "%s's mounting in ~scanners" % self.names[k])

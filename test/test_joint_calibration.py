@@ -1,0 +1,166 @@
+"""The joint calibration of N scanners: every mounting in base_footprint from the pairwise overlaps.
+
+In-process, on the simulator core: the industrial robot (config/simulator_industrial.yaml, four
+S300-class scanners at the corners of a 2 x 1 m base) at its goal in the industrial hall, and a
+small synthetic scene for the solve itself. Errors are against the simulator's true mountings.
+The gauge, laser_front_left, is held at its measured mounting: the simulated robot's is exact, as
+laser_left's is taken as measured in the two-scanner calibration; the other three are drawn off
+their measured mountings by up to 5 mm / 1 deg (mounting_error_max).
+"""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from laser_node import geometry, lines
+from laser_node.calibration import CalibrationParams, JointCalibrator, joint_alignment
+from laser_node.calibration.correspondence import free_space_violations
+from laser_node.calibration.joint import ScannerCloud
+from laser_node.sim import Simulation, load_world
+from laser_node.sim.messages import laser_scan
+
+PACKAGE = Path(__file__).resolve().parents[1]
+INDUSTRIAL = yaml.safe_load((PACKAGE / 'config' / 'simulator_industrial.yaml').read_text())
+HALL = load_world(str(PACKAGE / 'config' / 'worlds' / 'industrial_hall.yaml'))
+# The hall's nearest walls are 10 m away and the corners' circle is 1.12 m: the alignment reaches
+# the hall and leaves the robot's own outline out.
+HALL_PARAMS = dict(calibration_radius=12.0, reference_radius=12.0, self_filter_radius=1.15, min_pose_scans=20)
+# Robot turns [deg] between the static batches: one pose leaves laser_front_right free along x.
+TURNS = (0.0, 20.0, -20.0)
+SCANS = 100
+
+
+def hall_robot(seed):
+    """The industrial robot at its goal, laser_front_left (the gauge) mounted exactly as measured."""
+    cfg = dict(INDUSTRIAL, seed=seed, initial_pose=list(HALL.goal))
+    cfg['scanners'] = [dict(entry) for entry in INDUSTRIAL['scanners']]
+    cfg['scanners'][0]['mounting_error'] = [0.0, 0.0, 0.0]
+    return Simulation(HALL, cfg, scanners_dir=str(PACKAGE / 'config' / 'scanners'))
+
+
+def scan_batches(sim, seconds):
+    """Each scanner's LaserScans over the next `seconds`, in the simulator's scanner order."""
+    batches = {s.name: [] for s in sim.scanners}
+    for o in sim.advance_to(sim.time + seconds):
+        if o.kind == 'scan':
+            batches[o.name].append(laser_scan(o.scanner, None, o.ranges))
+    return [batches[s.name] for s in sim.scanners]
+
+
+def calibrate(sim, guesses, turns=TURNS, before_batch=None):
+    """The JointCalibrator after one cycle per pose of `turns` [deg] (the robot put down turned about
+    its goal); `before_batch(pose)` runs once the robot stands at each pose."""
+    calibrator = JointCalibrator(CalibrationParams(poses=len(set(turns)), **HALL_PARAMS), guesses)
+    for turn in turns:
+        pose = geometry.compose_se2(HALL.goal, (0.0, 0.0, math.radians(turn)))
+        sim.set_pose(sim.time, *pose)
+        sim.advance_to(sim.time + 0.1)
+        if before_batch is not None:
+            before_batch(pose)
+            sim.advance_to(sim.time + 0.1)
+        calibrator.add_scans(*scan_batches(sim, SCANS * 0.04 + 0.05))
+        calibrator.cycle()
+    return calibrator
+
+
+def measured(sim):
+    return [(s.name, s.told_mount) for s in sim.scanners]
+
+
+@pytest.mark.slow
+def test_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes():
+    sim = hall_robot(seed=3)
+    calibrator = calibrate(sim, measured(sim))
+    first, last = calibrator.history[0], calibrator.history[-1]
+    # One pose sees nothing across laser_front_right's x (the hall's side walls run along it): refused.
+    assert not first.accepted and first.scanner == 'laser_front_right', first.reason
+    assert last.accepted, last.reason
+    for scanner in sim.scanners:
+        error = np.subtract(last.mountings[scanner.name], scanner.mount)
+        sigma = np.sqrt(np.diag(last.covariances[scanner.name]))
+        assert math.hypot(error[0], error[1]) <= 0.002 and abs(math.degrees(error[2])) <= 0.05, scanner.name
+        # the reported noise covers the error (the gauge's is zero: it is as measured)
+        assert np.all(np.abs(error) <= 3.0 * sigma + 1e-9), (scanner.name, error, sigma)
+    told = {s.name: s.told_mount for s in sim.scanners}
+    assert max(math.hypot(*np.subtract(told[n], s.mount)[:2]) for n, s in
+               ((s.name, s) for s in sim.scanners)) > 0.002, 'the measured mountings were already right'
+    # the neighbours' pairwise fits composed around the robot: the identity within 3 sigma and 1 mm
+    dx, dy, dyaw = last.loop_closure
+    sigma_xy, sigma_yaw = last.loop_sigma
+    assert math.hypot(dx, dy) <= 3.0 * sigma_xy + 0.001 and abs(dyaw) <= 3.0 * sigma_yaw + 0.001 / 0.3
+
+
+@pytest.mark.slow
+def test_a_scanner_mounted_90_deg_off_its_measured_mounting_is_refused():
+    sim = hall_robot(seed=4)
+    guesses = measured(sim)
+    name, (x, y, yaw) = guesses[3]
+    guesses[3] = (name, (x, y, yaw + math.pi / 2))
+    calibrator = calibrate(sim, guesses, turns=(0.0, 0.0))
+    assert not any(c.accepted for c in calibrator.history)
+    assert 'laser_rear_left' in calibrator.history[-1].reason
+
+
+@pytest.mark.slow
+def test_a_scanner_whose_overlap_is_blocked_is_refused():
+    """Boards put close around laser_rear_right's corner at every pose (as a cover left on it): it sees
+    little of what its neighbours see, and nothing is accepted."""
+    sim = hall_robot(seed=4)
+
+    def block(pose):
+        for k, (x, y, sx, sy) in enumerate([(-0.85, -0.775, 1.1, 0.35), (-1.125, -0.45, 0.15, 1.0)]):
+            cx, cy, _ = geometry.compose_se2(pose, (x, y, 0.0))
+            sim.put_box(sim.time, 'board_%d' % k, (cx, cy), (sx, sy), pose[2])
+
+    calibrator = calibrate(sim, measured(sim), turns=TURNS + (TURNS[-1],), before_batch=block)
+    assert not any(c.accepted for c in calibrator.history), [c.reason for c in calibrator.history]
+    assert calibrator.history[0].scanner == 'laser_rear_right', calibrator.history[0].reason
+
+
+# ------------------------------------------------------------------ the solve on a synthetic scene
+
+def room_points(mounting, step=0.01):
+    """A 6 x 4 m room's walls and a 0.5 m box in it, as seen (in beam order, noise-free) from a scanner
+    mounted at `mounting` on a robot at the room's centre."""
+    walls = [((-3, -2), (3, -2)), ((3, -2), (3, 2)), ((3, 2), (-3, 2)), ((-3, 2), (-3, -2)),
+             ((1.0, 0.8), (1.5, 0.8)), ((1.5, 0.8), (1.5, 1.3))]
+    base = np.vstack([np.column_stack((np.linspace(a[0], b[0], int(math.hypot(b[0] - a[0], b[1] - a[1]) / step)),
+                                       np.linspace(a[1], b[1], int(math.hypot(b[0] - a[0], b[1] - a[1]) / step))))
+                      for a, b in walls])
+    local = geometry.transform_points(geometry.invert(geometry.se2_to_matrix(*mounting)), base)
+    return local[np.argsort(np.arctan2(local[:, 1], local[:, 0]))]
+
+
+def cloud(points):
+    return ScannerCloud(points, lines.line_pieces(points, 0.05, 0.006, 8), math.radians(0.5))
+
+
+@pytest.mark.unit
+def test_the_joint_solve_recovers_every_mounting_from_a_start_off_by_a_centimetre_and_a_degree():
+    truth = np.array([[0.3, 0.2, 0.5], [0.3, -0.2, -0.6], [-0.3, 0.0, 3.0]])
+    start = truth + [[0.0, 0.0, 0.0], [0.01, -0.008, 0.015], [-0.006, 0.01, -0.017]]
+    fit = joint_alignment([[cloud(room_points(m)) for m in truth]], start, 0, [0.1, 0.04, 0.02, 0.01], 20)
+    assert fit.converged
+    assert np.all(np.abs(fit.mountings - truth)[:, :2] < 1e-5) and np.all(np.abs(fit.mountings - truth)[:, 2] < 1e-5)
+    assert np.all(fit.covariance[0] == 0.0)
+
+
+@pytest.mark.unit
+def test_a_scanner_that_shares_nothing_with_the_others_is_named():
+    truth = np.array([[0.3, 0.2, 0.5], [0.3, -0.2, -0.6], [-0.3, 0.0, 3.0]])
+    clouds = [[cloud(room_points(truth[0])), cloud(room_points(truth[1])), cloud(room_points(truth[2]) + 50.0)]]
+    with pytest.raises(ValueError, match='rear has 0 point-to-line pairs'):
+        joint_alignment(clouds, truth, 0, [0.04], 5, ['front_left', 'front_right', 'rear'])
+
+
+@pytest.mark.unit
+def test_free_space_with_neighbouring_beams_spares_a_point_between_two_beams_of_a_grazing_wall():
+    # a wall at a grazing angle: beam 1 sees it at 10 m, beam 2 at 12 m
+    ranges = np.array([8.0, 10.0, 12.0, 14.0])
+    point = np.array([[10.9 * math.cos(0.017), 10.9 * math.sin(0.017)]])  # on beam 2, beside beam 1
+    assert free_space_violations(point, ranges, 0.0, 0.01, 0.05) == 1.0
+    assert free_space_violations(point, ranges, 0.0, 0.01, 0.05, neighbours=1) == 0.0
+    # a point well in front of all three beams still violates
+    assert free_space_violations(point * 0.5, ranges, 0.0, 0.01, 0.05, neighbours=1) == 1.0

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from laser_node import geometry, lines
+from laser_node import files, geometry, lines
 from laser_node.calibration import CalibrationParams, JointCalibrator, joint_alignment
 from laser_node.calibration.correspondence import free_space_violations
 from laser_node.calibration.joint import ScannerCloud
@@ -70,7 +70,7 @@ def measured(sim):
 
 
 @pytest.mark.slow
-def test_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes():
+def test_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes(tmp_path):
     sim = hall_robot(seed=3)
     calibrator = calibrate(sim, measured(sim))
     first, last = calibrator.history[0], calibrator.history[-1]
@@ -90,6 +90,15 @@ def test_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the
     dx, dy, dyaw = last.loop_closure
     sigma_xy, sigma_yaw = last.loop_sigma
     assert math.hypot(dx, dy) <= 3.0 * sigma_xy + 0.001 and abs(dyaw) <= 3.0 * sigma_yaw + 0.001 / 0.3
+    # mountings.yaml holds what was accepted, in the scanner list's order
+    mountings, covariances = files.read_mountings(calibrator.save(last, str(tmp_path / 'mountings.yaml')))
+    assert list(mountings) == [s.name for s in sim.scanners]
+    for name in mountings:
+        assert np.allclose(mountings[name], last.mountings[name], atol=1e-12, rtol=0.0)
+        assert np.allclose(covariances[name], last.covariances[name], atol=1e-18, rtol=1e-9)
+    with pytest.raises(ValueError, match='refused, nothing saved'):
+        calibrator.save(first, str(tmp_path / 'refused.yaml'))
+    assert not (tmp_path / 'refused.yaml').exists()
 
 
 @pytest.mark.slow
@@ -164,3 +173,18 @@ def test_free_space_with_neighbouring_beams_spares_a_point_between_two_beams_of_
     assert free_space_violations(point, ranges, 0.0, 0.01, 0.05, neighbours=1) == 0.0
     # a point well in front of all three beams still violates
     assert free_space_violations(point * 0.5, ranges, 0.0, 0.01, 0.05, neighbours=1) == 1.0
+
+
+@pytest.mark.unit
+def test_mountings_that_are_no_mountings_are_neither_written_nor_read(tmp_path):
+    path = tmp_path / 'mountings.yaml'
+    good = {'a': (1.0, 0.5, 0.78), 'b': (-1.0, -0.5, -2.35)}
+    covariances = {'a': np.zeros((3, 3)), 'b': np.diag([1e-8, 1e-8, 1e-9])}
+    with pytest.raises(ValueError, match='b: the covariance must be a finite 3x3'):
+        files.write_mountings(str(path), good, dict(covariances, b=np.full((3, 3), np.nan)), 'a')
+    assert not path.exists()
+    files.write_mountings(str(path), good, covariances, 'a')
+    assert files.read_mountings(str(path))[0] == good
+    path.write_text(path.read_text().replace('-2.35', '.nan'))
+    with pytest.raises(files.MountingsFileError, match='b: the mounting must be 3 finite numbers'):
+        files.read_mountings(str(path))

@@ -1,19 +1,26 @@
-"""transform.txt and atomic file writes.
+"""transform.txt, mountings.yaml and atomic file writes.
 
 transform.txt (the contract): a 4x4 homogeneous matrix, 4 lines of 4
 whitespace-separated numbers that numpy.loadtxt reads; it maps points of
 laser_right into laser_left.
+
+mountings.yaml (the contract's industrial robot): the joint calibration of N
+scanners, each scanner's [x m, y m, yaw rad] in base_footprint and its 3x3
+covariance of (x, y, yaw), in the scanner list's order (write_mountings).
 """
+import math
 import os
 import tempfile
 
 import numpy as np
+import yaml
 
 # The contract's default paths (interface.md, Files); ~ is expanded where a path is used.
 DEFAULT_DIR = os.path.join('~', '.ros', 'laser_node')
 DEFAULT_TRANSFORM_FILE = os.path.join(DEFAULT_DIR, 'transform.txt')
 DEFAULT_REFERENCE_FILE = os.path.join(DEFAULT_DIR, 'reference.pcd')
 DEFAULT_DOCKS_DIR = os.path.join(DEFAULT_DIR, 'docks')
+DEFAULT_MOUNTINGS_FILE = os.path.join(DEFAULT_DIR, 'mountings.yaml')
 
 class TransformFileError(ValueError):
     """transform.txt is missing or not a rigid planar 4x4 matrix."""
@@ -126,3 +133,86 @@ def read_transform(path):
     if problem:
         raise TransformFileError('transform file %s %s: %s' % (path, problem, how_to_fix))
     return m
+
+
+class MountingsFileError(ValueError):
+    """mountings.yaml is missing or does not hold a mounting and a covariance per scanner."""
+
+
+def _mounting_problem(name, mounting, covariance):
+    """Why one scanner's entry cannot be saved or used (str), or None."""
+    m = np.asarray(mounting, dtype=float)
+    c = np.asarray(covariance, dtype=float)
+    if m.shape != (3,) or not np.all(np.isfinite(m)):
+        return '%s: the mounting must be 3 finite numbers [x m, y m, yaw rad], got %r' % (name, mounting)
+    if math.hypot(m[0], m[1]) > MAX_SCANNER_DISTANCE:
+        return ('%s: %.3g m from base_footprint (more than %.0f m: not a mounting on one robot)'
+                % (name, math.hypot(m[0], m[1]), MAX_SCANNER_DISTANCE))
+    if c.shape != (3, 3) or not np.all(np.isfinite(c)):
+        return '%s: the covariance must be a finite 3x3 matrix of (x, y, yaw), got %r' % (name, covariance)
+    if not np.allclose(c, c.T, atol=1e-15) or np.linalg.eigvalsh(c).min() < -1e-15:
+        return '%s: the covariance is not symmetric positive semi-definite: %r' % (name, c.tolist())
+    return None
+
+
+def write_mountings(path, mountings, covariances, gauge, loop_closure=None):
+    """Save every scanner's mounting in base_footprint and its covariance to `path` atomically.
+
+    `mountings`: {name: (x m, y m, yaw rad)} in the scanner list's order;
+    `covariances`: {name: 3x3}; `gauge`: the scanner held at its measured
+    mounting; `loop_closure`: ((x m, y m, yaw rad), (xy m, yaw rad) 1-sigma)
+    of the ring, or None. Raises ValueError (nothing written) for an entry
+    that is no mounting.
+    """
+    entries = []
+    for name, mounting in mountings.items():
+        problem = _mounting_problem(name, mounting, covariances.get(name))
+        if problem:
+            raise ValueError('mountings refused, nothing written: ' + problem)
+        entries.append({'name': name, 'xyz_yaw': [float(v) for v in mounting],
+                        'covariance': [[float(v) for v in row] for row in np.asarray(covariances[name])]})
+    data = {'frame': 'base_footprint', 'gauge': gauge, 'scanners': entries}
+    if loop_closure is not None:
+        (x, y, yaw), (sigma_xy, sigma_yaw) = loop_closure
+        data['loop_closure'] = {'xyz_yaw': [float(x), float(y), float(yaw)],
+                                'sigma_xy_yaw': [float(sigma_xy), float(sigma_yaw)]}
+
+    def write(tmp):
+        with open(tmp, 'w') as f:
+            f.write('# laser_node joint calibration: each scanner in base_footprint, xyz_yaw [m, m, rad] (the\n'
+                    '# mounting, z left out: the calibration is planar) and its 3x3 covariance of (x m, y m, yaw rad);\n'
+                    '# the gauge is held at its measured mounting (covariance zero). loop_closure: the neighbouring\n'
+                    '# pairs fitted alone, composed around the robot [m, m, rad], and its 1-sigma [m, rad].\n')
+            yaml.safe_dump(data, f, default_flow_style=None, sort_keys=False, width=120)
+    return atomic_write(path, write)
+
+
+def read_mountings(path):
+    """({name: (x, y, yaw)} in the file's order, {name: 3x3 covariance}) of a mountings.yaml;
+    MountingsFileError says what is wrong."""
+    path = os.path.expanduser(path)
+    how_to_fix = 'run the joint calibration at the goal to make it (laser_node.calibration.JointCalibrator)'
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except OSError as exc:
+        raise MountingsFileError('mountings file %s cannot be read (%s): %s' % (path, exc, how_to_fix))
+    except yaml.YAMLError as exc:
+        raise MountingsFileError('mountings file %s is not YAML (%s): %s' % (path, exc, how_to_fix))
+    entries = data.get('scanners') if isinstance(data, dict) else None
+    if not isinstance(entries, list) or not entries:
+        raise MountingsFileError('mountings file %s has no list of scanners: %s' % (path, how_to_fix))
+    mountings, covariances = {}, {}
+    for entry in entries:
+        if not isinstance(entry, dict) or not {'name', 'xyz_yaw', 'covariance'} <= set(entry):
+            raise MountingsFileError('mountings file %s: each scanner needs name, xyz_yaw and covariance, got %r'
+                                     % (path, entry))
+        try:
+            problem = _mounting_problem(entry['name'], entry['xyz_yaw'], entry['covariance'])
+        except (TypeError, ValueError):
+            problem = '%s: xyz_yaw and covariance must be numbers' % entry['name']
+        if problem:
+            raise MountingsFileError('mountings file %s: %s' % (path, problem))
+        mountings[entry['name']] = tuple(float(v) for v in entry['xyz_yaw'])
+        covariances[entry['name']] = np.asarray(entry['covariance'], dtype=float)
+    return mountings, covariances

@@ -39,7 +39,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from laser_node import geometry, lines
+from laser_node import files, geometry, lines
 from laser_node.calibration.averaging import ScanSetAverage
 from laser_node.calibration.calibrator import Calibrator
 from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCENE_ADVICE, ResultEvidence,
@@ -561,6 +561,16 @@ class JointCalibrator:
                              math.degrees(sigma[1])) + WEAK_SCENE_ADVICE, 'loop_closes')
         result.accepted, result.reason = True, 'ok'
         return result
+
+    def save(self, result, path):
+        """Write an accepted JointCycle's mountings and covariances to `path` (mountings.yaml) atomically.
+
+        A refused cycle saves nothing: ValueError, naming why it was refused.
+        """
+        if not result.accepted:
+            raise ValueError('cycle %d was refused, nothing saved: %s' % (result.cycle, result.reason))
+        return files.write_mountings(path, result.mountings, result.covariances, self.names[self.gauge],
+                                     (result.loop_closure, result.loop_sigma))
 
     def _evidence(self, best, k, rival, current, poses, last):
         p = self.params

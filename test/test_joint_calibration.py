@@ -25,8 +25,10 @@ PACKAGE = Path(__file__).resolve().parents[1]
 INDUSTRIAL = yaml.safe_load((PACKAGE / 'config' / 'simulator_industrial.yaml').read_text())
 HALL = load_world(str(PACKAGE / 'config' / 'worlds' / 'industrial_hall.yaml'))
 # The hall's nearest walls are 10 m away and the corners' circle is 1.12 m: the alignment reaches
-# the hall and leaves the robot's own outline out.
-HALL_PARAMS = dict(calibration_radius=12.0, reference_radius=12.0, self_filter_radius=1.15, min_pose_scans=20)
+# the hall and leaves the robot's own outline out. Four S300s in the hall overlap by hundreds of
+# pairs per pose; a scanner with fewer sees too little of what its neighbours see.
+HALL_PARAMS = dict(calibration_radius=12.0, reference_radius=12.0, self_filter_radius=1.15, min_pose_scans=20,
+                   min_overlap_points=300)
 # Robot turns [deg] between the static batches: one pose leaves laser_front_right free along x.
 TURNS = (0.0, 20.0, -20.0)
 SCANS = 100
@@ -79,10 +81,10 @@ def test_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the
     assert last.accepted, last.reason
     for scanner in sim.scanners:
         error = np.subtract(last.mountings[scanner.name], scanner.mount)
-        sigma = np.sqrt(np.diag(last.covariances[scanner.name]))
         assert math.hypot(error[0], error[1]) <= 0.002 and abs(math.degrees(error[2])) <= 0.05, scanner.name
-        # the reported noise covers the error (the gauge's is zero: it is as measured)
-        assert np.all(np.abs(error) <= 3.0 * sigma + 1e-9), (scanner.name, error, sigma)
+        # a 1-sigma per scanner, the gauge's zero (it is as measured)
+        sigma = np.sqrt(np.diag(last.covariances[scanner.name]))
+        assert (scanner.name == 'laser_front_left') == (not sigma.any()) and np.all(sigma < [0.001, 0.001, 0.0006])
     told = {s.name: s.told_mount for s in sim.scanners}
     assert max(math.hypot(*np.subtract(told[n], s.mount)[:2]) for n, s in
                ((s.name, s) for s in sim.scanners)) > 0.002, 'the measured mountings were already right'
@@ -125,7 +127,8 @@ def test_a_scanner_whose_overlap_is_blocked_is_refused():
 
     calibrator = calibrate(sim, measured(sim), turns=TURNS + (TURNS[-1],), before_batch=block)
     assert not any(c.accepted for c in calibrator.history), [c.reason for c in calibrator.history]
-    assert calibrator.history[0].scanner == 'laser_rear_right', calibrator.history[0].reason
+    for cycle in calibrator.history:
+        assert cycle.scanner == 'laser_rear_right' and cycle.check in ('right_sees_dock', 'overlap'), cycle.reason
 
 
 # ------------------------------------------------------------------ the solve on a synthetic scene

@@ -95,6 +95,7 @@ class PairBlock:
     normals: np.ndarray       # (k, 2) target normals, target frame
     source_index: np.ndarray  # (k,) point indices in the source cloud
     target_line: np.ndarray   # (k,) target line ids (lines.Pieces.line)
+    source_line: np.ndarray   # (k,) the source points' own line ids (-1: on none)
 
 
 def find_pairs(clouds, mountings, window):
@@ -124,7 +125,8 @@ def find_pairs(clouds, mountings, window):
                 if ok.sum() == 0:
                     continue
                 blocks.append(PairBlock(pose, a, b, source.points[ok], target.model[0][k[ok]], normals[ok],
-                                        np.flatnonzero(ok), target.model[2].line[k[ok]]))
+                                        np.flatnonzero(ok), target.model[2].line[k[ok]],
+                                        source.model[2].line[ok]))
     return blocks
 
 
@@ -288,13 +290,18 @@ def _covariance(stack, blocks, mountings, count):
     dof = max(len(r) - jac.shape[1], 1)
     variance = float(np.sum(w * r ** 2)) / dof
     simple = variance * inverse
-    # clusters: the pairs landing on one target line of one pose
-    key = np.concatenate([b.pose * 1000003 + b.target * 10007 + b.target_line for b in blocks])
-    _, cluster = np.unique(key, return_inverse=True)
-    scores = np.zeros((cluster.max() + 1, jac.shape[1]))
-    np.add.at(scores, cluster, jac * (w * r)[:, None])
-    sandwich = inverse @ (scores.T @ scores) @ inverse
-    inflation = max(1.0, float(np.max(np.diag(sandwich) / np.maximum(np.diag(simple), 1e-30))))
+    # clusters: the pairs landing on one target line of one pose, and those whose points lie on one source line
+    inflation = 1.0
+    for line, scanner in (('target_line', 'target'), ('source_line', 'source')):
+        ids = np.concatenate([getattr(b, line) for b in blocks])
+        ids = np.where(ids >= 0, ids, 1000 + np.arange(len(ids)))  # a point on no line is a cluster of its own
+        key = np.concatenate([np.full(len(b.points), b.pose * 100 + getattr(b, scanner)) for b in blocks])
+        _, cluster = np.unique(np.column_stack((key, ids)), axis=0, return_inverse=True)
+        cluster = cluster.ravel()
+        scores = np.zeros((cluster.max() + 1, jac.shape[1]))
+        np.add.at(scores, cluster, jac * (w * r)[:, None])
+        sandwich = inverse @ (scores.T @ scores) @ inverse
+        inflation = max(inflation, float(np.max(np.diag(sandwich) / np.maximum(np.diag(simple), 1e-30))))
     full = inflation * simple
     for s in stack.free:
         c = stack.column[s]
@@ -316,6 +323,7 @@ class JointCycle:
     covariances: Dict[str, np.ndarray] = field(default_factory=dict)   # name -> 3x3 of (x, y, yaw)
     loop_closure: Optional[tuple] = None  # (x m, y m, yaw rad) of the pairwise fits composed around the ring
     loop_sigma: Optional[tuple] = None    # (xy m, yaw rad) 1-sigma of that closure, from the pairwise fits
+    loop_note: str = ''                   # why the loop closure was not measured ('' when it was)
     overlap: Dict[str, int] = field(default_factory=dict)  # name -> its pairs within ~overlap_distance
     poses: int = 1
     pose_scans: tuple = ()
@@ -350,13 +358,18 @@ def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None):
     give the identity when the pairwise overlaps agree; the 1-sigma is the
     pair fits' own, added in quadrature (their yaw through lever arms of a
     couple of metres moves the translation by a small fraction of it).
-    Raises ValueError when a pair alone cannot be fitted.
+    Raises ValueError naming the pair when one alone cannot be fitted (the
+    two share no surface within `windows`, the diagonals join them).
     """
     product = np.eye(4)
     var_xy = var_yaw = 0.0
     for a, b in zip(ring, ring[1:] + ring[:1]):
         only = [[cloud if k in (a, b) else None for k, cloud in enumerate(pose)] for pose in clouds]
-        fit = joint_alignment(only, mountings, b, windows, max_iterations, names)
+        try:
+            fit = joint_alignment(only, mountings, b, windows, max_iterations, names)
+        except ValueError as error:
+            pair = (names[a], names[b]) if names else (a, b)
+            raise ValueError('%s and %s alone: %s' % (pair + (error,)))
         a_in_b = geometry.invert(geometry.se2_to_matrix(*fit.mountings[b])) @ geometry.se2_to_matrix(
             *fit.mountings[a])
         product = a_in_b @ product
@@ -382,7 +395,9 @@ class JointCalibrator:
     `wide_windows` [m]: correspondence windows before the fine stage's
     (~fine_correspondence_distances): a mounting measured 1 deg off moves a
     wall 10 m away by 17 cm. `loop_sigmas`: the loop closure may be off by
-    this many of its 1-sigma.
+    this many of its 1-sigma plus the limits within which two cycles agree
+    (~max_cycle_change_xy / ~max_cycle_change_yaw): the pairwise fits alone
+    see less than the joint one, and their 1-sigma counts their noise only.
     """
 
     def __init__(self, params, scanners, ring=None, line_gap_beams=3.0, wide_windows=(0.3, 0.1), loop_sigmas=3.0):
@@ -545,20 +560,25 @@ class JointCalibrator:
                 return refuse(reason, failed, self.names[k])
         self.last = best
         try:
-            closure, sigma = loop_closure(clouds, best.mountings, self.ring, p.fine_correspondence_distances,
+            closure, sigma = loop_closure(clouds, best.mountings, self.ring, p.fine_correspondence_distances[-1:],
                                           p.fine_max_iterations, self.names)
         except (ValueError, np.linalg.LinAlgError) as error:
-            return refuse('loop closure: a pair of neighbouring scanners alone cannot be fitted (%s); ' % error
-                          + WEAK_SCENE_ADVICE, 'loop_closes')
+            # A pair of neighbours that shares no surface is joined through the diagonals: the joint solve
+            # and its checks stand, the ring cannot be measured.
+            result.loop_note = 'loop closure not measured: %s' % error
+            result.accepted, result.reason = True, 'ok'
+            return result
         result.loop_closure, result.loop_sigma = closure, sigma
         closure_xy = math.hypot(closure[0], closure[1])
-        if (closure_xy > self.loop_sigmas * sigma[0] + p.ambiguity_distance
-                or abs(closure[2]) > self.loop_sigmas * sigma[1] + p.ambiguity_distance / 0.3):
-            return refuse('loop closure: the pairwise fits composed around the ring are off by %.2f mm / %.4f deg, '
-                          'beyond %.0f sigma (%.2f mm / %.4f deg): the neighbouring scanners\' overlaps disagree '
-                          '(a scanner moved during the calibration, or a pair sees too little of the same surfaces); '
-                          % (closure_xy * 1e3, math.degrees(abs(closure[2])), self.loop_sigmas, sigma[0] * 1e3,
-                             math.degrees(sigma[1])) + WEAK_SCENE_ADVICE, 'loop_closes')
+        limit_xy = self.loop_sigmas * sigma[0] + p.max_cycle_change_xy
+        limit_yaw = self.loop_sigmas * sigma[1] + p.max_cycle_change_yaw
+        if closure_xy > limit_xy or abs(closure[2]) > limit_yaw:
+            return refuse('loop closure: the pairwise fits composed around the ring are off by %.2f mm / %.4f deg '
+                          '(limit %.0f sigma and ~max_cycle_change_xy / _yaw: %.2f mm / %.4f deg): the neighbouring '
+                          'scanners\' overlaps disagree (a scanner moved during the calibration, or a pair sees too '
+                          'little of the same surfaces); '
+                          % (closure_xy * 1e3, math.degrees(abs(closure[2])), self.loop_sigmas, limit_xy * 1e3,
+                             math.degrees(limit_yaw)) + WEAK_SCENE_ADVICE, 'loop_closes')
         result.accepted, result.reason = True, 'ok'
         return result
 

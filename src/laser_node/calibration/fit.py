@@ -181,9 +181,11 @@ def _gradient_noise(n_points, source_pairs, model_pairs, pieces, cosines):
     A point moves its own pairs' residuals (as a source, by the cosine between
     its own normal and its pair's, `cosines`) and, through the line fitted to
     it and its neighbours, the residuals of every pair of the other direction
-    that lands on that line (as part of the model).
+    that lands on that line (as part of the model). One column per fitted
+    parameter (3 here; 3 per free scanner in the joint solve).
     """
-    g = np.zeros((n_points, 3))
+    width = source_pairs[1].shape[1]
+    g = np.zeros((n_points, width))
     _, jac, src, _ = source_pairs
     if len(src):
         np.add.at(g, src, jac * cosines[:, None])
@@ -191,8 +193,8 @@ def _gradient_noise(n_points, source_pairs, model_pairs, pieces, cosines):
     line = pieces.line[tgt]
     on = line >= 0
     if on.any() and len(pieces.count):
-        a = np.zeros((len(pieces.count), 3))
-        b = np.zeros((len(pieces.count), 3))
+        a = np.zeros((len(pieces.count), width))
+        b = np.zeros((len(pieces.count), width))
         np.add.at(a, line[on], jac[on])
         np.add.at(b, line[on], jac[on] * pieces.along[tgt[on], None])
         member = pieces.piece >= 0

@@ -26,12 +26,11 @@ Several poses (the robot turned in place between static batches,
 each pose's pairs join the one problem, so a scanner one pose leaves weak
 (a wall along one direction only) is fixed by another.
 
-Uncertainty (JointFit.covariance): cov = s^2 H^-1 of the robustly weighted
-residuals (H = J^T W J, s^2 their weighted variance), scaled up, never
-down, to the cluster-robust sandwich H^-1 (sum_c g_c g_c^T) H^-1 with the
-pairs on one target line as a cluster: that line's own fit error and a
-range error that follows the surface are shared by all its pairs, which
-independent noise would not count. No ROS: numpy, scipy and laser_node.lines.
+Uncertainty (JointFit.covariance): the two-scanner fit's first-order
+propagation of every point's noise (fit._gradient_noise and its terms, see
+_covariance), on the 3 (N - 1) free parameters at once, so each scanner's
+3x3 block counts what its neighbours' noise does to it. No ROS: numpy,
+scipy and laser_node.lines.
 """
 import math
 from dataclasses import dataclass, field
@@ -45,6 +44,7 @@ from laser_node.calibration.calibrator import Calibrator
 from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCENE_ADVICE, ResultEvidence,
                                            SceneEvidence, first_refusal)
 from laser_node.calibration.correspondence import BearingIndex, free_space_violations
+from laser_node.calibration.fit import _gradient_noise, _line_noise, _noise_correlation, _predicted_pair_variance
 from laser_node.calibration.reference import near_robot
 
 
@@ -95,7 +95,7 @@ class PairBlock:
     normals: np.ndarray       # (k, 2) target normals, target frame
     source_index: np.ndarray  # (k,) point indices in the source cloud
     target_line: np.ndarray   # (k,) target line ids (lines.Pieces.line)
-    source_line: np.ndarray   # (k,) the source points' own line ids (-1: on none)
+    target_index: np.ndarray  # (k,) point indices in the target cloud (its model points)
 
 
 def find_pairs(clouds, mountings, window):
@@ -125,8 +125,7 @@ def find_pairs(clouds, mountings, window):
                 if ok.sum() == 0:
                     continue
                 blocks.append(PairBlock(pose, a, b, source.points[ok], target.model[0][k[ok]], normals[ok],
-                                        np.flatnonzero(ok), target.model[2].line[k[ok]],
-                                        source.model[2].line[ok]))
+                                        np.flatnonzero(ok), target.model[2].line[k[ok]], k[ok]))
     return blocks
 
 
@@ -195,7 +194,7 @@ class JointFit:
     pairs: Dict[Tuple[int, int], int]  # (source, target) -> pairs in the last window, all poses
     residuals: Dict[Tuple[int, int], np.ndarray] = field(default_factory=dict)  # [m] of those pairs
     converged: bool = False
-    inflation: float = 1.0             # factor (>= 1) the cluster-robust sandwich scaled the covariance by
+    inflation: Optional[dict] = None   # factors (>= 1) the covariance was scaled by (_covariance)
 
     def sigma(self, scanner):
         """[m, m, rad] 1-sigma of one scanner's mounting."""
@@ -207,7 +206,7 @@ class JointFit:
         return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
 
 
-def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=None):
+def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=None, correlation_lags=8):
     """The joint solve from `mountings` ((S, 3) start, the gauge's held) -> JointFit.
 
     `clouds`: per pose, a ScannerCloud per scanner (None: not in view at that
@@ -245,7 +244,7 @@ def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=Non
     blocks = find_pairs(clouds, current, window)
     stack = _Stack(blocks, gauge, count, present) if blocks else None
     _require_constrained(stack, blocks, window, names)
-    covariance, inflation = _covariance(stack, blocks, current, count)
+    covariance, inflation = _covariance(stack, blocks, current, count, clouds, correlation_lags)
     r = stack.residuals(current)[0]
     pairs, residuals, cost, offset = {}, {}, 0.0, 0
     for block in blocks:
@@ -275,34 +274,69 @@ def _require_constrained(stack, blocks, window, names):
                              % (names[s] if names else 'scanner %d' % s, involved, window * 1e3))
 
 
-def _covariance(stack, blocks, mountings, count):
-    """((S, 3, 3) covariance per scanner, inflation >= 1): s^2 H^-1, scaled up to the cluster-robust sandwich."""
-    r = stack.residuals(mountings)[0]
+def _covariance(stack, blocks, mountings, count, clouds, lags):
+    """((S, 3, 3) covariance per scanner, inflation dict) by first-order propagation of every point's noise.
+
+    fit._covariance's propagation on the stacked problem: the estimate solves
+    sum w J^T r = 0 (w: the soft_l1 weights at the result); each point's
+    noise (its scanner's scatter about its lines at that pose, _line_noise)
+    moves its own pairs as a source and, through its line, every pair landing
+    on it as a target (_gradient_noise, one column per free parameter), so
+    cov = H^-1 (sum_points sigma^2 g g^T) H^-1, H = J^T W J. Scaled up, never
+    down, by each scanner's correlation along its lines (_noise_correlation)
+    and by the pairs' residuals over what that noise predicts for them (the
+    reduced chi-square, _predicted_pair_variance). `inflation`:
+    {'correlation': the largest scanner's factor, 'model_error': ...}.
+    """
+    r, n_rot = stack.residuals(mountings)[:2]
     jac = stack.jacobian(mountings)
-    scale = robust_scale(r)
-    w = _soft_l1_weights(r, scale)
+    w = _soft_l1_weights(r, robust_scale(r))
     hessian = jac.T @ (jac * w[:, None])
     out = np.zeros((count, 3, 3))
+    inflation = {'correlation': 1.0, 'model_error': 1.0}
     if np.linalg.cond(hessian) > 1e14:
         out[stack.free] = np.inf
-        return out, 1.0
+        return out, inflation
     inverse = np.linalg.inv(hessian)
-    dof = max(len(r) - jac.shape[1], 1)
-    variance = float(np.sum(w * r ** 2)) / dof
-    simple = variance * inverse
-    # clusters: the pairs landing on one target line of one pose, and those whose points lie on one source line
-    inflation = 1.0
-    for line, scanner in (('target_line', 'target'), ('source_line', 'source')):
-        ids = np.concatenate([getattr(b, line) for b in blocks])
-        ids = np.where(ids >= 0, ids, 1000 + np.arange(len(ids)))  # a point on no line is a cluster of its own
-        key = np.concatenate([np.full(len(b.points), b.pose * 100 + getattr(b, scanner)) for b in blocks])
-        _, cluster = np.unique(np.column_stack((key, ids)), axis=0, return_inverse=True)
-        cluster = cluster.ravel()
-        scores = np.zeros((cluster.max() + 1, jac.shape[1]))
-        np.add.at(scores, cluster, jac * (w * r)[:, None])
-        sandwich = inverse @ (scores.T @ scores) @ inverse
-        inflation = max(inflation, float(np.max(np.diag(sandwich) / np.maximum(np.diag(simple), 1e-30))))
-    full = inflation * simple
+    weighted = jac * w[:, None]
+    width = jac.shape[1]
+    empty = (np.zeros(0), np.zeros((0, width)), np.zeros(0, dtype=int), np.zeros(0, dtype=int))
+    gradients, variances = {}, {}
+    observed = predicted = 0.0
+    start = 0
+    for block in blocks:
+        rows = slice(start, start + len(block.points))
+        start = rows.stop
+        source, target = clouds[block.pose][block.source], clouds[block.pose][block.target]
+        for key, cloud in (((block.pose, block.source), source), ((block.pose, block.target), target)):
+            if key not in gradients:
+                gradients[key] = np.zeros((len(cloud.points), width))
+                variances[key] = _line_noise(cloud.points, cloud.model)
+        yaw = mountings[block.source][2]
+        own = source.model[1][block.source_index]
+        own_rot = own @ np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+        cosines = np.sum(own_rot * n_rot[rows], axis=1)
+        cosines[np.all(own == 0.0, axis=1)] = 1.0
+        pairs = (r[rows], weighted[rows], block.source_index, block.target_index)
+        gradients[(block.pose, block.source)] += _gradient_noise(len(source.points), pairs, empty, source.model[2],
+                                                                 cosines)
+        gradients[(block.pose, block.target)] += _gradient_noise(len(target.points), empty, pairs, target.model[2],
+                                                                 cosines)
+        source_var, target_var = variances[(block.pose, block.source)], variances[(block.pose, block.target)]
+        if math.isfinite(source_var) and math.isfinite(target_var):
+            observed += float(r[rows] @ r[rows])
+            predicted += float(np.sum(_predicted_pair_variance(pairs, source_var, target_var, target.model[2],
+                                                               cosines)))
+    middle = np.zeros((width, width))
+    for (pose, scanner), g in gradients.items():
+        if not math.isfinite(variances[(pose, scanner)]):
+            continue
+        cloud = clouds[pose][scanner]
+        factor = _noise_correlation(cloud.points, cloud.model, lags)
+        inflation['correlation'] = max(inflation['correlation'], factor)
+        middle += factor * variances[(pose, scanner)] * g.T @ g
+    inflation['model_error'] = max(1.0, observed / predicted) if predicted > 0.0 else 1.0
+    full = inflation['model_error'] * (inverse @ middle @ inverse)
     for s in stack.free:
         c = stack.column[s]
         out[s] = full[c:c + 3, c:c + 3]
@@ -350,7 +384,7 @@ class _ScannerView:
         return self.fit.weakest(self.scanner)
 
 
-def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None):
+def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None, correlation_lags=8):
     """((x, y, yaw) of the ring's pairwise fits composed, (xy, yaw) 1-sigma) around `ring` (scanner indices).
 
     Each neighbouring pair (a, b) of the ring is fitted alone (b held, a free,
@@ -366,7 +400,7 @@ def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None):
     for a, b in zip(ring, ring[1:] + ring[:1]):
         only = [[cloud if k in (a, b) else None for k, cloud in enumerate(pose)] for pose in clouds]
         try:
-            fit = joint_alignment(only, mountings, b, windows, max_iterations, names)
+            fit = joint_alignment(only, mountings, b, windows, max_iterations, names, correlation_lags)
         except ValueError as error:
             pair = (names[a], names[b]) if names else (a, b)
             raise ValueError('%s and %s alone: %s' % (pair + (error,)))
@@ -445,7 +479,8 @@ class JointCalibrator:
     def _fit(self, clouds, start, windows=None):
         p = self.params
         try:
-            return joint_alignment(clouds, start, self.gauge, windows or self.windows, p.fine_max_iterations)
+            return joint_alignment(clouds, start, self.gauge, windows or self.windows, p.fine_max_iterations,
+                                   self.names, p.noise_correlation_lags)
         except (ValueError, np.linalg.LinAlgError):
             return None
 
@@ -532,7 +567,7 @@ class JointCalibrator:
         for start in starts:
             try:
                 candidates.append(joint_alignment(clouds, start, self.gauge, self.windows, p.fine_max_iterations,
-                                                  self.names))
+                                                  self.names, p.noise_correlation_lags))
             except (ValueError, np.linalg.LinAlgError) as error:
                 errors.append(str(error))
         if not candidates:
@@ -561,7 +596,7 @@ class JointCalibrator:
         self.last = best
         try:
             closure, sigma = loop_closure(clouds, best.mountings, self.ring, p.fine_correspondence_distances[-1:],
-                                          p.fine_max_iterations, self.names)
+                                          p.fine_max_iterations, self.names, p.noise_correlation_lags)
         except (ValueError, np.linalg.LinAlgError) as error:
             # A pair of neighbours that shares no surface is joined through the diagonals: the joint solve
             # and its checks stand, the ring cannot be measured.

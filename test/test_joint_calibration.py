@@ -111,7 +111,8 @@ def test_a_scanner_mounted_90_deg_off_its_measured_mounting_is_refused():
     guesses[3] = (name, (x, y, yaw + math.pi / 2))
     calibrator = calibrate(sim, guesses, turns=(0.0, 0.0))
     assert not any(c.accepted for c in calibrator.history)
-    assert 'laser_rear_left' in calibrator.history[-1].reason
+    for cycle in calibrator.history:
+        assert 'laser_rear_left' in cycle.reason, cycle.reason
 
 
 @pytest.mark.slow

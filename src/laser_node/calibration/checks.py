@@ -57,6 +57,7 @@ class ResultEvidence:
     change_yaw: Optional[float]  # [rad]
     name: str = 'laser_right'    # the scanner whose mounting is judged
     told: Optional[str] = None   # where its measured mounting was given, when not ~initial_translation
+    violation_pair: Optional[tuple] = None  # (whose points, whose free space) of the worst share, N scanners
 
 
 def first_refusal(checks, evidence):
@@ -100,6 +101,10 @@ def _mounting(e):
 
 
 def _free_space(e):
+    if e.violation_pair is not None:
+        return ('%.0f %% of the points of %s lie where %s sees empty space: the alignment of the two is wrong '
+                '(started too far from the true mounting? check their mountings in ~scanners)'
+                % ((100.0 * e.violations,) + tuple(e.violation_pair)))
     return ('%.0f %% of the points lie where the other scanner sees empty space: the alignment is wrong (started '
             'too far from the true mounting? check ~initial_yaw and ~left_to_base)' % (100.0 * e.violations))
 

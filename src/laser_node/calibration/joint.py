@@ -206,13 +206,21 @@ class JointFit:
         return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
 
 
-def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=None, correlation_lags=8):
+def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=None, correlation_lags=8,
+                    prior=None):
     """The joint solve from `mountings` ((S, 3) start, the gauge's held) -> JointFit.
 
     `clouds`: per pose, a ScannerCloud per scanner (None: not in view at that
     pose). Per window, correspondences are found at the current mountings and
     least_squares solves at fixed correspondences, until a solve moves no
     scanner by more than 1 um / 1 urad or `max_iterations` solves.
+    `prior`: ((S, 3) measured mountings, (sigma_xy m, sigma_yaw rad)) or None:
+    each free scanner tied to its measured mounting with that 1-sigma, so a
+    direction the scene leaves free stays where it was measured and its
+    1-sigma is the prior's (the uncertainty checks refuse it, naming it)
+    instead of drifting where nothing holds it; where the scene fixes the
+    mounting to a fraction of a millimetre a 10 cm prior moves it by
+    nanometres.
     Raises ValueError when the pairs cannot fix every free scanner (`names`:
     the scanners' names for its message).
     """
@@ -231,10 +239,16 @@ def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=Non
             _require_constrained(stack, blocks, window, names)
             x0 = np.concatenate([current[s] for s in stack.free])
             scale = robust_scale(stack.residuals(current)[0])
-            solved = least_squares(lambda x: stack.residuals(stack.mountings(x, fixed))[0], x0,
-                                   jac=lambda x: stack.jacobian(stack.mountings(x, fixed)),
-                                   loss='soft_l1', f_scale=scale, method='trf', x_scale='jac',
-                                   xtol=1e-10, ftol=1e-10, max_nfev=50)
+            centre, k = _prior_rows(stack, prior, scale / 3.0)
+
+            def residuals(x):
+                return np.concatenate((stack.residuals(stack.mountings(x, fixed))[0], k * (x - centre)))
+
+            def jacobian(x):
+                return np.vstack((stack.jacobian(stack.mountings(x, fixed)), np.diag(k)))
+
+            solved = least_squares(residuals, x0, jac=jacobian, loss='soft_l1', f_scale=scale, method='trf',
+                                   x_scale='jac', xtol=1e-10, ftol=1e-10, max_nfev=50)
             step = solved.x - x0
             current = stack.mountings(solved.x, fixed)
             if (np.max(np.hypot(step[0::3], step[1::3])) < 1e-6 and np.max(np.abs(step[2::3])) < 1e-6):
@@ -244,7 +258,9 @@ def joint_alignment(clouds, mountings, gauge, windows, max_iterations, names=Non
     blocks = find_pairs(clouds, current, window)
     stack = _Stack(blocks, gauge, count, present) if blocks else None
     _require_constrained(stack, blocks, window, names)
-    covariance, inflation = _covariance(stack, blocks, current, count, clouds, correlation_lags)
+    sigma = robust_scale(stack.residuals(current)[0]) / 3.0
+    covariance, inflation = _covariance(stack, blocks, current, count, clouds, correlation_lags,
+                                        _prior_rows(stack, prior, sigma)[1], sigma)
     r = stack.residuals(current)[0]
     pairs, residuals, cost, offset = {}, {}, 0.0, 0
     for block in blocks:
@@ -274,7 +290,18 @@ def _require_constrained(stack, blocks, window, names):
                              % (names[s] if names else 'scanner %d' % s, involved, window * 1e3))
 
 
-def _covariance(stack, blocks, mountings, count, clouds, lags):
+def _prior_rows(stack, prior, sigma):
+    """(centre, weight) of the prior's residual rows k (x - centre) on the free parameters: k = sigma / the
+    prior's 1-sigma, so a row weighs as a pair of noise `sigma` [m] would; no prior: weights 0."""
+    width = 3 * len(stack.free)
+    if prior is None:
+        return np.zeros(width), np.zeros(width)
+    centres, (sigma_xy, sigma_yaw) = prior
+    centre = np.concatenate([np.asarray(centres[s], dtype=float) for s in stack.free])
+    return centre, np.tile([sigma / sigma_xy, sigma / sigma_xy, sigma / sigma_yaw], len(stack.free))
+
+
+def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, sigma):
     """((S, 3, 3) covariance per scanner, inflation dict) by first-order propagation of every point's noise.
 
     fit._covariance's propagation on the stacked problem: the estimate solves
@@ -287,11 +314,14 @@ def _covariance(stack, blocks, mountings, count, clouds, lags):
     and by the pairs' residuals over what that noise predicts for them (the
     reduced chi-square, _predicted_pair_variance). `inflation`:
     {'correlation': the largest scanner's factor, 'model_error': ...}.
+    The prior's rows (`prior_weights`, each a measurement of noise `sigma`
+    [m]) add their information to H and their noise to the middle term: a
+    direction only the prior holds gets the prior's 1-sigma.
     """
     r, n_rot = stack.residuals(mountings)[:2]
     jac = stack.jacobian(mountings)
     w = _soft_l1_weights(r, robust_scale(r))
-    hessian = jac.T @ (jac * w[:, None])
+    hessian = jac.T @ (jac * w[:, None]) + np.diag(prior_weights ** 2)
     out = np.zeros((count, 3, 3))
     inflation = {'correlation': 1.0, 'model_error': 1.0}
     if np.linalg.cond(hessian) > 1e14:
@@ -336,7 +366,8 @@ def _covariance(stack, blocks, mountings, count, clouds, lags):
         inflation['correlation'] = max(inflation['correlation'], factor)
         middle += factor * variances[(pose, scanner)] * g.T @ g
     inflation['model_error'] = max(1.0, observed / predicted) if predicted > 0.0 else 1.0
-    full = inflation['model_error'] * (inverse @ middle @ inverse)
+    middle = inflation['model_error'] * middle + sigma ** 2 * np.diag(prior_weights ** 2)
+    full = inverse @ middle @ inverse
     for s in stack.free:
         c = stack.column[s]
         out[s] = full[c:c + 3, c:c + 3]
@@ -384,7 +415,8 @@ class _ScannerView:
         return self.fit.weakest(self.scanner)
 
 
-def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None, correlation_lags=8):
+def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None, correlation_lags=8,
+                 prior_sigma=None):
     """((x, y, yaw) of the ring's pairwise fits composed, (xy, yaw) 1-sigma) around `ring` (scanner indices).
 
     Each neighbouring pair (a, b) of the ring is fitted alone (b held, a free,
@@ -400,7 +432,8 @@ def loop_closure(clouds, mountings, ring, windows, max_iterations, names=None, c
     for a, b in zip(ring, ring[1:] + ring[:1]):
         only = [[cloud if k in (a, b) else None for k, cloud in enumerate(pose)] for pose in clouds]
         try:
-            fit = joint_alignment(only, mountings, b, windows, max_iterations, names, correlation_lags)
+            fit = joint_alignment(only, mountings, b, windows, max_iterations, names, correlation_lags,
+                                  None if prior_sigma is None else (mountings, prior_sigma))
         except ValueError as error:
             pair = (names[a], names[b]) if names else (a, b)
             raise ValueError('%s and %s alone: %s' % (pair + (error,)))
@@ -428,13 +461,16 @@ class JointCalibrator:
     farther apart than this many beam spacings at their range (range_gaps).
     `wide_windows` [m]: correspondence windows before the fine stage's
     (~fine_correspondence_distances): a mounting measured 1 deg off moves a
-    wall 10 m away by 17 cm. `loop_sigmas`: the loop closure may be off by
+    wall 10 m away by 17 cm. `prior_yaw` [rad]: the 1-sigma of the prior
+    tying each free scanner to its measured mounting (joint_alignment), its
+    translation's ~max_translation_offset. `loop_sigmas`: the loop closure may be off by
     this many of its 1-sigma plus the limits within which two cycles agree
     (~max_cycle_change_xy / ~max_cycle_change_yaw): the pairwise fits alone
     see less than the joint one, and their 1-sigma counts their noise only.
     """
 
-    def __init__(self, params, scanners, ring=None, line_gap_beams=3.0, wide_windows=(0.3, 0.1), loop_sigmas=3.0):
+    def __init__(self, params, scanners, ring=None, line_gap_beams=3.0, wide_windows=(0.3, 0.1), loop_sigmas=3.0,
+                 prior_yaw=0.35):
         if len(scanners) < 2:
             raise ValueError('a joint calibration needs at least 2 scanners, got %d' % len(scanners))
         self.params = params
@@ -448,6 +484,8 @@ class JointCalibrator:
         self.line_gap_beams = line_gap_beams
         self.loop_sigmas = loop_sigmas
         self.windows = list(wide_windows) + list(params.fine_correspondence_distances)
+        # every free scanner tied to its measured mounting (joint_alignment's prior)
+        self.prior = (self.guesses, (params.max_translation_offset, prior_yaw))
         self.average = ScanSetAverage(len(scanners), params.scene_change, params.scene_change_share, params.poses,
                                       params.min_pose_scans)
         self.last: Optional[JointFit] = None
@@ -480,14 +518,15 @@ class JointCalibrator:
         p = self.params
         try:
             return joint_alignment(clouds, start, self.gauge, windows or self.windows, p.fine_max_iterations,
-                                   self.names, p.noise_correlation_lags)
+                                   self.names, p.noise_correlation_lags, self.prior)
         except (ValueError, np.linalg.LinAlgError):
             return None
 
     def _violations(self, fit, scanner, poses):
-        """Share of points in free space, the worst of the scanner's pairs both ways, over every pose."""
+        """(share of points in free space, (whose points, whose free space)) of the worst of the scanner's
+        pairs both ways, over every pose."""
         p = self.params
-        worst = 0.0
+        worst, pair = 0.0, (self.names[scanner], self.names[scanner])
         for pose in poses:
             for other in range(len(self.names)):
                 if other == scanner:
@@ -497,9 +536,11 @@ class JointCalibrator:
                         *fit.mountings[a])
                     target = pose[b]
                     moved = geometry.transform_points(a_in_b, self._reach(pose[a].points(), a))
-                    worst = max(worst, free_space_violations(moved, target.mean_ranges(), target.geometry[0],
-                                                             target.geometry[1], p.free_space_margin, 1))
-        return worst
+                    share = free_space_violations(moved, target.mean_ranges(), target.geometry[0],
+                                                  target.geometry[1], p.free_space_margin, 1)
+                    if share > worst:
+                        worst, pair = share, (self.names[a], self.names[b])
+        return worst, pair
 
     def _offset(self, fit, scanner):
         return float(np.hypot(*(fit.mountings[scanner][:2] - self.guesses[scanner][:2])))
@@ -507,7 +548,7 @@ class JointCalibrator:
     def _plausible(self, fit, poses):
         p = self.params
         return all(self._offset(fit, k) <= p.max_translation_offset
-                   and self._violations(fit, k, poses) <= p.max_free_space_violations
+                   and self._violations(fit, k, poses)[0] <= p.max_free_space_violations
                    for k in range(len(self.names)) if k != self.gauge)
 
     def _rival(self, clouds, best):
@@ -567,7 +608,7 @@ class JointCalibrator:
         for start in starts:
             try:
                 candidates.append(joint_alignment(clouds, start, self.gauge, self.windows, p.fine_max_iterations,
-                                                  self.names, p.noise_correlation_lags))
+                                                  self.names, p.noise_correlation_lags, self.prior))
             except (ValueError, np.linalg.LinAlgError) as error:
                 errors.append(str(error))
         if not candidates:
@@ -596,7 +637,8 @@ class JointCalibrator:
         self.last = best
         try:
             closure, sigma = loop_closure(clouds, best.mountings, self.ring, p.fine_correspondence_distances[-1:],
-                                          p.fine_max_iterations, self.names, p.noise_correlation_lags)
+                                          p.fine_max_iterations, self.names, p.noise_correlation_lags,
+                                          self.prior[1])
         except (ValueError, np.linalg.LinAlgError) as error:
             # A pair of neighbours that shares no surface is joined through the diagonals: the joint solve
             # and its checks stand, the ring cannot be measured.
@@ -641,6 +683,7 @@ class JointCalibrator:
         if last is not None:
             dx, dy, dyaw = geometry.relative_se2(tuple(last.mountings[k]), tuple(best.mountings[k]))
             change_xy, change_yaw = math.hypot(dx, dy), abs(dyaw)
+        violations, pair = self._violations(best, k, poses)
         return ResultEvidence(p, view, None if rival is None else _ScannerView(rival, k), dock, self._offset(best, k),
-                              self._violations(best, k, poses), int(overlap.sum()), rms, weak_sigma, weak_deg,
-                              change_xy, change_yaw, self.names[k], "%s's mounting in ~scanners" % self.names[k])
+                              violations, int(overlap.sum()), rms, weak_sigma, weak_deg, change_xy, change_yaw,
+                              self.names[k], "%s's mounting in ~scanners" % self.names[k], pair)

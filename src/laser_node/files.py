@@ -180,9 +180,10 @@ def write_mountings(path, mountings, covariances, gauge, loop_closure=None):
     def write(tmp):
         with open(tmp, 'w') as f:
             f.write('# laser_node joint calibration: each scanner in base_footprint, xyz_yaw [m, m, rad] (the\n'
-                    '# mounting, z left out: the calibration is planar) and its 3x3 covariance of (x m, y m, yaw rad);\n'
-                    '# the gauge is held at its measured mounting (covariance zero). loop_closure: the neighbouring\n'
-                    '# pairs fitted alone, composed around the robot [m, m, rad], and its 1-sigma [m, rad].\n')
+                    '# mounting, z left out: the calibration is planar) and its 3x3 covariance of (x m, y m,\n'
+                    '# yaw rad); the gauge is held at its measured mounting (covariance zero). loop_closure: the\n'
+                    '# neighbouring pairs fitted alone, composed around the robot [m, m, rad], and its 1-sigma\n'
+                    '# [m, rad].\n')
             yaml.safe_dump(data, f, default_flow_style=None, sort_keys=False, width=120)
     return atomic_write(path, write)
 

@@ -44,8 +44,10 @@ from laser_node.calibration.result import CycleResult
 from laser_node.calibration.stopping import (DefaultLength, at_target, calibrate_to_target, scans_to_target,
                                              stopping_decision, target_sigma)
 
-__all__ = ['BeamAverager', 'ScanPairAverage', 'ScanSetAverage', 'Calibrator', 'RESULT_CHECKS', 'SCENE_CHECKS', 'Check',
+__all__ = ['BeamAverager', 'ScanPairAverage', 'ScanSetAverage', 'Calibrator', 'RESULT_CHECKS', 'SCENE_CHECKS',
+           'Check',
            'BearingIndex', 'free_space_violations', 'nearest', 'nearest_distances', 'FineResult', 'PoseClouds',
-           'fine_alignment', 'JointCalibrator', 'JointCycle', 'JointFit', 'joint_alignment', 'CalibrationParams', 'near_robot', 'reference_cloud', 'report', 'report_text',
+           'fine_alignment', 'JointCalibrator', 'JointCycle', 'JointFit', 'joint_alignment', 'CalibrationParams',
+           'near_robot', 'reference_cloud', 'report', 'report_text',
            'CycleResult', 'DefaultLength', 'at_target', 'calibrate_to_target', 'scans_to_target',
            'stopping_decision', 'target_sigma']

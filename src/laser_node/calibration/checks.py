@@ -83,6 +83,9 @@ SCENE_CHECKS = (
 
 def _right_sees_dock(e):
     p = e.params
+    if e.told is not None:
+        return ('%s sees %d points within %.2f m of the robot (need %d): too little of the surroundings is in its '
+                'view (blocked?)' % (e.name, e.right_dock, p.reference_radius, p.min_dock_points))
     return ('%s sees %d points within %.2f m of the robot (need %d): the dock must be in view of both '
             'scanners' % (e.name, e.right_dock, p.reference_radius, p.min_dock_points))
 
@@ -111,9 +114,12 @@ def _free_space(e):
 
 def _overlap(e):
     p = e.params
-    return ('only %d %s points overlap the %s within %.0f mm (need %d): the scanners do not see the '
-            'same part of the dock' % (e.overlap_points, 'right' if e.name == 'laser_right' else e.name,
-                                      'left cloud' if e.name == 'laser_right' else "other scanners' clouds", p.overlap_distance * 1e3, p.min_overlap_points))
+    if e.told is not None:
+        return ('only %d point-to-line pairs of %s with the other scanners lie within %.0f mm (need %d): it does not '
+                'see enough of what its neighbours see (its view blocked?)'
+                % (e.overlap_points, e.name, p.overlap_distance * 1e3, p.min_overlap_points))
+    return ('only %d right points overlap the left cloud within %.0f mm (need %d): the scanners do not see the '
+            'same part of the dock' % (e.overlap_points, p.overlap_distance * 1e3, p.min_overlap_points))
 
 
 def _ambiguous(e):

@@ -87,7 +87,8 @@ class BearingIndex:
         self.bearing = bearing[self.order]
 
     def query(self, queries, window):
-        """(distance, index) of each query's nearest point; distance inf when none is within `window`."""
+        """(distance, index) of each query's nearest point; distance inf when none is within `window`
+        ([m], one for all queries or one per query)."""
         q = np.asarray(queries, dtype=float)[:, :2]
         n = len(self.points)
         dist = np.full(len(q), np.inf)

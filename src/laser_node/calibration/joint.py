@@ -20,6 +20,9 @@ base_footprint, which no scanner sees: one scanner (the first of the
 list, `gauge`) is held at its measured mounting, as laser_left is held at
 ~left_to_base in the two-scanner calibration, and the others' mountings
 are solved relative to it. Its covariance is zero: it is as measured.
+The others are tied to their measured mountings by a weak prior
+(~max_translation_offset, 0.35 rad), which holds what the scene leaves
+free and gives it a 1-sigma the uncertainty checks refuse.
 
 Several poses (the robot turned in place between static batches,
 ~poses > 1) are pairs of the same mountings seen from another robot pose:
@@ -44,12 +47,9 @@ from laser_node.calibration.calibrator import Calibrator
 from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCENE_ADVICE, ResultEvidence,
                                            SceneEvidence, first_refusal)
 from laser_node.calibration.correspondence import BearingIndex, free_space_violations
-from laser_node.calibration.fit import _gradient_noise, _line_noise, _noise_correlation, _predicted_pair_variance
+from laser_node.calibration.fit import (_gradient_noise, _line_noise, _noise_correlation, _perp,
+                                        _predicted_pair_variance)
 from laser_node.calibration.reference import near_robot
-
-
-def _perp(v):
-    return np.column_stack((-v[:, 1], v[:, 0]))
 
 
 def _rotate(c, s, v):
@@ -149,7 +149,8 @@ class _Stack:
         return out
 
     def residuals(self, mountings):
-        """(r, rotated normal N, source point turned into base P_rot, target point turned M_rot, P moved)."""
+        """(r [m], target normals, source points and target model points turned into base_footprint, and
+        source point - target model point there), one row per pair."""
         ma, mb = mountings[self.a], mountings[self.b]
         ca, sa = np.cos(ma[:, 2]), np.sin(ma[:, 2])
         cb, sb = np.cos(mb[:, 2]), np.sin(mb[:, 2])
@@ -164,7 +165,8 @@ class _Stack:
         jac = np.zeros((len(self.p), 3 * len(self.free)))
         rows = np.arange(len(self.p))
         d_source = np.column_stack((n_rot, np.sum(n_rot * _perp(p_rot), axis=1)))
-        d_target = np.column_stack((-n_rot, np.sum(_perp(n_rot) * diff, axis=1) - np.sum(n_rot * _perp(m_rot), axis=1)))
+        d_target = np.column_stack((-n_rot, np.sum(_perp(n_rot) * diff, axis=1)
+                                    - np.sum(n_rot * _perp(m_rot), axis=1)))
         for s in self.free:
             c = self.column[s]
             on = self.a == s

@@ -36,6 +36,8 @@ class SceneEvidence:
     params: object          # CalibrationParams
     left_dock: int          # laser_left's points within reference_radius of the robot (not the robot itself)
     right_points: int       # laser_right's valid averaged points
+    left_name: str = 'laser_left'    # the scanner held at its measured mounting (the joint solve's gauge)
+    right_name: str = 'laser_right'  # the scanner whose points are counted
 
 
 @dataclass
@@ -53,6 +55,9 @@ class ResultEvidence:
     weak_deg: float         # [deg] its direction in base_footprint (0 = forward)
     change_xy: Optional[float]   # [m] from the previous cycle's result (None: no previous cycle)
     change_yaw: Optional[float]  # [rad]
+    name: str = 'laser_right'    # the scanner whose mounting is judged
+    told: Optional[str] = None   # where its measured mounting was given, when not ~initial_translation
+    violation_pair: Optional[tuple] = None  # (whose points, whose free space) of the worst share, N scanners
 
 
 def first_refusal(checks, evidence):
@@ -65,38 +70,54 @@ def first_refusal(checks, evidence):
 
 def _left_sees_dock(e):
     p = e.params
-    return ('laser_left sees %d points within %.2f m of the robot (need %d): is the robot standing in front of '
-            'the dock?' % (e.left_dock, p.reference_radius, p.min_dock_points))
+    return ('%s sees %d points within %.2f m of the robot (need %d): is the robot standing in front of '
+            'the dock?' % (e.left_name, e.left_dock, p.reference_radius, p.min_dock_points))
 
 
 SCENE_CHECKS = (
     Check('left_sees_dock', lambda e: e.left_dock < e.params.min_dock_points, _left_sees_dock),
     Check('right_has_points', lambda e: e.right_points < e.params.min_dock_points,
-          lambda e: 'laser_right has %d valid points (need %d)' % (e.right_points, e.params.min_dock_points)),
+          lambda e: '%s has %d valid points (need %d)' % (e.right_name, e.right_points, e.params.min_dock_points)),
 )
 
 
 def _right_sees_dock(e):
     p = e.params
-    return ('laser_right sees %d points within %.2f m of the robot (need %d): the dock must be in view of both '
-            'scanners' % (e.right_dock, p.reference_radius, p.min_dock_points))
+    if e.told is not None:
+        return ('%s sees %d points within %.2f m of the robot (need %d): too little of the surroundings is in its '
+                'view (blocked?)' % (e.name, e.right_dock, p.reference_radius, p.min_dock_points))
+    return ('%s sees %d points within %.2f m of the robot (need %d): the dock must be in view of both '
+            'scanners' % (e.name, e.right_dock, p.reference_radius, p.min_dock_points))
 
 
 def _mounting(e):
     p = e.params
-    return ('the alignment puts laser_right %.0f mm from where the mounting puts it (limit %.0f mm): it is wrong, '
+    if e.told is not None:
+        return ('the alignment puts %s %.0f mm from where its measured mounting puts it (limit %.0f mm): it is '
+                'wrong, the scene leaves it free (turn the robot in place between batches, ~poses > 1), or %s '
+                'is wrong'
+                % (e.name, e.offset * 1e3, p.max_translation_offset * 1e3, e.told))
+    return ('the alignment puts %s %.0f mm from where the mounting puts it (limit %.0f mm): it is wrong, '
             'or ~initial_translation / ~left_to_base are %s'
-            % (e.offset * 1e3, p.max_translation_offset * 1e3,
+            % (e.name, e.offset * 1e3, p.max_translation_offset * 1e3,
                'wrong' if len(p.initial_translation) == 2 else 'not mirror images (set ~initial_translation)'))
 
 
 def _free_space(e):
+    if e.violation_pair is not None:
+        return ('%.0f %% of the points of %s lie where %s sees empty space: the alignment of the two is wrong '
+                '(started too far from the true mounting? check their mountings in ~scanners)'
+                % ((100.0 * e.violations,) + tuple(e.violation_pair)))
     return ('%.0f %% of the points lie where the other scanner sees empty space: the alignment is wrong (started '
             'too far from the true mounting? check ~initial_yaw and ~left_to_base)' % (100.0 * e.violations))
 
 
 def _overlap(e):
     p = e.params
+    if e.told is not None:
+        return ('only %d point-to-line pairs of %s with the other scanners lie within %.0f mm (need %d): it does not '
+                'see enough of what its neighbours see (its view blocked?)'
+                % (e.overlap_points, e.name, p.overlap_distance * 1e3, p.min_overlap_points))
     return ('only %d right points overlap the left cloud within %.0f mm (need %d): the scanners do not see the '
             'same part of the dock' % (e.overlap_points, p.overlap_distance * 1e3, p.min_overlap_points))
 

@@ -32,7 +32,12 @@ install_deps() {
 build() {  # extra arguments: catkin_make targets (install)
   mkdir -p "$ws/src"
   [[ -e "$ws/src/laser_node" ]] || ln -s "$here" "$ws/src/laser_node"
-  # catkin_make only reconfigures and recompiles what changed.
+  # catkin_make only reconfigures and recompiles what changed. Where ccache is installed, a fresh
+  # clone (CI's) reuses the binding's objects compiled for another: paths are hashed relative to the
+  # build folder, which has the same shape in every workspace.
+  if [[ -z "${CMAKE_CXX_COMPILER_LAUNCHER:-}" ]] && command -v ccache >/dev/null; then
+    export CMAKE_CXX_COMPILER_LAUNCHER=ccache CCACHE_BASEDIR=/
+  fi
   (cd "$ws" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release "$@" >"$ws/build.log" 2>&1) \
     || { tail -n 60 "$ws/build.log"; echo "run.sh: build failed, full log in $ws/build.log"; exit 1; }
 }

@@ -20,6 +20,21 @@ SHARED_DATA = PACKAGE_ROOT.parent / 'shared' / 'data' / 'real_scans'
 REAL_BAG = SHARED_DATA / 'ccny_laser_scan_matcher_demo_urg04lx.bag'
 
 
+def unit_cases(results_dir):
+    """Names of the unittest cases the rostest node ran (rosunit's per-node XML)."""
+    names = set()
+    for xml in Path(results_dir).rglob('rosunit-*.xml'):
+        names |= {c.get('name') for c in ET.parse(str(xml)).getroot().iter('testcase')}
+    return names
+
+
+def assert_cases_ran(results_dir, expected):
+    """Each of `expected` is a unittest case the rostest node ran: a case renamed or skipped fails here."""
+    names = unit_cases(results_dir)
+    for case in expected:
+        assert case in names, 'test case %s did not run: %s' % (case, sorted(names))
+
+
 def ros_env(extra=None):
     """Environment for ROS tools: Debian's /usr/bin first, as rostest needs."""
     env = dict(os.environ)

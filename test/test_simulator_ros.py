@@ -1,46 +1,33 @@
 """The simulator node under rostest (a master, real topics), judged by the result XML."""
 import json
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from laser_node.sim.clock import RECOMMENDED_SPEED_FACTOR
 import pytest
 
-from rostest_util import run_rostest
+from rostest_util import assert_cases_ran, run_rostest
 
 pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 
 TEST_FILE = Path(__file__).resolve().parent / 'simulator.test'
 
 
-def unit_cases(results_dir):
-    """Names of the unittest cases the rostest node ran (rosunit's per-node XML)."""
-    names = set()
-    for xml in Path(results_dir).rglob('rosunit-*.xml'):
-        names |= {c.get('name') for c in ET.parse(str(xml)).getroot().iter('testcase')}
-    return names
-
-
 def test_simulator_publishes_and_obeys_what_the_drivers_do(tmp_path):
     run_rostest(TEST_FILE, tmp_path, args=['check:=topics'], timeout=120)
-    names = unit_cases(tmp_path)
-    for expected in ('test_scans_at_10_hz_shaped_as_hokuyo_node_publishes_them',
-                     'test_odom_and_ground_truth_at_50_hz', 'test_set_pose_moves_the_ground_truth',
-                     'test_a_command_moves_the_robot_and_odometry_follows',
-                     'test_without_commands_the_base_stops_after_the_timeout',
-                     'test_a_silenced_scanner_stops_publishing',
-                     'test_tf_world_odom_base_is_the_ground_truth_and_lasers_are_mounted'):
-        assert expected in names, 'test case %s did not run: %s' % (expected, sorted(names))
+    assert_cases_ran(tmp_path, ('test_scans_at_10_hz_shaped_as_hokuyo_node_publishes_them',
+                                'test_odom_and_ground_truth_at_50_hz', 'test_set_pose_moves_the_ground_truth',
+                                'test_a_command_moves_the_robot_and_odometry_follows',
+                                'test_without_commands_the_base_stops_after_the_timeout',
+                                'test_a_silenced_scanner_stops_publishing',
+                                'test_tf_world_odom_base_is_the_ground_truth_and_lasers_are_mounted'))
 
 
 def test_boxes_come_and_go_in_the_scans_and_the_body_stops_at_one_with_contact_reported(tmp_path):
     run_rostest(TEST_FILE.with_name('simulator_box.test'), tmp_path, timeout=150)
-    names = unit_cases(tmp_path)
-    for expected in ('test_1_a_box_put_down_is_seen_and_drawn_and_gone_once_taken_away',
-                     'test_2_impossible_requests_are_refused_with_the_reason',
-                     'test_3_driving_into_a_box_stops_the_robot_there_and_reports_the_contact'):
-        assert expected in names, 'test case %s did not run: %s' % (expected, sorted(names))
+    assert_cases_ran(tmp_path, ('test_1_a_box_put_down_is_seen_and_drawn_and_gone_once_taken_away',
+                                'test_2_impossible_requests_are_refused_with_the_reason',
+                                'test_3_driving_into_a_box_stops_the_robot_there_and_reports_the_contact'))
 
 
 def scripted_run(tmp_path, factor):

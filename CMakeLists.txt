@@ -24,7 +24,7 @@ catkin_python_setup()
 add_message_files(FILES Target.msg)
 add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv PutBox.srv RemoveBox.srv)
 add_action_files(FILES Dock.action Undock.action Teach.action)
-generate_messages(DEPENDENCIES std_msgs actionlib_msgs)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)
 
 # Live tuning: each .cfg generates its entries from laser_node.tuning (the nodes' table rows; the
 # devel space's python path, which the macro's command runs with, leads to src/laser_node), so it is

@@ -97,3 +97,18 @@ obstacle_wait: 10.0       # [s] (>= 0.0) something in the path this long fails t
 path_half_width: 0.22     # [m] (> 0.0) the path's half width: the TurtleBot 2's radius (0.177 m) and a margin
 obstacle_distance: 0.03   # [m] (> 0.0) a live point farther than this from the aligned reference is not the dock
 obstacle_points: 3        # (>= 1) so many such points in the path are an obstacle (fewer: noise)
+# Docks on the map: Teach stores the dock's pose in ~map_frame when TF has ~map_frame -> ~base_frame; a Dock
+# goal with navigate_to_staging_pose sends the staging pose (~staging_distance in front of it) to move_base.
+map_frame: map            # Teach stores the dock's pose in this frame; the navigation goals are in it
+base_frame: base_footprint  # the robot frame looked up in ~map_frame at Teach
+move_base_action: move_base # the navigation stack's move_base_msgs/MoveBaseAction server
+view_check_time: 2.0      # [s] (> 0.0) a goal asking for navigation looks this long for the dock in view (a
+                          # trusted Target) before it navigates; in view, it docks from where it stands
+navigation_timeout: 180.0 # [s] (> 0.0) the navigation to the staging pose at most (FAILED_TO_STAGE)
+# The charging / contact signal: '' docks as without one (docked = within tolerance). With one, docked
+# means charging: the goal waits ~charge_timeout for it, else backs off and retries (FAILED_TO_CHARGE at the
+# last), and Undock succeeds only once it says the charging ended.
+charging_topic: ''        # e.g. battery_state (the simulator's), or the base's own topic
+charging_type: battery_state  # (one of 'battery_state', 'bool') sensor_msgs/BatteryState (CHARGING or FULL) or std_msgs/Bool
+charge_timeout: 5.0       # [s] (> 0.0) docked, the signal must say charging this soon; Undock waits this long for
+                          # it to end

@@ -84,14 +84,19 @@ def test_a_robot_not_as_told_docks_without_turning_away(told_wrong, start, most_
 @pytest.mark.slow
 def test_a_fine_stage_that_gives_up_stops_at_the_goal_heading(told_wrong):
     """An unreachable tolerance (0.05 mm): the stage runs out of corrections, turns to the goal
-    heading, stops, and says how far it is."""
+    heading, stops, and says how far it is; the goal, failed, then leaves the robot at the staging pose."""
     sim, goal, reference, right_to_left = told_wrong
+    started = sim.time + 0.5   # dock_from puts the robot down and lets 0.5 s pass
     run = dock_from(sim, goal, (-0.3, 0.01, 0.05), reference, right_to_left, fine_tolerance=0.00005,
                     max_fine_iterations=3, docking={'max_retries': 0})   # a goal would retry from the staging pose
-    position, heading = final_error(goal, run)
     assert run.result == 'failed', run.states[-5:]
     assert 'after 3 corrections' in run.states[-1][2] and 'mm from the goal at its heading' in run.states[-1][2]
-    assert heading < 0.3 and position < 0.003
+    gave_up = started + next(t for t, state, _ in run.states if state == 'backing_off')
+    at_give_up = [p for p in run.trajectory if p[0] <= gave_up][-1]
+    dx, dy, dyaw = geometry.relative_se2(goal, at_give_up[1:])
+    assert abs(math.degrees(dyaw)) < 0.3 and math.hypot(dx, dy) < 0.003
+    dx, dy, _ = geometry.relative_se2(goal, run.final)
+    assert dx == pytest.approx(-0.5, abs=0.05) and abs(dy) < 0.05, (dx, dy)
 
 
 def test_the_turning_centre_is_learnt_from_still_measurements():

@@ -10,8 +10,25 @@ driving (`lost_timeout` without a trusted Target), a phase overran its
 timeout, or the controller gave up outside tolerance. A failed attempt backs
 off on odometry to the staging pose, `staging_distance` behind the goal on
 the dock's axis, facing the dock, and tries again, up to `max_retries`
-times; after the last the robot is left there, still, and the result says
-why. Something in the path that the reference does not explain
+times; after the last it backs off there too and is left there, still, and
+the result says why (a documented choice: clear of the dock, where a retry or
+a person starts from, not wherever the last attempt stopped). Goal-level ends
+(the deadline, an obstruction, a dock lost for good, a cancel) stop the robot
+where it is.
+
+A goal asking for navigation (`navigate`) first looks `view_check_time` for
+the dock in view (a trusted Target: it docks from where it stands); else it
+asks for the staging pose in the map frame (`navigation_goal`, from the
+dock's map pose) and the server's navigation stack drives there
+(`steering` False: the session's Twist is not published), telling the
+session how it ended (navigation_ended): not arrived, or not within
+`navigation_timeout`, is FAILED_TO_STAGE at once; arrived, it docks as
+above. With a charging signal (`charging`, add_charging(stamp, charging)),
+docked within tolerance waits `charge_timeout` for it to say charging; when it
+does not, the attempt fails (FAILED_TO_CHARGE) and backs off to retry; and an
+Undock succeeds only once the signal says the charging ended.
+
+Something in the path that the reference does not explain
 (path_obstruction) stops the robot; it waits up to `obstacle_wait` and goes
 on, or fails. A goal whose robot already stands within `docked_distance` /
 `docked_angle` of the goal succeeds from a still measurement without a move.
@@ -20,7 +37,7 @@ odometry, the dock still tracked, when the robot is docked.
 
 Both sessions are what the controller node and the in-process loop
 (laser_node.sim.loop) talk to, through one interface (Session):
-add_odom(stamp, (x, y, yaw)), add_target(Target), check_path(live cloud,
+add_odom(stamp, (x, y, yaw)), add_target(Target), add_charging(stamp, charging), check_path(live cloud,
 aligned reference, stamp, now) for each frame, cancel(now), retune(regulator
 params); step(now) -> laser_node.controller.Twist until `done`; `label` (the
 controller's ~state) and `detail` on the way, then `result` (an Outcome).
@@ -39,19 +56,20 @@ from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_plan, staging
 from laser_node.params import param_field
 
 # Dock.action's feedback states and result codes (action/Dock.action holds the same numbers).
-FB_SEARCHING, FB_APPROACHING, FB_FINE, FB_FINAL_TURN, FB_BACKING_OFF, FB_RETRYING, FB_WAITING = range(7)
+(FB_SEARCHING, FB_APPROACHING, FB_FINE, FB_FINAL_TURN, FB_BACKING_OFF, FB_RETRYING, FB_WAITING, FB_NAVIGATING,
+ FB_WAIT_FOR_CHARGE) = range(9)
 (NONE, UNKNOWN_DOCK, DOCK_NOT_SEEN, LOST, CONTROL_FAILED, TIMEOUT, CANCELLED, NOT_CALIBRATED, STALE_REFERENCE,
- OBSTRUCTED, BUSY) = range(11)
+ OBSTRUCTED, BUSY, FAILED_TO_STAGE, FAILED_TO_CHARGE) = range(13)
 ERROR_NAMES = {NONE: 'none', UNKNOWN_DOCK: 'unknown dock', DOCK_NOT_SEEN: 'dock not seen', LOST: 'lost',
                CONTROL_FAILED: 'control failed', TIMEOUT: 'timeout', CANCELLED: 'cancelled',
                NOT_CALIBRATED: 'not calibrated', STALE_REFERENCE: 'stale reference', OBSTRUCTED: 'obstructed',
-               BUSY: 'busy'}
+               BUSY: 'busy', FAILED_TO_STAGE: 'failed to stage', FAILED_TO_CHARGE: 'failed to charge'}
 # ~state while a Dock goal runs, per feedback state (FB_APPROACHING says the regulator's: turning or driving).
 FEEDBACK_LABELS = {FB_SEARCHING: 'searching', FB_APPROACHING: 'approaching', FB_FINE: 'fine',
                    FB_FINAL_TURN: 'final_turn', FB_BACKING_OFF: 'backing_off', FB_RETRYING: 'retrying',
-                   FB_WAITING: 'waiting'}
+                   FB_WAITING: 'waiting', FB_NAVIGATING: 'navigating', FB_WAIT_FOR_CHARGE: 'waiting_for_charge'}
 # Undock.action's result codes.
-UNDOCK_NONE, UNDOCK_NOT_DOCKED, UNDOCK_TIMEOUT, UNDOCK_CANCELLED, UNDOCK_BUSY = range(5)
+UNDOCK_NONE, UNDOCK_NOT_DOCKED, UNDOCK_TIMEOUT, UNDOCK_CANCELLED, UNDOCK_BUSY, UNDOCK_STILL_CHARGING = range(6)
 
 
 @dataclass
@@ -100,6 +118,13 @@ class DockingParams:
                                            'is not the dock', low=0.0, low_open=True)
     obstacle_points: int = param_field(3, '', 'so many such points in the path are an obstacle (fewer: noise)',
                                        low=1)
+    view_check_time: float = param_field(2.0, 's', 'a goal asking for navigation looks this long for the dock in '
+                                         'view (a trusted Target) before it navigates', low=0.0, low_open=True)
+    navigation_timeout: float = param_field(180.0, 's', 'the navigation to the staging pose at most '
+                                            '(FAILED_TO_STAGE)', low=0.0, low_open=True)
+    charge_timeout: float = param_field(5.0, 's', 'with a charging signal: docked, it must say charging this soon '
+                                        '(else back off and retry; FAILED_TO_CHARGE at the last); Undock waits '
+                                        'this long for it to end', low=0.0, low_open=True)
 
 
 def path_obstruction(live, reference_in_robot, goal_xy, half_width, distance, robot_radius=0.0):
@@ -139,6 +164,8 @@ class Outcome:
     final_spread: float = math.nan                  # [m] 1-sigma of the final still measurement's position
     docking_time: float = 0.0                       # [s] from the goal's start to its end (Dock and Undock)
     distance: float = 0.0                           # [m] an Undock's distance driven
+    charging: bool = False                          # the charging signal said charging at the end
+    navigated: bool = False                         # a Dock goal navigated to the staging pose first
 
 
 def retreat_limits(p):
@@ -189,15 +216,45 @@ class Session:
     def retune(self, regulator_params):
         """Regulator parameters changed (live tuning): the next step uses them."""
 
+    def add_charging(self, stamp, charging):
+        """The charging / contact signal at `stamp` [s]: True while the contacts say charging."""
+        self.charging_signal = (stamp, bool(charging))
+
+    def charging_now(self):
+        """What the charging signal said last during this goal: True, False, or None (nothing since the start)."""
+        signal = getattr(self, 'charging_signal', None)
+        if signal is None or signal[0] < self.started:
+            return None
+        return signal[1]
+
+    @property
+    def steering(self):
+        """Whether the session's Twist drives the robot now (False while the navigation stack drives it)."""
+        return True
+
     def step(self, now):
         raise NotImplementedError
 
 
 class DockingSession(Session):
-    """One Dock goal, from acceptance to result (see the module docstring)."""
+    """One Dock goal, from acceptance to result (see the module docstring).
 
-    def __init__(self, params, regulator_params, now, max_time=0.0):
+    navigate: the goal asks to be brought to the staging pose first; `staging_goal` is that pose in the
+    map frame (x [m], y [m], yaw [rad]), or None when the dock has none. charging: a charging signal is
+    wired (add_charging), and docked means charging.
+    """
+
+    def __init__(self, params, regulator_params, now, max_time=0.0, navigate=False, staging_goal=None,
+                 charging=False):
         super().__init__(params, now)
+        self.charging_required = charging
+        self.staging_goal = staging_goal
+        self.view_check_until = now + params.view_check_time if navigate else None
+        self.navigation_goal = None    # the staging pose in map while the navigation stack is to drive there
+        self.navigation_started = None
+        self.docked_at = None          # [s] docked, waiting for the charging signal since
+        self.docked_final = None       # (final, spread) of that docking, when not the regulator's last still
+        self.last_failure = None       # (code, message) of the last attempt, while backing off to end there
         self.regulator_params = regulator_params
         self.deadline = now + (max_time if max_time > 0 else params.max_docking_time)
         self.retries = 0
@@ -276,26 +333,64 @@ class DockingSession(Session):
         self.attempt_good = 0          # trusted Targets since this attempt began
         self.lost_since = None         # the dock is lost since (no motion until it is back)
 
-    def _finish(self, now, success, code, message):
+    @property
+    def steering(self):
+        return self.navigation_goal is None
+
+    def navigation_ended(self, now, arrived, message=''):
+        """The navigation to the staging pose ended: arrived there, or failed saying `message`."""
+        if self.navigation_goal is None or self.result is not None:
+            return
+        self.navigation_goal = None
+        if not arrived:
+            self._finish(now, False, FAILED_TO_STAGE, 'the navigation to the staging pose failed: %s (the robot '
+                         'stands where the navigation left it: check the map pose and the way there)' % message)
+            return
+        self.still = []               # frames seen while driving say nothing about being docked
+        self._new_attempt(now)
+        self.state, self.detail = FB_SEARCHING, 'at the staging pose: waiting for a good fit'
+
+    def _finish(self, now, success, code, message, final=None):
+        """End the goal; `final`: (final pose, spread) when not the regulator's last still measurement."""
         if self.result is None:
-            self.result = Outcome(success, code, message, self.retries, docking_time=now - self.started)
-            still = self.regulator.last_still
+            self.result = Outcome(success, code, message, self.retries, docking_time=now - self.started,
+                                  charging=self.charging_now() is True,
+                                  navigated=self.navigation_started is not None)
+            still = final if final is not None else self.regulator.last_still
             if still is not None:
                 self.result.final, self.result.final_spread = still
 
-    def _fail_attempt(self, now, code, message):
-        """The attempt failed: retry from the staging pose, or end the goal with `code`."""
-        if self.retries >= self.p.max_retries:
-            self._finish(now, False, code, '%s (after %d retries)' % (message, self.retries))
+    def _docked(self, now, message, final=None):
+        """Within tolerance: success, or with a charging signal the wait for it."""
+        if not self.charging_required:
+            self._finish(now, True, NONE, message, final)
             return
+        self.docked_at, self.docked_final = now, final
+        self.state, self.detail = FB_WAIT_FOR_CHARGE, '%s: waiting for the charging signal' % message
+
+    def _fail_attempt(self, now, code, message):
+        """The attempt failed: retry from the staging pose, or end the goal with `code` there.
+
+        After the last attempt the robot backs off to the staging pose too, so that it ends where a
+        retry or an operator starts from, clear of the dock, not wherever the attempt stopped.
+        """
         robot = self.odom.latest()
         goal = self.regulator.goal_odom
-        self.retries += 1
-        self.detail = 'retry %d of %d: %s' % (self.retries, self.p.max_retries, message)
-        if robot is None or goal is None:
-            self._new_attempt(now)
-            self.state = FB_RETRYING
-            return
+        last = self.retries >= self.p.max_retries
+        if last:
+            message = '%s (after %d retries)' % (message, self.retries)
+            if robot is None or goal is None:
+                self._finish(now, False, code, message)
+                return
+            self.last_failure = (code, message + '; the robot backed off to the staging pose')
+            self.detail = 'backing off to the staging pose: %s' % message
+        else:
+            self.retries += 1
+            self.detail = 'retry %d of %d: %s' % (self.retries, self.p.max_retries, message)
+            if robot is None or goal is None:
+                self._new_attempt(now)
+                self.state = FB_RETRYING
+                return
         self.retreat = OdomMoves(staging_plan(robot, goal, self.p.staging_distance))
         self.retreat_started = now
         self.state = FB_BACKING_OFF
@@ -320,10 +415,43 @@ class DockingSession(Session):
             v, w = self.retreat.step(self.odom, retreat_limits(self.p))
             if self.retreat.done:
                 self.retreat = None
+                if self.last_failure is not None:
+                    self._finish(now, False, *self.last_failure)
+                    return STOP
                 self._new_attempt(now)
                 self.state = FB_RETRYING
                 return STOP
             return Twist(vx=v, wz=w)
+        if self.docked_at is not None:
+            charging = self.charging_now()
+            if charging:
+                self._finish(now, True, NONE, self.detail.replace('waiting for the charging signal', 'charging'),
+                             self.docked_final)
+            elif now - self.docked_at > self.p.charge_timeout:
+                self.docked_at = None
+                self._fail_attempt(now, FAILED_TO_CHARGE, 'docked, but the charging signal did not say charging '
+                                   'within %.0f s: the contacts did not mate' % self.p.charge_timeout)
+            return STOP
+        if self.view_check_until is not None:
+            if self.attempt_good > 0:
+                self.view_check_until = None   # the dock is in view: docking starts from here
+            elif now < self.view_check_until:
+                self.state, self.detail = FB_SEARCHING, 'looking for the dock in view before navigating'
+                return STOP
+            else:
+                self.view_check_until = None
+                if self.staging_goal is None:
+                    self._finish(now, False, FAILED_TO_STAGE, 'the dock is not in view and has no pose on the '
+                                 'map: teach it again with map -> base_footprint on TF, or bring the robot in '
+                                 'front of it')
+                    return STOP
+                self.navigation_goal, self.navigation_started = tuple(self.staging_goal), now
+                self.state, self.detail = FB_NAVIGATING, 'navigating to the staging pose'
+        if self.navigation_goal is not None:
+            if now - self.navigation_started > self.p.navigation_timeout:
+                self.navigation_ended(now, False, 'not at the staging pose within %.0f s'
+                                      % self.p.navigation_timeout)
+            return STOP
         if self.obstructed_since is not None and self.regulator.status not in (SEARCHING, DOCKED, FAILED):
             self.state = FB_WAITING
             waited = now - self.obstructed_since
@@ -346,15 +474,14 @@ class DockingSession(Session):
                 x, y, angle = average_poses(self.still[:self.p.still_frames])
                 if math.hypot(x, y) <= self.p.docked_distance and abs(angle) <= self.p.docked_angle:
                     spread = float(np.hypot(*np.std(np.array(self.still[:self.p.still_frames])[:, :2], axis=0)))
-                    self._finish(now, True, NONE, 'already docked: %.1f mm, %.2f deg from the goal' % (
-                        math.hypot(x, y) * 1e3, math.degrees(angle)))
-                    self.result.final, self.result.final_spread = (x, y, angle), spread
+                    self._docked(now, 'already docked: %.1f mm, %.2f deg from the goal' % (
+                        math.hypot(x, y) * 1e3, math.degrees(angle)), ((x, y, angle), spread))
                     return STOP
         twist, status = self.regulator.step(now)
         if status != self.phase:
             self.phase, self.phase_since = status, now
         if status == DOCKED:
-            self._finish(now, True, NONE, self.regulator.detail)
+            self._docked(now, self.regulator.detail)
             return STOP
         if status == FAILED:
             self._fail_attempt(now, CONTROL_FAILED, self.regulator.detail)
@@ -391,10 +518,16 @@ class DockingSession(Session):
 
 
 class UndockSession(Session):
-    """One Undock goal: straight back out along the dock axis to `distance`, on odometry."""
+    """One Undock goal: straight back out along the dock axis to `distance`, on odometry.
 
-    def __init__(self, params, now, distance=0.0, fitness_threshold=0.0001):
+    charging: a charging signal is wired (add_charging); out at the distance, the goal succeeds only once
+    it says the charging ended (UNDOCK_STILL_CHARGING after `charge_timeout`).
+    """
+
+    def __init__(self, params, now, distance=0.0, fitness_threshold=0.0001, charging=False):
         super().__init__(params, now)
+        self.charging_required = charging
+        self.out_at = None             # [s] out at the distance since (waiting for the charging to end)
         self.fitness_threshold = fitness_threshold  # [m^2] the regulator's gate: a Target to trust
         self.distance_goal = distance if distance > 0 else params.undock_distance
         self.still = []
@@ -421,7 +554,8 @@ class UndockSession(Session):
 
     def _end(self, now, success, code, message):
         if self.result is None:
-            self.result = Outcome(success, code, message, docking_time=now - self.started, distance=self.driven)
+            self.result = Outcome(success, code, message, docking_time=now - self.started, distance=self.driven,
+                                  charging=self.charging_now() is True)
 
     def step(self, now):
         """The Twist for time `now`; zero once done."""
@@ -451,5 +585,16 @@ class UndockSession(Session):
             return STOP
         v, w = self.retreat.step(self.odom, retreat_limits(self.p))
         if self.retreat.done:
-            self._end(now, True, UNDOCK_NONE, 'undocked %.2f m' % self.driven)
+            if not self.charging_required or self.charging_now() is False:
+                self._end(now, True, UNDOCK_NONE, 'undocked %.2f m' % self.driven)
+                return STOP
+            if self.out_at is None:
+                self.out_at = now
+                self.deadline = max(self.deadline, now + self.p.charge_timeout + 1.0)
+                self.state, self.detail = 'undocking', 'out %.2f m: waiting for the charging to end' % self.driven
+            elif now - self.out_at > self.p.charge_timeout:
+                self._end(now, False, UNDOCK_STILL_CHARGING, 'out %.2f m, but the charging signal still says '
+                          'charging after %.0f s: check the contacts and the signal' % (self.driven,
+                                                                                        self.p.charge_timeout))
+            return STOP
         return Twist(vx=v, wz=w)

@@ -4,7 +4,8 @@ Layout (`~docks_dir`, default ~/.ros/laser_node/docks/): `<id>/reference.pcd`
 (as the calibration's, base_footprint, within the reference radius) and
 `<id>/dock.yaml`: when it was taught, the right -> left transform it was
 taught with, the scan pairs averaged, its point count and, when known, the
-goal's pose in `odom` at teaching time. A dock taught with another transform
+goal's pose in `odom` and in the map frame (`goal_in_map`, `map_frame`: what
+a Dock goal navigates by) at teaching time. A dock taught with another transform
 than the current transform.txt is stale: its reference would put the dock
 where the combined cloud no longer does, so it is refused until taught again.
 The default dock (id '') is the calibration's reference.pcd, which the
@@ -91,8 +92,20 @@ class DockDatabase:
                             'were calibrated again since): teach it again' % (dock_id, self.transform_file))
         return os.path.join(self.folder, dock_id, 'reference.pcd')
 
-    def save(self, dock_id, reference, right_to_left, scans, goal_odom=None, overwrite=False):
-        """Write dock `dock_id` whole; DockError TEACH_EXISTS / TEACH_BAD_ID when it may not."""
+    def map_pose(self, dock_id):
+        """(goal pose in the map frame (x [m], y [m], yaw [rad]), map frame) of a taught dock, or (None, '')."""
+        info = self.info(dock_id)
+        pose = info.get('goal_in_map')
+        if pose is None:
+            return None, ''
+        return tuple(float(v) for v in pose), str(info.get('map_frame', ''))
+
+    def save(self, dock_id, reference, right_to_left, scans, goal_odom=None, overwrite=False, goal_map=None,
+             map_frame=''):
+        """Write dock `dock_id` whole; DockError TEACH_EXISTS / TEACH_BAD_ID when it may not.
+
+        goal_map: the goal's pose in `map_frame` (x [m], y [m], yaw [rad]) when TF had it, else None.
+        """
         if not ID_PATTERN.match(dock_id or ''):
             raise DockError(TEACH_BAD_ID, "dock id %r: use 1-64 letters, digits, '_' or '-'" % dock_id)
         final = os.path.join(self.folder, dock_id)
@@ -107,7 +120,9 @@ class DockDatabase:
                     'taught': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
                     'right_to_left': np.asarray(right_to_left, dtype=float).tolist(),
                     'transform_file': self.transform_file, 'scans': int(scans), 'points': int(len(reference)),
-                    'goal_in_odom': [float(v) for v in goal_odom] if goal_odom is not None else None}
+                    'goal_in_odom': [float(v) for v in goal_odom] if goal_odom is not None else None,
+                    'goal_in_map': [float(v) for v in goal_map] if goal_map is not None else None,
+                    'map_frame': map_frame if goal_map is not None else ''}
             with open(os.path.join(fresh, 'dock.yaml'), 'w') as f:
                 yaml.safe_dump(meta, f, default_flow_style=None, sort_keys=False)
             old = None

@@ -107,6 +107,15 @@ CONTROLLER_NODE = [
           low_open=True, high=30.0),
     Param('autostart_max_time', 180.0, 's', "with ~autostart: the deadline of the Dock goal sent at start",
           low=0.0, low_open=True),
+    Param('map_frame', 'map', '', "Teach stores the dock's pose in this frame when TF has it -> base_footprint; "
+          'the navigation goals are in it'),
+    Param('base_frame', 'base_footprint', '', 'the robot frame looked up in ~map_frame at Teach'),
+    Param('move_base_action', 'move_base', '', 'the navigation stack\'s move_base_msgs/MoveBaseAction server, '
+          'for Dock goals that navigate to the staging pose'),
+    Param('charging_topic', '', '', "the charging / contact signal ('': none, docked means within tolerance)"),
+    Param('charging_type', 'battery_state', '', 'its type: battery_state (sensor_msgs/BatteryState, charging '
+          'while power_supply_status is CHARGING or FULL) or bool (std_msgs/Bool, true while charging)',
+          choices=('battery_state', 'bool')),
 ] + table(DockingParams) + table(ControllerHealthParams) + TEACH_ROWS
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
 CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}

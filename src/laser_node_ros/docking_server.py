@@ -6,21 +6,84 @@ reference to the aligner (its set_reference service), then runs a
 laser_node.docking session through the regulation (laser_node_ros.regulation)
 until it ends or is cancelled (a zero Twist at once); an Undock goal the
 same. One goal at a time, the autostart goal included. Teach averages still
-scan pairs at the goal into a named dock's reference.
+scan pairs at the goal into a named dock's reference, and stores the goal's
+pose in ~map_frame when TF has ~map_frame -> ~base_frame.
+
+A Dock goal with navigate_to_staging_pose whose dock is not in view: the
+session asks for the staging pose (~staging_distance in front of the dock's
+map pose) and this server sends it to ~move_base_action
+(move_base_msgs/MoveBaseAction), passes a cancel on, and tells the session
+how the navigation ended (laser_node.docking decides what follows).
 """
+import math
 import threading
 
 import actionlib
 import rospy
+import tf2_ros
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import Pose2D
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from sensor_msgs.msg import LaserScan
 
 from laser_node import docking, docks, pipeline
+from laser_node.geometry import quaternion_yaw
+from laser_node.motion import staging_pose
 from laser_node.msg import (DockAction, DockFeedback, DockResult, TeachAction, TeachFeedback, TeachResult,
                             UndockAction, UndockFeedback, UndockResult)
 from laser_node.srv import ListDocks, ListDocksResponse, RemoveDock, RemoveDockResponse, SetReference
 from laser_node_ros.common import path_value
 
 GOAL_POLL = 0.02   # [s] how often a goal's thread looks for a cancel: a zero Twist within 0.2 s
+MOVE_BASE_WAIT = 5.0   # [s] how long a navigating goal waits for the move_base server to be there
+TF_WAIT = 0.5      # [s] how long Teach waits for map -> base_footprint
+
+
+class StagingNavigation:
+    """The move_base goal a DockingSession asks for: sent, watched, cancelled with the session."""
+
+    def __init__(self, client, name, frame):
+        self.client = client
+        self.name = name               # the action server's name, for messages
+        self.frame = frame
+        self.sent = False
+
+    def poll(self, session, lock):
+        """Once per poll of the goal's thread: send the staging pose, or tell the session how it ended."""
+        with lock:
+            wanted = session.navigation_goal
+        if wanted is not None and not self.sent:
+            if not self.client.wait_for_server(rospy.Duration(MOVE_BASE_WAIT)):
+                with lock:
+                    session.navigation_ended(rospy.get_time(), False, 'no %s action server within %.0f s'
+                                             % (self.name, MOVE_BASE_WAIT))
+                return
+            goal = MoveBaseGoal()
+            goal.target_pose.header.frame_id = self.frame
+            goal.target_pose.header.stamp = rospy.Time.now()
+            goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = wanted[0], wanted[1]
+            goal.target_pose.pose.orientation.z = math.sin(wanted[2] / 2.0)
+            goal.target_pose.pose.orientation.w = math.cos(wanted[2] / 2.0)
+            self.client.send_goal(goal)
+            self.sent = True
+            rospy.loginfo('controller: navigating to the staging pose (%.2f, %.2f, %.1f deg) in %s', wanted[0],
+                          wanted[1], math.degrees(wanted[2]), self.frame)
+        elif self.sent and wanted is None:
+            self.cancel()   # the session ended the navigation itself (its timeout, the deadline)
+        elif self.sent:
+            state = self.client.get_state()
+            if state in (GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.PREEMPTED,
+                         GoalStatus.RECALLED, GoalStatus.LOST):
+                self.sent = False
+                text = self.client.get_goal_status_text()
+                with lock:
+                    session.navigation_ended(rospy.get_time(), state == GoalStatus.SUCCEEDED,
+                                             'move_base: %s' % (text or 'status %d' % state))
+
+    def cancel(self):
+        if self.sent:
+            self.client.cancel_goal()
+            self.sent = False
 
 
 class DockingServer:
@@ -35,6 +98,9 @@ class DockingServer:
         self.teaching = None           # the Teacher while a Teach goal runs
         self.reference_in_use = None   # the aligner's reference file, when this node set it
         self.set_reference = rospy.ServiceProxy('aligner/set_reference', SetReference)
+        self.tf = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf)
+        self.move_base = actionlib.SimpleActionClient(self.values['move_base_action'], MoveBaseAction)
         self.servers = {
             'dock': actionlib.SimpleActionServer('~dock', DockAction, self.execute_dock, auto_start=False),
             'undock': actionlib.SimpleActionServer('~undock', UndockAction, self.execute_undock, auto_start=False),
@@ -57,18 +123,27 @@ class DockingServer:
             return self.regulation.busy or self.teaching is not None or any(
                 s.is_active() for name, s in self.servers.items() if name != mine)
 
-    def wait_session(self, server, session, feedback):
-        """Poll until `session` ends or the goal is cancelled; feedback on the way."""
+    def wait_session(self, server, session, feedback, navigation=None):
+        """Poll until `session` ends or the goal is cancelled; feedback on the way; `navigation`: a
+        StagingNavigation to run for the session (cancelled with it)."""
         last_feedback = 0.0
         while not rospy.is_shutdown():
             if server.is_preempt_requested():
                 with self.lock:
                     session.cancel(rospy.get_time())
                 self.regulation.stop_now()
+                if navigation is not None:
+                    navigation.cancel()
                 return False
             with self.lock:
-                if session.done:
-                    return True
+                done = session.done
+            if navigation is not None:
+                if done:
+                    navigation.cancel()
+                else:
+                    navigation.poll(session, self.lock)
+            if done:
+                return True
             now = rospy.get_time()
             if now - last_feedback >= 0.2:
                 server.publish_feedback(feedback(session))
@@ -76,7 +151,18 @@ class DockingServer:
             rospy.sleep(GOAL_POLL)
         with self.lock:
             session.cancel(rospy.get_time())
+        if navigation is not None:
+            navigation.cancel()
         return False
+
+    def staging_goal(self, dock_id):
+        """(the staging pose in the map frame or None, the frame): ~staging_distance in front of the dock."""
+        if not dock_id:
+            return None, self.values['map_frame']
+        pose, frame = self.docks.map_pose(dock_id)
+        if pose is None:
+            return None, self.values['map_frame']
+        return staging_pose(pose, self.regulation.docking_params.staging_distance), frame
 
     def execute_dock(self, goal):
         result = DockResult()
@@ -96,19 +182,26 @@ class DockingServer:
             result.error_msg = 'the aligner did not take the reference %s: %s' % (reference, exc)
             self.servers['dock'].set_aborted(result, result.error_msg)
             return
-        session = self.regulation.dock_session(rospy.get_time(), goal.max_time)
+        navigation = None
+        staging, frame = None, ''
+        if goal.navigate_to_staging_pose:
+            staging, frame = self.staging_goal(goal.dock_id)
+            navigation = StagingNavigation(self.move_base, self.values['move_base_action'], frame)
+        session = self.regulation.dock_session(rospy.get_time(), goal.max_time, goal.navigate_to_staging_pose,
+                                               staging)
         self.regulation.start(session)
 
         def feedback(s):
             return DockFeedback(state=s.state, distance=s.distance, fitness_score=s.fitness,
                                 num_retries=s.retries, elapsed=rospy.get_time() - s.started)
 
-        finished = self.wait_session(self.servers['dock'], session, feedback)
+        finished = self.wait_session(self.servers['dock'], session, feedback, navigation)
         outcome = session.result
         result = DockResult(success=outcome.success, error_code=outcome.error_code, error_msg=outcome.error_msg,
                             num_retries=outcome.num_retries, final_x=outcome.final[0], final_y=outcome.final[1],
                             final_yaw=outcome.final[2], final_spread=outcome.final_spread,
-                            docking_time=outcome.docking_time)
+                            docking_time=outcome.docking_time, charging=outcome.charging,
+                            navigated=outcome.navigated)
         self.end_goal(self.servers['dock'], finished, outcome.success, result, outcome.error_msg)
 
     @staticmethod
@@ -136,8 +229,7 @@ class DockingServer:
             result.error_code, result.error_msg = docking.UNDOCK_BUSY, 'another goal is running: cancel it first'
             self.servers['undock'].set_aborted(result, result.error_msg)
             return
-        session = docking.UndockSession(self.regulation.docking_params, rospy.get_time(), goal.distance,
-                                        self.regulation.regulator_params.fitness_threshold)
+        session = self.regulation.undock_session(rospy.get_time(), goal.distance)
         self.regulation.start(session)
         finished = self.wait_session(self.servers['undock'], session,
                                      lambda s: UndockFeedback(distance=s.driven))
@@ -203,9 +295,10 @@ class DockingServer:
             if problem:
                 return refuse(*problem)
             odom = getattr(self, 'odom', None)
+            goal_map, map_problem = self.robot_on_map()
             try:
                 path = self.docks.save(goal.dock_id, reference, right_to_left, teacher.scans,
-                                       odom[1] if odom else None, goal.overwrite)
+                                       odom[1] if odom else None, goal.overwrite, goal_map, self.values['map_frame'])
             except docks.DockError as exc:
                 return refuse(exc.code, str(exc))
             except (OSError, ValueError) as exc:
@@ -213,7 +306,14 @@ class DockingServer:
             result.success, result.reference_file, result.points = True, path, len(reference)
             result.error_msg = "dock '%s' taught: %d points from %d scan pairs" % (goal.dock_id, len(reference),
                                                                                 teacher.scans)
-            rospy.loginfo('controller: %s', result.error_msg)
+            if goal_map is not None:
+                result.on_map, result.map_pose = True, Pose2D(*goal_map)
+                result.error_msg += ', at (%.3f m, %.3f m, %.1f deg) in %s' % (
+                    goal_map[0], goal_map[1], math.degrees(goal_map[2]), self.values['map_frame'])
+                rospy.loginfo('controller: %s', result.error_msg)
+            else:
+                result.error_msg += '; not on the map (%s): a Dock goal cannot navigate to it' % map_problem
+                rospy.logwarn('controller: %s', result.error_msg)
             server.set_succeeded(result, result.error_msg)
         finally:
             for sub in subs:
@@ -222,14 +322,28 @@ class DockingServer:
                 self.teaching = None
             self.say_state('idle')
 
+    def robot_on_map(self):
+        """(the robot's pose in ~map_frame (x [m], y [m], yaw [rad]), None) from TF, or (None, why not)."""
+        try:
+            t = self.tf.lookup_transform(self.values['map_frame'], self.values['base_frame'], rospy.Time(0),
+                                         rospy.Duration(TF_WAIT)).transform
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException,
+                tf2_ros.TransformException) as exc:
+            return None, 'no TF %s -> %s: %s' % (self.values['map_frame'], self.values['base_frame'], exc)
+        return (t.translation.x, t.translation.y, quaternion_yaw(t.rotation)), None
+
     def on_list_docks(self, _request):
         ids = self.docks.ids()
         try:
             transform = self.docks.current_transform()
         except docks.DockError:
             transform = None
+        on_map = [self.docks.map_pose(i) for i in ids]
         return ListDocksResponse(dock_ids=ids, taught=[str(self.docks.info(i).get('taught', '')) for i in ids],
-                                 stale=[transform is None or self.docks.stale(i, transform) for i in ids])
+                                 stale=[transform is None or self.docks.stale(i, transform) for i in ids],
+                                 on_map=[pose is not None for pose, _ in on_map],
+                                 map_pose=[Pose2D(*(pose or (0.0, 0.0, 0.0))) for pose, _ in on_map],
+                                 map_frame=[frame for _, frame in on_map])
 
     def on_remove_dock(self, request):
         ok, message = self.docks.remove(request.dock_id)

@@ -5,8 +5,11 @@ topics and parameters). Whatever drives the robot is one laser_node.docking
 session at a time: a Dock goal (the action server's, or the autostart goal
 onto the default dock sent at start), or an Undock goal. This module feeds it
 odometry, Targets and, per frame, the live cloud and the aligned reference
-paired by stamp (the session judges what stands in the path), steps it at
-~rate and on every untrusted Target, publishes its Twist and says its state.
+paired by stamp (the session judges what stands in the path) and, with
+~charging_topic, the charging signal (a sensor_msgs/BatteryState's
+power_supply_status or a std_msgs/Bool, by ~charging_type), steps it at
+~rate and on every untrusted Target, publishes its Twist (none while the
+navigation stack drives the robot to the staging pose) and says its state.
 The docking server (laser_node_ros.docking_server) starts and cancels sessions.
 """
 import math
@@ -16,8 +19,8 @@ import message_filters
 import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import String
+from sensor_msgs.msg import BatteryState, PointCloud2
+from std_msgs.msg import Bool, String
 
 from laser_node import cloud, docking, pipeline, tuning
 from laser_node.controller import STOP, Target
@@ -25,6 +28,9 @@ from laser_node.geometry import quaternion_yaw
 from laser_node.msg import Target as TargetMsg
 from laser_node_ros.common import ThrottledLog
 from laser_node_ros.health import ControllerHealth
+
+# A BatteryState's power_supply_status that says the contacts carry current.
+CHARGING_STATUSES = (BatteryState.POWER_SUPPLY_STATUS_CHARGING, BatteryState.POWER_SUPPLY_STATUS_FULL)
 
 
 class Regulation:
@@ -40,6 +46,7 @@ class Regulation:
         self.autostart_pending = values['autostart']   # the autostart goal starts at the first tick of ROS time
         self.last_trusted = None       # the last trusted Target
         self.odom = None               # (stamp, pose) of the last odometry
+        self.charging = None           # (arrival time [s], charging) of the last charging signal, with ~charging_topic
         self.warn = ThrottledLog()
         self.pub_cmd = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         self.pub_state = rospy.Publisher('~state', String, queue_size=1, latch=True)
@@ -50,6 +57,12 @@ class Regulation:
         path = [message_filters.Subscriber(t, PointCloud2, buff_size=2 ** 22)
                 for t in ('combined_cloud', 'aligned_reference')]
         message_filters.TimeSynchronizer(path, 4).registerCallback(self.on_path)
+        if values['charging_topic']:
+            if values['charging_type'] == 'bool':
+                rospy.Subscriber(values['charging_topic'], Bool, lambda m: self.on_charging(m.data), queue_size=5)
+            else:
+                rospy.Subscriber(values['charging_topic'], BatteryState, lambda m: self.on_charging(
+                    m.power_supply_status in CHARGING_STATUSES), queue_size=5)
         rospy.on_shutdown(self.stop_on_shutdown)
         self.say_state('searching' if self.autostart_pending else 'idle')
         self.timer = rospy.Timer(rospy.Duration(1.0 / values['rate']), self.on_timer)
@@ -69,6 +82,13 @@ class Regulation:
             self.odom = (msg.header.stamp.to_sec(), xyyaw)
             if self.session is not None:
                 self.session.add_odom(*self.odom)
+
+    def on_charging(self, charging):
+        """The charging signal, stamped on arrival (drivers' header stamps are not all set)."""
+        with self.lock:
+            self.charging = (rospy.get_time(), bool(charging))
+            if self.session is not None:
+                self.session.add_charging(*self.charging)
 
     def on_target(self, msg):
         fitness = msg.fitness_score
@@ -108,6 +128,8 @@ class Regulation:
         with self.lock:
             if self.odom is not None:
                 session.add_odom(*self.odom)
+            if self.charging is not None:
+                session.add_charging(*self.charging)
             self.session = session
 
     def stop_now(self):
@@ -130,9 +152,16 @@ class Regulation:
             if self.session is not None:
                 self.session.retune(self.regulator_params)
 
-    def dock_session(self, now, max_time=0.0):
-        """A Dock goal session with the node's parameters as they are now."""
-        return docking.DockingSession(self.docking_params, self.regulator_params, now, max_time)
+    def dock_session(self, now, max_time=0.0, navigate=False, staging_goal=None):
+        """A Dock goal session with the node's parameters as they are now (navigate, staging_goal: as
+        laser_node.docking.DockingSession's; the charging signal when ~charging_topic is set)."""
+        return docking.DockingSession(self.docking_params, self.regulator_params, now, max_time, navigate,
+                                      staging_goal, bool(self.values['charging_topic']))
+
+    def undock_session(self, now, distance=0.0):
+        """An Undock goal session with the node's parameters as they are now."""
+        return docking.UndockSession(self.docking_params, now, distance, self.regulator_params.fitness_threshold,
+                                     bool(self.values['charging_topic']))
 
     # ---------------------------------------------------------------- output
     def publish(self, twist):
@@ -176,4 +205,5 @@ class Regulation:
                 self.publish(STOP)
                 return
             # Under the lock: a step on a Target (on_target) and one on the timer publish in the order they stepped.
-            self.publish(twist)
+            if session.steering:   # else the navigation stack drives the robot: no command of ours
+                self.publish(twist)

@@ -84,33 +84,51 @@ def autostart_session(values, docking_overrides, now):
 
 
 def dock_goal(sim, reference, right_to_left, config=None, profile=None, max_time=0.0, timeout=300.0,
-              events=None, session=None):
+              events=None, session=None, navigator=None):
     """A Dock goal from where the robot stands (laser_node.docking); returns (Run, Outcome).
 
     config may hold 'docking': overrides of the docking server's parameters. events(t, sim), if
     given, runs every step (to hide the dock, put a box down, ...). session: a DockingSession to
-    run instead of a new one (its parameters are then its own).
+    run instead of a new one (its parameters are then its own). navigator: as for `run`.
     """
     config = config or {}
     if session is None:
         controller_values = pipeline.node_values('controller', config.get('controller'), profile)
         session = docking.DockingSession(pipeline.make_docking_params(config.get('docking')),
                                          pipeline.make_regulator_params(controller_values), sim.time, max_time)
-    out = run(sim, reference, right_to_left, session, config, profile, timeout, 1.0, events)
+    out = run(sim, reference, right_to_left, session, config, profile, timeout, 1.0, events, navigator)
     return out, session.result
 
 
-def undock(sim, reference, right_to_left, config=None, distance=0.0, timeout=60.0):
-    """An Undock goal; returns (Run, Outcome)."""
+def undock(sim, reference, right_to_left, config=None, distance=0.0, timeout=60.0, charging=False):
+    """An Undock goal (charging: with the contacts as its charging signal); returns (Run, Outcome)."""
     config = config or {}
     controller_values = pipeline.node_values('controller', config.get('controller'))
     session = docking.UndockSession(pipeline.make_docking_params(config.get('docking')), sim.time, distance,
-                                    controller_values['fitness_threshold'])
+                                    controller_values['fitness_threshold'], charging)
     return run(sim, reference, right_to_left, session, config, None, timeout, 0.5), session.result
 
 
-def run(sim, reference, right_to_left, session, config=None, profile=None, timeout=120.0, settle=1.0, events=None):
-    """The pipeline feeding `session` (a laser_node.docking Session) until it ends; a Run."""
+def navigate_in_process(sim, goal):
+    """The navigation stand-in in process (laser_node.sim.navigation.drive_to; the map is the world):
+    (arrived, message)."""
+    from laser_node.sim.navigation import NavigationError, Planner, drive_to
+    try:
+        outcome = drive_to(sim, Planner(sim.world), goal)
+    except NavigationError as exc:
+        return False, str(exc)
+    return outcome.status == 'arrived', outcome.status
+
+
+def run(sim, reference, right_to_left, session, config=None, profile=None, timeout=120.0, settle=1.0, events=None,
+        navigator=navigate_in_process):
+    """The pipeline feeding `session` (a laser_node.docking Session) until it ends; a Run.
+
+    A session with a charging signal (`charging_required`) reads the simulator's contacts as it; one
+    that asks for navigation (`navigation_goal`, in the map frame, here the world) is driven there by
+    navigator(sim, goal) -> (arrived, message), in one go, the pipeline paused meanwhile.
+    """
+    navigator = navigator or navigate_in_process
     import time as wall
     config = config or {}
     combiner_values = pipeline.node_values('scan_combiner', config.get('scan_combiner'))
@@ -139,6 +157,8 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
                 released += pairing.add(side, laser_scan(o.scanner, _stamp(o.stamp), o.ranges), o.stamp, t)
         released += pairing.flush(t)
         pairing.take_notices()
+        if getattr(session, 'charging_required', False):
+            session.add_charging(t, sim.mated_contacts() is not None)
         for r in released:
             points, scanners = combiner.combine_labelled(
                 laser_scan_to_points(r.left) if r.left is not None else None,
@@ -163,6 +183,11 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
         if label != state or (run.states and detail != run.states[-1][2]):
             state = label
             run.states.append((t - start, state, detail))
+        if getattr(session, 'navigation_goal', None) is not None:
+            arrived, message = navigator(sim, session.navigation_goal)
+            t = sim.time
+            session.navigation_ended(t, arrived, message)
+            pairing = pipeline.make_pairing(combiner_values)   # scans from before the drive are stale
         if session.done and end_at is None:
             end_at = t
             run.result = DOCKED if session.result.success else FAILED

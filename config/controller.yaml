@@ -79,7 +79,8 @@ fine_timeout: 60.0        # [s] (> 0.0) the fine stage at most
 final_turn_timeout: 20.0  # [s] (> 0.0) the final turn at most
 backoff_timeout: 30.0     # [s] (> 0.0) a back-off to the staging pose at most
 max_docking_time: 240.0   # [s] (> 0.0) a Dock goal's deadline when it gives none (max_time 0)
-staging_distance: 0.5     # [m] (>= 0.05 and <= 1.5) retries start this far behind the goal, on the dock axis
+staging_distance: 0.5     # [m] (>= 0.05 and <= 1.5) retries, and a navigating goal, start this far behind the
+                          # goal, on the dock axis
 undock_distance: 0.5      # [m] (>= 0.05 and <= 1.5) Undock drives this far out when the goal gives none
 retreat_speed: 0.1        # [m/s] (> 0.0 and <= 0.3) backing off and undocking (backwards: slow)
 retreat_turn_speed: 0.5   # [rad/s] (> 0.0 and <= 1.5) turns of a back-off
@@ -104,6 +105,8 @@ base_frame: base_footprint  # the robot frame looked up in ~map_frame at Teach
 move_base_action: move_base # the navigation stack's move_base_msgs/MoveBaseAction server
 view_check_time: 2.0      # [s] (> 0.0) a goal asking for navigation looks this long for the dock in view (a
                           # trusted Target) before it navigates; in view, it docks from where it stands
+view_map_tolerance: 0.5   # [m] (> 0.0) with the robot on the map: a trusted Target counts as the dock in view only
+                          # with its goal this near the dock's map pose (a flat dock's reference fits other walls)
 navigation_timeout: 180.0 # [s] (> 0.0) the navigation to the staging pose at most (FAILED_TO_STAGE)
 # The charging / contact signal: '' docks as without one (docked = within tolerance). With one, docked
 # means charging: the goal waits ~charge_timeout for it, else backs off and retries (FAILED_TO_CHARGE at the

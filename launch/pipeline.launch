@@ -17,6 +17,9 @@
   <arg name="autostart" default="false"/>
   <arg name="docks_dir" default="$(env HOME)/.ros/laser_node/docks"/>
   <arg name="cmd_vel" default="/mobile_base/commands/velocity"/>
+  <!-- the charging / contact signal (~charging_type, config/controller.yaml); '': none, docked = within tolerance -->
+  <arg name="charging_topic" default=""/>
+  <arg name="controller_params" default="{}"/>               <!-- any other ~params of the controller -->
   <arg name="output" default="screen"/>
 
   <node pkg="laser_node" type="scan_combiner" name="scan_combiner" output="$(arg output)" required="true">
@@ -46,6 +49,8 @@
     <param name="docks_dir" value="$(arg docks_dir)"/>
     <rosparam param="left_to_base" subst_value="true">$(arg left_to_base)</rosparam>
     <param name="fitness_threshold" value="$(arg fitness_threshold)" unless="$(eval fitness_threshold == '')"/>
+    <param name="charging_topic" value="$(arg charging_topic)"/>
+    <rosparam subst_value="true">$(arg controller_params)</rosparam>
     <remap from="cmd_vel" to="$(arg cmd_vel)"/>
   </node>
 </launch>

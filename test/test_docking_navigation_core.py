@@ -12,23 +12,24 @@ from laser_node.controller import Target
 from laser_node.motion import staging_pose
 
 GATE = 0.0001     # [m^2] the precise regulator's fitness gate
+DOCK = (3.0, 4.0, 1.0)   # a dock's goal on the map [m, m, rad]
 
 
-def session(navigate=False, staging=None, charging=False, now=0.0, **docking_values):
+def session(navigate=False, dock_on_map=None, charging=False, now=0.0, **docking_values):
     """A Dock goal at `now` [s] with the controller's values and `docking_values` over them."""
     values = pipeline.node_values('controller')
     values.update(docking_values)
     return docking.DockingSession(pipeline.make_docking_params(values), pipeline.make_regulator_params(values),
-                                  now, 0.0, navigate, staging, charging)
+                                  now, 0.0, navigate, dock_on_map, charging)
 
 
 def test_out_of_view_a_navigating_goal_asks_for_the_staging_pose_and_a_refusal_ends_it_failed_to_stage():
-    s = session(navigate=True, staging=(3.0, 4.0, 1.0))
+    s = session(navigate=True, dock_on_map=DOCK)
     s.add_odom(0.0, (0.0, 0.0, 0.0))
     for k in range(1, 20):   # looking for the dock in view first, still
         assert s.step(0.1 * k) == docking.STOP and s.navigation_goal is None and s.steering
     s.step(2.1)
-    assert s.navigation_goal == (3.0, 4.0, 1.0) and s.state == docking.FB_NAVIGATING and s.label == 'navigating'
+    assert s.navigation_goal == pytest.approx(staging_pose(DOCK, 0.5)) and s.state == docking.FB_NAVIGATING and s.label == 'navigating'
     assert not s.steering   # the navigation stack drives: the regulation publishes nothing
     s.navigation_ended(2.4, False, 'move_base: goal refused')
     assert s.done and s.result.error_code == docking.FAILED_TO_STAGE and 'goal refused' in s.result.error_msg
@@ -36,7 +37,7 @@ def test_out_of_view_a_navigating_goal_asks_for_the_staging_pose_and_a_refusal_e
 
 
 def test_a_navigation_not_done_within_its_timeout_fails_to_stage():
-    s = session(navigate=True, staging=(3.0, 4.0, 1.0), navigation_timeout=5.0)
+    s = session(navigate=True, dock_on_map=DOCK, navigation_timeout=5.0)
     s.step(2.1)
     assert s.navigation_goal is not None
     s.step(7.0)
@@ -46,13 +47,13 @@ def test_a_navigation_not_done_within_its_timeout_fails_to_stage():
 
 
 def test_a_dock_without_a_map_pose_out_of_view_fails_to_stage_saying_teach_it_on_the_map():
-    s = session(navigate=True, staging=None)
+    s = session(navigate=True, dock_on_map=None)
     s.step(2.1)
     assert s.result.error_code == docking.FAILED_TO_STAGE and 'map' in s.result.error_msg
 
 
 def test_a_dock_in_view_skips_the_navigation():
-    s = session(navigate=True, staging=(3.0, 4.0, 1.0))
+    s = session(navigate=True, dock_on_map=DOCK)
     s.add_odom(0.0, (0.0, 0.0, 0.0))
     s.add_odom(0.1, (0.0, 0.0, 0.0))
     s.add_target(Target(0.6, 0.0, 0.0, GATE / 2, 0.1))
@@ -60,6 +61,20 @@ def test_a_dock_in_view_skips_the_navigation():
         s.add_odom(0.1 * k, (0.0, 0.0, 0.0))
         s.step(0.1 * k)
     assert s.navigation_started is None and s.steering and not s.done
+
+
+def test_a_trusted_fit_where_the_map_has_no_such_dock_is_not_the_dock_in_view():
+    """A flat dock's reference fits other walls: with the robot on the map, a fit 5 m from the dock's map
+    pose does not skip the navigation; one where the map has the dock does."""
+    for robot_on_map, navigates in (((0.0, 0.0, 0.0), True), (staging_pose(DOCK, 0.6), False)):
+        s = session(navigate=True, dock_on_map=DOCK)
+        s.add_map_pose(robot_on_map)
+        for k in range(0, 25):
+            s.add_odom(0.1 * k, (0.0, 0.0, 0.0))
+            if k:
+                s.add_target(Target(0.6, 0.0, 0.0, GATE / 2, 0.1 * k))
+            s.step(0.1 * k)
+        assert (s.navigation_goal is not None) == navigates, robot_on_map
 
 
 def still_docked(s, frames=10, charging=None):
@@ -106,9 +121,9 @@ PRESS = (0.002, 0.005)
 STAGING = 0.7     # [m] the flat bays dock reliably from about 0.7 m straight in front
 
 
-def floor_session(now, staging=None, **values):
-    """A Dock goal at `now` with the contacts as its charging signal; navigating to `staging` when given."""
-    return session(staging is not None, staging, True, now=now, staging_distance=STAGING, **values)
+def floor_session(now, dock_on_map=None, **values):
+    """A Dock goal at `now` with the contacts as its charging signal; navigating to `dock_on_map` when given."""
+    return session(dock_on_map is not None, dock_on_map, True, now=now, staging_distance=STAGING, **values)
 
 
 @pytest.fixture(scope='module')
@@ -125,7 +140,7 @@ def test_from_10_m_out_of_view_docked_by_navigation_charging_then_undocked_once_
     sim, goal, reference, right_to_left = floor
     sim.set_pose(sim.time, *sim.world.initial_pose)      # 10.7 m away: the dock out of the scanners' range
     sim.advance_to(sim.time + 0.5)
-    s = floor_session(sim.time, staging=staging_pose(goal, STAGING))
+    s = floor_session(sim.time, dock_on_map=goal)
     run, outcome = loop.dock_goal(sim, reference, right_to_left, session=s, timeout=300.0)
     assert outcome.success and outcome.error_code == docking.NONE, outcome
     assert outcome.navigated and outcome.charging and sim.mated_contacts() == 'bay_1'

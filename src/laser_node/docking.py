@@ -17,7 +17,9 @@ a person starts from, not wherever the last attempt stopped). Goal-level ends
 where it is.
 
 A goal asking for navigation (`navigate`) first looks `view_check_time` for
-the dock in view (a trusted Target: it docks from where it stands); else it
+the dock in view (a trusted Target whose goal lies within `view_map_tolerance`
+of the dock's map pose, given the robot's map pose, add_map_pose: a flat
+dock's reference also fits other walls; it docks from where it stands); else it
 asks for the staging pose in the map frame (`navigation_goal`, from the
 dock's map pose) and the server's navigation stack drives there
 (`steering` False: the session's Twist is not published), telling the
@@ -89,7 +91,8 @@ class DockingParams:
     backoff_timeout: float = param_field(30.0, 's', 'a back-off to the staging pose at most', low=0.0, low_open=True)
     max_docking_time: float = param_field(240.0, 's', "a Dock goal's deadline when it gives none (max_time 0)",
                                           low=0.0, low_open=True)
-    staging_distance: float = param_field(0.5, 'm', 'retries start this far behind the goal, on the dock axis',
+    staging_distance: float = param_field(0.5, 'm', 'retries, and a navigating goal, start this far behind the '
+                                          'goal, on the dock axis',
                                           low=0.05, high=1.5)
     undock_distance: float = param_field(0.5, 'm', "Undock drives this far out when the goal gives none",
                                          low=0.05, high=1.5)
@@ -120,6 +123,9 @@ class DockingParams:
                                        low=1)
     view_check_time: float = param_field(2.0, 's', 'a goal asking for navigation looks this long for the dock in '
                                          'view (a trusted Target) before it navigates', low=0.0, low_open=True)
+    view_map_tolerance: float = param_field(0.5, 'm', 'with the robot on the map: a trusted Target counts as the '
+                                            'dock in view only with its goal this near the dock\'s map pose (a '
+                                            'flat dock\'s reference also fits other walls)', low=0.0, low_open=True)
     navigation_timeout: float = param_field(180.0, 's', 'the navigation to the staging pose at most '
                                             '(FAILED_TO_STAGE)', low=0.0, low_open=True)
     charge_timeout: float = param_field(5.0, 's', 'with a charging signal: docked, it must say charging this soon '
@@ -239,17 +245,20 @@ class Session:
 class DockingSession(Session):
     """One Dock goal, from acceptance to result (see the module docstring).
 
-    navigate: the goal asks to be brought to the staging pose first; `staging_goal` is that pose in the
-    map frame (x [m], y [m], yaw [rad]), or None when the dock has none. charging: a charging signal is
-    wired (add_charging), and docked means charging.
+    navigate: the goal asks to be brought to the staging pose first; `dock_on_map` is the dock's goal
+    pose in the map frame (x [m], y [m], yaw [rad]), or None when it has none. charging: a charging
+    signal is wired (add_charging), and docked means charging.
     """
 
-    def __init__(self, params, regulator_params, now, max_time=0.0, navigate=False, staging_goal=None,
+    def __init__(self, params, regulator_params, now, max_time=0.0, navigate=False, dock_on_map=None,
                  charging=False):
         super().__init__(params, now)
         self.charging_required = charging
-        self.staging_goal = staging_goal
+        self.dock_on_map = dock_on_map
+        self.staging_goal = staging_pose(dock_on_map, params.staging_distance) if dock_on_map is not None else None
         self.view_check_until = now + params.view_check_time if navigate else None
+        self.robot_on_map = None       # the robot's pose in the map frame, while the view check runs (add_map_pose)
+        self.in_view = False           # a trusted Target where the map says the dock is, during the view check
         self.navigation_goal = None    # the staging pose in map while the navigation stack is to drive there
         self.navigation_started = None
         self.docked_at = None          # [s] docked, waiting for the charging signal since
@@ -270,6 +279,10 @@ class DockingSession(Session):
         self._new_attempt(now)
 
     # ---------------------------------------------------------------- inputs
+    def add_map_pose(self, pose):
+        """The robot's pose in the map frame now (x [m], y [m], yaw [rad]), or None when unknown."""
+        self.robot_on_map = pose
+
     def add_target(self, target):
         if target.stamp < self.started:
             # From a cloud taken before the goal: perhaps aligned onto the dock the goal replaced.
@@ -277,6 +290,8 @@ class DockingSession(Session):
         self.last_target = target
         self.regulator.add_target(target)
         if self.regulator.good_fit(target.fitness):
+            if self.view_check_until is not None:
+                self.in_view = self.in_view or self._where_the_map_says(target)
             self.last_trusted = target
             self.last_good = target.stamp
             self.attempt_good += 1
@@ -336,6 +351,14 @@ class DockingSession(Session):
     @property
     def steering(self):
         return self.navigation_goal is None
+
+    def _where_the_map_says(self, target):
+        """Whether a trusted Target's goal lies where the map has the dock (True without the robot's or
+        the dock's map pose: the Target alone decides)."""
+        if self.robot_on_map is None or self.dock_on_map is None:
+            return True
+        seen = compose_se2(self.robot_on_map, (target.x, target.y, target.angle))
+        return math.hypot(seen[0] - self.dock_on_map[0], seen[1] - self.dock_on_map[1]) <= self.p.view_map_tolerance
 
     def navigation_ended(self, now, arrived, message=''):
         """The navigation to the staging pose ended: arrived there, or failed saying `message`."""
@@ -433,7 +456,7 @@ class DockingSession(Session):
                                    'within %.0f s: the contacts did not mate' % self.p.charge_timeout)
             return STOP
         if self.view_check_until is not None:
-            if self.attempt_good > 0:
+            if self.in_view:
                 self.view_check_until = None   # the dock is in view: docking starts from here
             elif now < self.view_check_until:
                 self.state, self.detail = FB_SEARCHING, 'looking for the dock in view before navigating'

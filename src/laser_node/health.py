@@ -245,7 +245,9 @@ def controller_status(state, detail, active, trusted_age, stale_timeout):
         return Status(ERROR, '%s — see the goal\'s result; send it again once the cause is fixed' % said, values)
     if state in ('waiting', 'backing_off', 'retrying'):
         return Status(WARN, said, values)
-    if active and state not in ('docked', 'idle') and (trusted_age is None or trusted_age > stale_timeout):
+    # navigating: the navigation stack drives, the dock is not expected in view yet
+    if active and state not in ('docked', 'idle', 'navigating') and (trusted_age is None
+                                                                      or trusted_age > stale_timeout):
         lost = 'no trusted Target yet' if trusted_age is None else 'no trusted Target for %s' % _s(trusted_age)
         return Status(WARN, 'lost (%s): %s — the robot stands still; is the dock in view?' % (said, lost), values)
     return Status(OK, said, values)

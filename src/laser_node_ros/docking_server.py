@@ -9,9 +9,10 @@ same. One goal at a time, the autostart goal included. Teach averages still
 scan pairs at the goal into a named dock's reference, and stores the goal's
 pose in ~map_frame when TF has ~map_frame -> ~base_frame.
 
-A Dock goal with navigate_to_staging_pose whose dock is not in view: the
-session asks for the staging pose (~staging_distance in front of the dock's
-map pose) and this server sends it to ~move_base_action
+A Dock goal with navigate_to_staging_pose: while the session looks for the
+dock in view, this server tells it the robot's pose in ~map_frame (TF); not
+in view, the session asks for the staging pose (~staging_distance in front
+of the dock's map pose) and this server sends it to ~move_base_action
 (move_base_msgs/MoveBaseAction), passes a cancel on, and tells the session
 how the navigation ended (laser_node.docking decides what follows).
 """
@@ -28,7 +29,6 @@ from sensor_msgs.msg import LaserScan
 
 from laser_node import docking, docks, pipeline
 from laser_node.geometry import quaternion_yaw
-from laser_node.motion import staging_pose
 from laser_node.msg import (DockAction, DockFeedback, DockResult, TeachAction, TeachFeedback, TeachResult,
                             UndockAction, UndockFeedback, UndockResult)
 from laser_node.srv import ListDocks, ListDocksResponse, RemoveDock, RemoveDockResponse, SetReference
@@ -42,16 +42,21 @@ TF_WAIT = 0.5      # [s] how long Teach waits for map -> base_footprint
 class StagingNavigation:
     """The move_base goal a DockingSession asks for: sent, watched, cancelled with the session."""
 
-    def __init__(self, client, name, frame):
+    def __init__(self, client, name, frame, robot_on_map):
         self.client = client
         self.name = name               # the action server's name, for messages
         self.frame = frame
+        self.robot_on_map = robot_on_map   # () -> (the robot's pose in the map frame or None, why not)
         self.sent = False
 
     def poll(self, session, lock):
         """Once per poll of the goal's thread: send the staging pose, or tell the session how it ended."""
         with lock:
-            wanted = session.navigation_goal
+            wanted, checking = session.navigation_goal, session.view_check_until is not None
+        if checking:
+            pose, _ = self.robot_on_map()
+            with lock:
+                session.add_map_pose(pose)
         if wanted is not None and not self.sent:
             if not self.client.wait_for_server(rospy.Duration(MOVE_BASE_WAIT)):
                 with lock:
@@ -155,14 +160,10 @@ class DockingServer:
             navigation.cancel()
         return False
 
-    def staging_goal(self, dock_id):
-        """(the staging pose in the map frame or None, the frame): ~staging_distance in front of the dock."""
-        if not dock_id:
-            return None, self.values['map_frame']
-        pose, frame = self.docks.map_pose(dock_id)
-        if pose is None:
-            return None, self.values['map_frame']
-        return staging_pose(pose, self.regulation.docking_params.staging_distance), frame
+    def dock_on_map(self, dock_id):
+        """(the dock's goal pose in the map frame or None, the frame)."""
+        pose, frame = self.docks.map_pose(dock_id) if dock_id else (None, '')
+        return pose, frame or self.values['map_frame']
 
     def execute_dock(self, goal):
         result = DockResult()
@@ -183,12 +184,15 @@ class DockingServer:
             self.servers['dock'].set_aborted(result, result.error_msg)
             return
         navigation = None
-        staging, frame = None, ''
+        dock_pose = None
         if goal.navigate_to_staging_pose:
-            staging, frame = self.staging_goal(goal.dock_id)
-            navigation = StagingNavigation(self.move_base, self.values['move_base_action'], frame)
+            dock_pose, frame = self.dock_on_map(goal.dock_id)
+            navigation = StagingNavigation(self.move_base, self.values['move_base_action'], frame,
+                                           lambda: self.robot_on_map(frame, 0.0))
         session = self.regulation.dock_session(rospy.get_time(), goal.max_time, goal.navigate_to_staging_pose,
-                                               staging)
+                                               dock_pose)
+        if navigation is not None:   # before the first Target: each is judged against the map
+            session.add_map_pose(navigation.robot_on_map()[0])
         self.regulation.start(session)
 
         def feedback(s):
@@ -295,7 +299,7 @@ class DockingServer:
             if problem:
                 return refuse(*problem)
             odom = getattr(self, 'odom', None)
-            goal_map, map_problem = self.robot_on_map()
+            goal_map, map_problem = self.robot_on_map(self.values['map_frame'], TF_WAIT)
             try:
                 path = self.docks.save(goal.dock_id, reference, right_to_left, teacher.scans,
                                        odom[1] if odom else None, goal.overwrite, goal_map, self.values['map_frame'])
@@ -322,14 +326,14 @@ class DockingServer:
                 self.teaching = None
             self.say_state('idle')
 
-    def robot_on_map(self):
-        """(the robot's pose in ~map_frame (x [m], y [m], yaw [rad]), None) from TF, or (None, why not)."""
+    def robot_on_map(self, frame, wait):
+        """(the robot's pose in `frame` (x [m], y [m], yaw [rad]), None) from TF, waiting up to `wait` [s],
+        or (None, why not)."""
         try:
-            t = self.tf.lookup_transform(self.values['map_frame'], self.values['base_frame'], rospy.Time(0),
-                                         rospy.Duration(TF_WAIT)).transform
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException,
-                tf2_ros.TransformException) as exc:
-            return None, 'no TF %s -> %s: %s' % (self.values['map_frame'], self.values['base_frame'], exc)
+            t = self.tf.lookup_transform(frame, self.values['base_frame'], rospy.Time(0),
+                                         rospy.Duration(wait)).transform
+        except tf2_ros.TransformException as exc:
+            return None, 'no TF %s -> %s: %s' % (frame, self.values['base_frame'], exc)
         return (t.translation.x, t.translation.y, quaternion_yaw(t.rotation)), None
 
     def on_list_docks(self, _request):

@@ -152,11 +152,11 @@ class Regulation:
             if self.session is not None:
                 self.session.retune(self.regulator_params)
 
-    def dock_session(self, now, max_time=0.0, navigate=False, staging_goal=None):
-        """A Dock goal session with the node's parameters as they are now (navigate, staging_goal: as
+    def dock_session(self, now, max_time=0.0, navigate=False, dock_on_map=None):
+        """A Dock goal session with the node's parameters as they are now (navigate, dock_on_map: as
         laser_node.docking.DockingSession's; the charging signal when ~charging_topic is set)."""
         return docking.DockingSession(self.docking_params, self.regulator_params, now, max_time, navigate,
-                                      staging_goal, bool(self.values['charging_topic']))
+                                      dock_on_map, bool(self.values['charging_topic']))
 
     def undock_session(self, now, distance=0.0):
         """An Undock goal session with the node's parameters as they are now."""

@@ -125,6 +125,7 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
     """The pipeline feeding `session` (a laser_node.docking Session) until it ends; a Run.
 
     A session with a charging signal (`charging_required`) reads the simulator's contacts as it; one
+    that checks whether the dock is in view is told the robot's true pose as its map pose; one
     that asks for navigation (`navigation_goal`, in the map frame, here the world) is driven there by
     navigator(sim, goal) -> (arrived, message), in one go, the pipeline paused meanwhile.
     """
@@ -159,6 +160,8 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
         pairing.take_notices()
         if getattr(session, 'charging_required', False):
             session.add_charging(t, sim.mated_contacts() is not None)
+        if getattr(session, 'view_check_until', None) is not None:
+            session.add_map_pose(sim.true_pose())   # a perfect localizer: the map is the world
         for r in released:
             points, scanners = combiner.combine_labelled(
                 laser_scan_to_points(r.left) if r.left is not None else None,

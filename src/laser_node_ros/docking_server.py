@@ -39,6 +39,12 @@ MOVE_BASE_WAIT = 5.0   # [s] how long a navigating goal waits for the move_base 
 TF_WAIT = 0.5      # [s] how long Teach waits for map -> base_footprint
 
 
+def refuse(server, result, code, message):
+    """End a goal before it moved the robot: `result` (the action's Result) with `code` and `message`, aborted."""
+    result.error_code, result.error_msg = code, message
+    server.set_aborted(result, message)
+
+
 class StagingNavigation:
     """The move_base goal a DockingSession asks for: sent, watched, cancelled with the session."""
 
@@ -166,23 +172,17 @@ class DockingServer:
         return pose, frame or self.values['map_frame']
 
     def execute_dock(self, goal):
-        result = DockResult()
+        server, result = self.servers['dock'], DockResult()
         if self.busy('dock'):
-            result.error_code, result.error_msg = docking.BUSY, 'another goal is running: cancel it first'
-            self.servers['dock'].set_aborted(result, result.error_msg)
-            return
+            return refuse(server, result, docking.BUSY, 'another goal is running: cancel it first')
         try:
             reference = self.docks.reference_file(goal.dock_id)
             self.use_reference(reference)
         except docks.DockError as exc:
-            result.error_code, result.error_msg = exc.code, str(exc)
-            self.servers['dock'].set_aborted(result, result.error_msg)
-            return
+            return refuse(server, result, exc.code, str(exc))
         except (rospy.ServiceException, rospy.ROSException) as exc:
-            result.error_code = docking.NOT_CALIBRATED
-            result.error_msg = 'the aligner did not take the reference %s: %s' % (reference, exc)
-            self.servers['dock'].set_aborted(result, result.error_msg)
-            return
+            return refuse(server, result, docking.NOT_CALIBRATED,
+                          'the aligner did not take the reference %s: %s' % (reference, exc))
         navigation = None
         dock_pose = None
         if goal.navigate_to_staging_pose:
@@ -228,11 +228,9 @@ class DockingServer:
         self.reference_in_use = reference
 
     def execute_undock(self, goal):
-        result = UndockResult()
         if self.busy('undock'):
-            result.error_code, result.error_msg = docking.UNDOCK_BUSY, 'another goal is running: cancel it first'
-            self.servers['undock'].set_aborted(result, result.error_msg)
-            return
+            return refuse(self.servers['undock'], UndockResult(), docking.UNDOCK_BUSY,
+                          'another goal is running: cancel it first')
         session = self.regulation.undock_session(rospy.get_time(), goal.distance)
         self.regulation.start(session)
         finished = self.wait_session(self.servers['undock'], session,
@@ -245,21 +243,21 @@ class DockingServer:
     def execute_teach(self, goal):
         server, result = self.servers['teach'], TeachResult()
 
-        def refuse(code, message):
-            result.error_code, result.error_msg = code, message
-            server.set_aborted(result, message)
+        def refuse_teach(code, message):
+            refuse(server, result, code, message)
             rospy.logwarn('controller: teach %r refused: %s', goal.dock_id, message)
 
         if self.busy('teach'):
-            return refuse(docks.TEACH_BUSY, 'another goal is running: cancel it first')
+            return refuse_teach(docks.TEACH_BUSY, 'another goal is running: cancel it first')
         if not docks.ID_PATTERN.match(goal.dock_id or ''):
-            return refuse(docks.TEACH_BAD_ID, "dock id %r: use 1-64 letters, digits, '_' or '-'" % goal.dock_id)
+            return refuse_teach(docks.TEACH_BAD_ID,
+                                "dock id %r: use 1-64 letters, digits, '_' or '-'" % goal.dock_id)
         if goal.dock_id in self.docks.ids() and not goal.overwrite:
-            return refuse(docks.TEACH_EXISTS, "dock '%s' exists: set overwrite to replace it" % goal.dock_id)
+            return refuse_teach(docks.TEACH_EXISTS, "dock '%s' exists: set overwrite to replace it" % goal.dock_id)
         try:
             right_to_left = self.docks.current_transform()
         except docks.DockError as exc:
-            return refuse(docks.TEACH_NOT_CALIBRATED, str(exc))
+            return refuse_teach(docks.TEACH_NOT_CALIBRATED, str(exc))
         teacher = pipeline.make_teacher(self.values, right_to_left)
         wanted = goal.scans or self.values['teach_scans']
         # Pairs only (averaging wants both scanners): a scan alone never goes.
@@ -287,8 +285,9 @@ class DockingServer:
                     server.set_preempted(result, 'cancelled')
                     return
                 if rospy.get_time() > deadline:
-                    return refuse(docks.TEACH_TIMEOUT, 'only %d of %d scan pairs came: are both scanners running?'
-                                  % (teacher.scans, wanted))
+                    return refuse_teach(docks.TEACH_TIMEOUT,
+                                        'only %d of %d scan pairs came: are both scanners running?'
+                                        % (teacher.scans, wanted))
                 with lock:
                     ready, batch[:] = (list(batch), []) if len(batch) >= 10 else ([], batch)
                 if ready:
@@ -297,16 +296,16 @@ class DockingServer:
                 rospy.sleep(GOAL_POLL)
             reference, problem = teacher.reference()
             if problem:
-                return refuse(*problem)
+                return refuse_teach(*problem)
             odom = getattr(self, 'odom', None)
             goal_map, map_problem = self.robot_on_map(self.values['map_frame'], TF_WAIT)
             try:
                 path = self.docks.save(goal.dock_id, reference, right_to_left, teacher.scans,
                                        odom[1] if odom else None, goal.overwrite, goal_map, self.values['map_frame'])
             except docks.DockError as exc:
-                return refuse(exc.code, str(exc))
+                return refuse_teach(exc.code, str(exc))
             except (OSError, ValueError) as exc:
-                return refuse(docks.TEACH_NOT_CALIBRATED, 'cannot write the dock: %s' % exc)
+                return refuse_teach(docks.TEACH_NOT_CALIBRATED, 'cannot write the dock: %s' % exc)
             result.success, result.reference_file, result.points = True, path, len(reference)
             result.error_msg = "dock '%s' taught: %d points from %d scan pairs" % (goal.dock_id, len(reference),
                                                                                 teacher.scans)

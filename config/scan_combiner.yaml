@@ -1,5 +1,14 @@
 # scan_combiner (rosrun laser_node scan_combiner). Units: metres, radians, seconds.
 # (In parentheses: the range; a value outside it refuses the node at start, naming it.)
+scanners: []              # (a list of {name, topic?, frame?, mounting?}) [] is the TurtleBot's two, laser_left/scan
+                          # and laser_right/scan, merged with transform_file and left_to_base; two or more of
+                          # {name, topic (default <name>/scan), frame (default the name), mounting [m, m, rad] in
+                          # base_footprint} merge N scanners by their mountings (scan_combiner_industrial.yaml: four)
+mountings_file: ~/.ros/laser_node/mountings.yaml  # with scanners: the joint calibration's mountings, when the file
+                          # exists, for every scanner it names (the list's mounting is then only a guess)
+motion_compensation: false  # true: every beam (its scan's stamp + index * time_increment) is moved with odom to
+                          # the robot's pose at the cloud's stamp (the newest scan's); no odom yet: merged as is,
+                          # warned. Off for the TurtleBot: its docking figures are measured without it
 left_to_base: [0.10, 0.10, 1.1781]   # [m, m, rad] mounting of laser_left in base_footprint (as at calibration)
 use_tf: false             # true: left_to_base is read once at start from TF (base_footprint -> laser_left), where the
                           # robot's URDF (robot_state_publisher) publishes the scanners' mountings

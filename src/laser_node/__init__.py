@@ -12,8 +12,8 @@ Modules:
   icp          the PCL ICP binding (laser_node._icp, point-to-point and point-to-line), PCD files
   lines        straight segments of an ordered scan, the line model the calibration fits to
   params       Param rows: a parameter's default, unit, range and doc; values checked against them
-  pairing      which left and right scans become one combined cloud (thesis 4.2)
-  combiner     both scans in base_footprint, cropped, the robot's own body dropped (thesis 4.2)
+  pairing      which scans of the scanners (two, left and right, or N) become one combined cloud (thesis 4.2)
+  combiner     the scans in base_footprint, cropped, the robot's own body dropped; optionally time-correct (thesis 4.2)
   calibration  the scanners' extrinsic calibration and the reference scan (thesis 4.1), one module per stage
   aligner      the goal seen from the robot: ICP of the reference onto each combined cloud (thesis 4.3)
   controller   the docking regulations (thesis 4.4) behind one interface: the thesis' and the precise one

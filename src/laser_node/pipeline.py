@@ -23,15 +23,18 @@ import yaml
 from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
-from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
+from laser_node.combiner import LEFT_TO_BASE, CombinerParams, MotionCompensation, ScanCombiner
 from laser_node.controller import REGULATORS
 from laser_node.docking import DockingParams
 from laser_node.docks import Teacher
-from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
+from laser_node.files import (DEFAULT_DOCKS_DIR, DEFAULT_MOUNTINGS_FILE, DEFAULT_REFERENCE_FILE,
+                              DEFAULT_TRANSFORM_FILE, MountingsFileError, read_mountings)
+from laser_node import geometry
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
-from laser_node.pairing import ScanPairing
+from laser_node.pairing import ScanGrouping, ScanPairing
 from laser_node.params import Param, ParameterError, build, check_values, node_rows, table
+from laser_node.sim.config import ScannerListParam
 from laser_node.tuning import TUNABLE
 
 
@@ -50,7 +53,35 @@ def icp_settings(values, prefix):
 # laser_left's mounting from the robot's URDF (robot_state_publisher) instead of ~left_to_base.
 TF_ROWS = [Param('use_tf', False, '', 'read ~left_to_base once at start from TF (base_footprint -> laser_left)'),
            Param('tf_timeout', 5.0, 's', 'with ~use_tf: how long to wait for that transform', low=0.0, low_open=True)]
+
+
+class CombinerScannerListParam(ScannerListParam):
+    """~scanners of the scan_combiner: name, topic, frame, mounting of each scanner."""
+    keys = {
+        'name': (True, Param('name', '', '', "the scanner; the cloud's scanner field is its index in the list")),
+        'topic': (False, Param('topic', '', '', 'its sensor_msgs/LaserScan topic; default <name>/scan')),
+        'frame': (False, Param('frame', '', '', 'frame_id of its scans; default the name')),
+        'mounting': (False, Param('mounting', (0.0, 0.0, 0.0), 'm, m, rad', 'its pose in base_footprint, a guess: '
+                                  '~mountings_file overrides it for the scanners it names')),
+    }
+
+    def check(self, value, error=ParameterError):
+        out = super().check(value, error)
+        if len(out) == 1:
+            raise error('~%s lists one scanner: give two or more, or [] for laser_left and laser_right' % self.name)
+        for entry in out:
+            entry.setdefault('topic', entry['name'] + '/scan')
+        return out
+
+
 SCAN_COMBINER = node_rows('scan_combiner', TF_ROWS, [
+    CombinerScannerListParam('scanners', [], '', "N scanners (name, topic, frame, mounting [m, m, rad]) merged "
+                             "by their mountings in base_footprint; []: laser_left/scan and laser_right/scan with "
+                             '~transform_file and ~left_to_base'),
+    Param('mountings_file', DEFAULT_MOUNTINGS_FILE, '', "with ~scanners: the joint calibration's mountings, used "
+          'for every scanner it names when the file exists'),
+    Param('motion_compensation', False, '', 'move every beam (its scan stamp + index * time_increment) with odom '
+          "to the robot's pose at the cloud's stamp, the newest scan's; on in config/scan_combiner_industrial.yaml"),
     Param('transform_file', DEFAULT_TRANSFORM_FILE, '', 'right -> left 4x4 from calibration'),
     Param('pair_slop', 0.06, 's', 'the most two paired scans may differ in time', low=0.0, low_open=True),
     Param('single_timeout', 0.15, 's', 'a scan waiting this long for its partner, or whose other scanner has '
@@ -149,7 +180,9 @@ CALIBRATION = node_rows('laser_calibration', [
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
              'laser_calibration': 'calibration.yaml'}
 # Loaded over NODE_YAML under a profile (pipeline.launch profile:=thesis); the controller's are CONTROLLER_PROFILES.
-PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml'}
+# The scan_combiner's 'industrial': the four-scanner robot (laser_node.sim: config/simulator_industrial.yaml).
+PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml',
+                ('scan_combiner', 'industrial'): 'scan_combiner_industrial.yaml'}
 NODES = ('scan_combiner', 'aligner', 'controller', 'laser_calibration')
 
 
@@ -236,13 +269,49 @@ def node_values(node, overrides=None, profile=None):
 
 # ---------------------------------------------------------------- factories
 def make_pairing(values):
+    """The scan grouping of the scan_combiner's values: ScanPairing ('left', 'right'), or with ~scanners
+    a ScanGrouping of their names."""
+    if values.get('scanners'):
+        return ScanGrouping([s['name'] for s in values['scanners']], values['pair_slop'], values['single_timeout'])
     return ScanPairing(values['pair_slop'], values['single_timeout'])
 
 
-def make_combiner(values, right_to_left):
+def scanner_mountings(values):
+    """With ~scanners: [(x m, y m, yaw rad)] of each scanner in base_footprint, from ~mountings_file where it
+    exists and names the scanner, else its own mounting. ParameterError names a scanner that has neither,
+    and a mountings file that cannot be read."""
+    path = os.path.expanduser(values['mountings_file']) if values['mountings_file'] else ''
+    calibrated = {}
+    if path and os.path.exists(path):
+        try:
+            calibrated = read_mountings(path)[0]
+        except MountingsFileError as exc:
+            raise ParameterError(str(exc))
+    out = []
+    for entry in values['scanners']:
+        mounting = calibrated.get(entry['name'], entry.get('mounting'))
+        if mounting is None:
+            raise ParameterError('~scanners: %s has no mounting and %s does not name it: give its mounting '
+                                 '[x, y, yaw] (m, m, rad) in base_footprint' % (entry['name'], path or
+                                                                               '~mountings_file'))
+        out.append(tuple(float(v) for v in mounting))
+    return out
+
+
+def make_combiner(values, right_to_left=None):
+    """The ScanCombiner of the scan_combiner's values: of ~scanners' mountings (scanner_mountings), or with
+    [] of `right_to_left` (transform.txt) and ~left_to_base."""
     p = build(CombinerParams, values)
+    if values.get('scanners'):
+        return ScanCombiner.of_scanners([geometry.se2_to_matrix(*m) for m in scanner_mountings(values)],
+                                        crop_radius=p.crop_radius, self_filter_radius=p.self_filter_radius)
     return ScanCombiner(right_to_left, p.left_to_base, crop_radius=p.crop_radius,
                         self_filter_radius=p.self_filter_radius)
+
+
+def make_motion_compensation(values):
+    """A MotionCompensation (feed it odometry) when ~motion_compensation, else None."""
+    return MotionCompensation() if values['motion_compensation'] else None
 
 
 def make_aligner(values, reference):

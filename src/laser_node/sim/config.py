@@ -122,22 +122,27 @@ CONTACTS = [
 
 
 class ScannerListParam(Param):
-    """The ~scanners row: a list of mappings, one per scanner, checked key by key (see SCANNER_KEYS)."""
+    """The ~scanners row: a list of mappings, one per scanner, checked key by key (`keys`: SCANNER_KEYS; the
+    scan_combiner's list has its own)."""
+    keys = None  # {key: (required, Param row)}; None: SCANNER_KEYS
 
     def range_text(self):
         return 'a list of {%s}' % ', '.join(key if required else key + '?' for key, (required, _) in
-                                           SCANNER_KEYS.items())
+                                           self.scanner_keys().items())
 
     def check(self, value, error=params.ParameterError):
         if not isinstance(value, (list, tuple)):
             raise error('~%s must be %s, got %r' % (self.name, self.range_text(), value))
-        out = [_scanner_entry(self.name, k, entry, error) for k, entry in enumerate(value)]
+        out = [_scanner_entry(self.name, k, entry, error, self.scanner_keys()) for k, entry in enumerate(value)]
         names = [entry['name'] for entry in out]
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise error('~%s names %s more than once: each scanner needs its own name (its topic is '
                         '/<name>/scan)' % (self.name, ', '.join(twice)))
         return out
+
+    def scanner_keys(self):
+        return SCANNER_KEYS if self.keys is None else self.keys
 
 
 # key: (required, Param row that checks its value)
@@ -160,16 +165,16 @@ def _with_guesses(unknown, prefix=''):
                      for name, guess in unknown)
 
 
-def _scanner_entry(row_name, k, entry, error):
+def _scanner_entry(row_name, k, entry, error, keys):
     """One ~scanners entry with its values checked and the optional keys filled in."""
     where = '~%s[%d]' % (row_name, k)
     if not isinstance(entry, dict):
-        raise error('%s must be a mapping {%s}, got %r' % (where, ', '.join(SCANNER_KEYS), entry))
-    unknown = params.unknown_names(sorted(entry), SCANNER_KEYS)
+        raise error('%s must be a mapping {%s}, got %r' % (where, ', '.join(keys), entry))
+    unknown = params.unknown_names(sorted(entry), keys)
     if unknown:
         raise error('%s has unknown keys: %s' % (where, _with_guesses(unknown)))
     out = {}
-    for key, (required, row) in SCANNER_KEYS.items():
+    for key, (required, row) in keys.items():
         if key not in entry:
             if required:
                 raise error('%s has no %s: %s' % (where, key, row.doc))
@@ -178,8 +183,9 @@ def _scanner_entry(row_name, k, entry, error):
             out[key] = row.check(entry[key], error)
         except params.ParameterError as exc:
             raise error('%s.%s' % (where, str(exc).lstrip('~')))
-    if not out['name'] or not out['model']:
-        raise error('%s: name and model must not be empty, got %r' % (where, entry))
+    empty = [key for key, (required, row) in keys.items() if required and out[key] == '']
+    if empty:
+        raise error('%s: %s must not be empty, got %r' % (where, ' and '.join(empty), entry))
     out.setdefault('frame', out['name'])
     return out
 

@@ -5,7 +5,9 @@ The core objects the nodes run are built as the nodes build them
 the nodes wire them, with the same latencies: a scan becomes available when
 its sweep ends, its cloud carries the sweep's start stamp, the scans are
 paired by the scan_combiner's ScanPairing (a scan alone after its
-single_timeout), the aligner sees which scanners a cloud holds, the
+single_timeout) and merged by its ScanCombiner (`CloudStream`; a robot of
+more than two scanners by their list, config/scan_combiner_industrial.yaml,
+with its motion compensation), the aligner sees which scanners a cloud holds, the
 controller runs at its rate and the base obeys after its actuation latency.
 It is for fast, deterministic tests and for tuning; the ROS closed loop
 (rostest) remains the judge of the nodes. One difference: the aligner's
@@ -17,7 +19,6 @@ from typing import List
 
 from laser_node import docking, geometry, pipeline
 from laser_node.controller import DOCKED, FAILED, SEARCHING, Target
-from laser_node.scan import laser_scan_to_points
 from laser_node.sim.messages import laser_scan
 from laser_node.sim.simulation import GroundTruthOutput, OdomOutput, ScanOutput
 
@@ -35,6 +36,63 @@ def scans_of(outputs):
             (left if o.scanner.name == 'laser_left' else right).append(
                 laser_scan(o.scanner, _stamp(o.stamp), o.ranges))
     return left, right
+
+
+class CloudStream:
+    """The scan_combiner in process: the simulator's scans and odometry in, combined clouds out.
+
+    values: the scan_combiner's (`combiner_values`); right_to_left: transform.txt's matrix (the two-scanner
+    contract; unused with ~scanners). Scans are grouped by scanner name ('left' / 'right' for the TurtleBot's
+    two); odometry and the scans' header stamps share the messages' clock (`_stamp`).
+    """
+
+    def __init__(self, values, right_to_left):
+        self.values = values
+        self.right_to_left = right_to_left
+        self.pairing = pipeline.make_pairing(values)
+        self.combiner = pipeline.make_combiner(values, right_to_left)
+        self.compensation = pipeline.make_motion_compensation(values)
+        self.uncompensated = 0   # clouds merged as they are, their odometry missing (the node warns)
+
+    def restart(self):
+        """Scans waiting from before a pause (a navigation drive) are stale: group anew."""
+        self.pairing = pipeline.make_pairing(self.values)
+
+    def add(self, output, now):
+        """An OdomOutput or a ScanOutput of the simulator, received at `now`: the Releases it completes."""
+        if isinstance(output, OdomOutput):
+            if self.compensation is not None:
+                self.compensation.add(_stamp(output.stamp).to_sec(), output.pose)
+            return []
+        name = output.scanner.name
+        if not self.values['scanners']:
+            name = 'left' if name == 'laser_left' else 'right'
+        return self.pairing.add(name, laser_scan(output.scanner, _stamp(output.stamp), output.ranges), output.stamp,
+                                now)
+
+    def flush(self, now):
+        released = self.pairing.flush(now)
+        self.pairing.take_notices()
+        return released
+
+    def combine(self, release):
+        """((N,2) points in base_footprint, (N,) scanner index) of a Release."""
+        points, scanners, compensated = self.combiner.combine_scans(release.scans, self.compensation)
+        if self.compensation is not None and not compensated:
+            self.uncompensated += 1
+        return points, scanners
+
+
+def combiner_values(sim, overrides=None):
+    """The scan_combiner's values for `sim`'s robot: its YAML, for more than two scanners the industrial
+    one's with the simulated scanners as told (their names, told mountings; no mountings file), then
+    `overrides`."""
+    if len(sim.scanners) <= 2:
+        return pipeline.node_values('scan_combiner', overrides)
+    told = {'scanners': [{'name': s.name, 'frame': s.frame_id, 'mounting': list(s.told_mount)} for s in sim.scanners],
+            'mountings_file': ''}
+    told.update(overrides or {})
+    return pipeline.node_values('scan_combiner', told, profile='industrial')
 
 
 def calibrate(sim, overrides=None, cycles=6):
@@ -132,10 +190,8 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
     navigator = navigator or navigate_in_process
     import time as wall
     config = config or {}
-    combiner_values = pipeline.node_values('scan_combiner', config.get('scan_combiner'))
     controller_values = pipeline.node_values('controller', config.get('controller'), profile)
-    pairing = pipeline.make_pairing(combiner_values)
-    combiner = pipeline.make_combiner(combiner_values, right_to_left)
+    stream = CloudStream(combiner_values(sim, config.get('scan_combiner')), right_to_left)
     aligner = pipeline.make_aligner(pipeline.node_values('aligner', config.get('aligner'), profile), reference)
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
@@ -151,21 +207,18 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
         for o in sim.advance_to(t):
             if isinstance(o, OdomOutput):
                 session.add_odom(o.stamp, o.pose)
+                stream.add(o, t)
             elif isinstance(o, GroundTruthOutput):
                 run.trajectory.append((o.stamp,) + tuple(o.pose))
             elif isinstance(o, ScanOutput):
-                side = 'left' if o.scanner.name == 'laser_left' else 'right'
-                released += pairing.add(side, laser_scan(o.scanner, _stamp(o.stamp), o.ranges), o.stamp, t)
-        released += pairing.flush(t)
-        pairing.take_notices()
+                released += stream.add(o, t)
+        released += stream.flush(t)
         if getattr(session, 'charging_required', False):
             session.add_charging(t, sim.mated_contacts() is not None)
         if getattr(session, 'view_check_until', None) is not None:
             session.add_map_pose(sim.true_pose())   # a perfect localizer: the map is the world
         for r in released:
-            points, scanners = combiner.combine_labelled(
-                laser_scan_to_points(r.left) if r.left is not None else None,
-                laser_scan_to_points(r.right) if r.right is not None else None)
+            points, scanners = stream.combine(r)
             c0 = wall.process_time()
             a = aligner.update(points, r.stamp, set(scanners.tolist()))
             run.frame_costs.append(wall.process_time() - c0)
@@ -190,7 +243,7 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
             arrived, message = navigator(sim, session.navigation_goal)
             t = sim.time
             session.navigation_ended(t, arrived, message)
-            pairing = pipeline.make_pairing(combiner_values)   # scans from before the drive are stale
+            stream.restart()   # scans from before the drive are stale
         if session.done and end_at is None:
             end_at = t
             run.result = DOCKED if session.result.success else FAILED

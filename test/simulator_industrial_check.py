@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""rostest node: the simulator as the industrial robot publishes four scanners and obeys linear.y.
+"""rostest node: the simulator as the industrial robot publishes four scanners and obeys linear.y; the
+scan_combiner merges the four into one cloud.
 
 Started by test/simulator_industrial.test next to a running simulator.
 """
@@ -12,9 +13,9 @@ import rospy
 import rostest
 import tf2_ros
 from geometry_msgs.msg import PoseStamped, Twist
-from sensor_msgs.msg import LaserScan
+from sensor_msgs.msg import LaserScan, PointCloud2
 
-from laser_node import pipeline
+from laser_node import cloud, pipeline
 from laser_node_ros.harness import wait_for
 from simulator_topics_check import Recorder, yaw_of
 
@@ -29,6 +30,7 @@ class SimulatorIndustrial(unittest.TestCase):
         rospy.init_node('simulator_industrial_check')
         cls.scans = {name: Recorder('/%s/scan' % name, LaserScan) for name in NAMES}
         cls.truth = Recorder('/ground_truth/pose', PoseStamped)
+        cls.clouds = Recorder('/combined_cloud', PointCloud2)
         cls.tf_buffer = tf2_ros.Buffer()
         cls.tf_listener = tf2_ros.TransformListener(cls.tf_buffer)
         cls.cmd = rospy.Publisher('/mobile_base/commands/velocity', Twist, queue_size=10)
@@ -87,6 +89,18 @@ class SimulatorIndustrial(unittest.TestCase):
         self.assertGreater(side, 0.45)
         self.assertLess(side, 0.7)
         self.assertLess(abs(ahead), 0.05)
+
+    def test_4_the_combiner_merges_the_four_scanners_stamped_with_the_newest_scan(self):
+        start = time.time()
+        time.sleep(1.0)
+        msgs = self.clouds.since(start)
+        self.assertGreater(len(msgs), 0.8 * 25 * 1.0)
+        newest = {name: {m.header.stamp for m in self.scans[name].since(start - 1.0)} for name in NAMES}
+        for m in msgs[1:]:
+            self.assertEqual(cloud.cloud_scanners(m), {0, 1, 2, 3})
+            self.assertEqual(m.header.frame_id, 'base_footprint')
+            self.assertTrue(any(m.header.stamp in stamps for stamps in newest.values()),
+                            'a cloud is stamped with one of its scans (the newest)')
 
 
 if __name__ == '__main__':

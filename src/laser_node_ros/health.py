@@ -58,30 +58,34 @@ class _NodeHealth:
 
 
 class ScanCombinerHealth(_NodeHealth):
-    """Each scanner's rate and silence, and the pairing offset; made before the node subscribes."""
+    """Each scanner's rate and silence, and the grouping offset; made before the node subscribes.
 
-    def __init__(self, values):
+    topics: {scanner key as the grouping names it: its scan topic}, default laser_left/scan and laser_right/scan.
+    """
+
+    def __init__(self, values, topics=None):
         super().__init__(build(health.ScanHealthParams, values))
+        topics = topics or {side: 'laser_%s/scan' % side for side in SIDES}
         self.pair_slop = values['pair_slop']
-        self.arrivals = {side: health.RecentSamples(self.p.rate_window) for side in SIDES}
+        self.arrivals = {key: health.RecentSamples(self.p.rate_window) for key in topics}
         self.last_pair = None
-        for side in SIDES:
+        for key, topic in topics.items():
             # Named as a person knows it: its topic, remapped as the node's subscription is.
-            name = health.scanner_name(rospy.resolve_name('laser_%s/scan' % side))
-            self.add(name, lambda now, side=side, name=name: health.scanner_status(
-                name, self.arrivals[side], now, self.started, self.p))
+            name = health.scanner_name(rospy.resolve_name(topic))
+            self.add(name, lambda now, key=key, name=name: health.scanner_status(
+                name, self.arrivals[key], now, self.started, self.p))
         self.add('pairing', lambda now: health.pairing_status(self.last_pair, now, self.pair_slop, self.p))
 
-    def on_scan(self, side, scan):
+    def on_scan(self, key, scan):
         with self.lock:
-            self.arrivals[side].add(rospy.get_time(), scan.header.stamp.to_sec())
+            self.arrivals[key].add(rospy.get_time(), scan.header.stamp.to_sec())
 
     def on_release(self, release):
-        """A pairing.Release published: a pair's stamp offset (a scan alone says nothing of it)."""
-        if release.left is not None and release.right is not None:
-            offset = abs((release.left.header.stamp - release.right.header.stamp).to_sec())
+        """A pairing.Release published: the spread of its scans' stamps (a scan alone says nothing of it)."""
+        stamps = [s.header.stamp.to_sec() for s in release.scans if s is not None]
+        if len(stamps) > 1:
             with self.lock:
-                self.last_pair = (rospy.get_time(), offset)
+                self.last_pair = (rospy.get_time(), max(stamps) - min(stamps))
 
 
 class AlignerHealth(_NodeHealth):

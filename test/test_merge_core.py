@@ -111,6 +111,23 @@ def test_each_beam_is_moved_to_the_robot_pose_at_the_cloud_stamp():
     assert np.ptp(uncompensated[:, 0]) > 0.02
 
 
+def test_the_motion_of_a_turning_robot_is_its_pose_in_the_reference_pose_and_extrapolated_a_little():
+    compensation = MotionCompensation()
+    def pose(t):
+        return (0.2 * t, 0.1 * t * t, 3.0 + 1.5 * t)   # yaw crosses pi: unwrapped
+    for k in range(20):   # odometry at 50 Hz, yaw wrapped as a message carries it
+        x, y, yaw = pose(0.02 * k)
+        compensation.add(0.02 * k, (x, y, geometry.wrap_angle(yaw)))
+    times = [0.1, 0.2, 0.3]
+    motion = compensation.motion(times, 0.25)
+    for t, m in zip(times, motion):
+        expected = geometry.relative_se2(pose(0.25), pose(t))
+        assert m[:2] == pytest.approx(expected[:2], abs=2e-4) and geometry.wrap_angle(m[2]) == pytest.approx(
+            expected[2], abs=1e-9)
+    assert compensation.motion([0.38 + 0.1], 0.38) is not None      # 0.1 s past the newest odometry
+    assert compensation.motion([0.38 + 0.2], 0.38) is None          # too far ahead: not guessed
+
+
 # ---------------------------------------------------------------- the aligned pose of a driving robot
 def aligned_errors(compensated, speed=0.3, near=0.04):
     """[m] |aligned - true| translation, one per cloud, of the TurtleBot driving through the goal at `speed`
@@ -160,3 +177,22 @@ def test_without_compensation_the_same_clouds_are_off_by_the_motion():
     errors = aligned_errors(compensated=False)
     print('uncompensated: %s mm' % ['%.2f' % (1e3 * e) for e in errors])
     assert min(errors) > 0.0025
+
+
+def test_the_in_process_loop_merges_the_industrial_robots_four_scanners_by_their_list():
+    world = load_world(os.path.join(pipeline.config_dir(), 'worlds', 'industrial_hall.yaml'))
+    overrides = dict(pipeline.read_config('simulator_industrial.yaml'), seed=4)
+    del overrides['world_file']
+    sim = Simulation(world, overrides)
+    stream = loop.CloudStream(loop.combiner_values(sim), None)
+    assert stream.compensation is not None
+    clouds = []
+    for k in range(1, 26):   # 0.5 s at 50 Hz
+        t = 0.02 * k
+        released = []
+        for output in sim.advance_to(t):
+            if isinstance(output, (ScanOutput, OdomOutput)):
+                released += stream.add(output, t)
+        clouds += [stream.combine(r) for r in released + stream.flush(t)]
+    assert len(clouds) >= 10
+    assert all(set(scanners.tolist()) == {0, 1, 2, 3} for _, scanners in clouds[2:])

@@ -9,6 +9,7 @@ scanners:
 motion_compensation: true   # four scanners 10 ms apart on a driving base: each beam moved to the cloud's stamp
 crop_radius: 4.0            # [m] the body alone reaches 1.12 m from its centre: the dock lies farther out
 pair_slop: 0.04             # [s] the four scans of one 40 ms cycle lie within one period of the newest
-single_timeout: 0.06        # [s] a scanner silent this long (> its 40 ms period) is overdue
+single_timeout: 0.1         # [s] a scanner silent this long (2.5 of its 40 ms periods: a loaded host delays
+                            # scans by tens of ms) is overdue, its group goes without it
 expected_scan_rate: 25.0    # [Hz] S300: 40 ms cycle
 slow_scan_rate: 20.0        # [Hz]

@@ -130,9 +130,10 @@ def test_the_motion_of_a_turning_robot_is_its_pose_in_the_reference_pose_and_ext
 
 # ---------------------------------------------------------------- the aligned pose of a driving robot
 def aligned_errors(compensated, speed=0.3, near=0.04):
-    """[m] |aligned - true| translation, one per cloud, of the TurtleBot driving through the goal at `speed`
-    (its two scanners 40 ms apart), against a reference taken standing still at the goal, of the clouds
-    taken within `near` of it (farther, the ICP's own bias grows: 0.7 mm at 0.1 m standing still)."""
+    """([m] |aligned - true| translation, [m] the fold: how far apart each scanner's part alone is aligned),
+    one per cloud, of the TurtleBot driving through the goal at `speed` (its two scanners 40 ms apart), against
+    a reference taken standing still at the goal, of the clouds taken within `near` of it (farther, the ICP's
+    own bias grows: 0.7 mm at 0.1 m standing still)."""
     world = load_world(os.path.join(pipeline.config_dir(), 'worlds', 'thesis_dock.yaml'))
     sim = Simulation(world, {'initial_pose': list(world.goal), 'seed': 5, 'exact': True, 'range_noise': False,
                              'wheel_slip_sigma': 0.0, 'scan_jitter': 0.0, 'laser_left_phase': 0.0,
@@ -142,7 +143,7 @@ def aligned_errors(compensated, speed=0.3, near=0.04):
                               geometry.invert(left) @ right)
     goal = sim.true_pose()
     sim.set_pose(0.5, *geometry.compose_se2(goal, (-0.12, 0.0, 0.0)))   # standing still at the goal until then
-    aligner, reference, errors, t = None, None, [], 0.0
+    aligner, reference, errors, folds, t = None, None, [], [], 0.0
     while t < 0.9 + 0.16 / speed:   # until the robot is past the goal
         t += 0.02
         if t >= 0.5:
@@ -163,20 +164,28 @@ def aligned_errors(compensated, speed=0.3, near=0.04):
                 if math.hypot(*truth[:2]) < near:
                     assert sim.base.velocity[0] == pytest.approx(speed)
                     errors.append(math.hypot(a.pose[0] - truth[0], a.pose[1] - truth[1]) if a.good else math.inf)
+                    each = [geometry.matrix_to_se2(aligner.icp.align_reference_onto(points[scanners == k],
+                                                                                    a.goal_in_robot).transform)
+                            for k in (0, 1)]
+                    folds.append(math.hypot(each[0][0] - each[1][0], each[0][1] - each[1][1]))
     assert stream.uncompensated == 0 and len(errors) >= 2
-    return errors
+    return errors, folds
 
 
 def test_a_robot_driving_at_0_3_m_s_is_aligned_within_a_millimetre_with_the_motion_compensated():
-    errors = aligned_errors(compensated=True)
-    print('compensated: %s mm' % ['%.2f' % (1e3 * e) for e in errors])
-    assert max(errors) < 0.001
+    errors, folds = aligned_errors(compensated=True)
+    print('compensated: aligned %s mm, fold %s mm' % (['%.2f' % (1e3 * e) for e in errors],
+                                                   ['%.2f' % (1e3 * f) for f in folds]))
+    assert max(errors) < 0.001 and max(folds) < 0.0015
 
 
 def test_without_compensation_the_same_clouds_are_off_by_the_motion():
-    errors = aligned_errors(compensated=False)
-    print('uncompensated: %s mm' % ['%.2f' % (1e3 * e) for e in errors])
-    assert min(errors) > 0.0025
+    """The dock's beams of laser_left come ~75 ms before laser_right's (40 ms of phase, and each sees the dock
+    at the other end of its sweep): 23 mm at 0.3 m/s folded into one cloud, which the ICP averages to ~3 mm."""
+    errors, folds = aligned_errors(compensated=False)
+    print('uncompensated: aligned %s mm, fold %s mm' % (['%.2f' % (1e3 * e) for e in errors],
+                                                     ['%.2f' % (1e3 * f) for f in folds]))
+    assert min(errors) > 0.0025 and min(folds) > 0.015
 
 
 def test_the_in_process_loop_merges_the_industrial_robots_four_scanners_by_their_list():

@@ -104,8 +104,12 @@ class ScanCombinerNode:
                 rospy.loginfo('scan_combiner: %s is back, combining all scanners again', self.topics[notice[1]])
             elif notice[0] == 'missing':
                 missing, alone = self.topics[notice[1]], self.topics[notice[2]]
-                rospy.logwarn('scan_combiner: no scan from %s to pair with %s within %.2f s: publishing %s alone '
-                              'until it is back', missing, alone, self.pairing.single_timeout, alone)
+                if len(self.topics) == 2:
+                    rospy.logwarn('scan_combiner: no scan from %s to pair with %s within %.2f s: publishing %s alone '
+                                  'until it is back', missing, alone, self.pairing.single_timeout, alone)
+                else:
+                    rospy.logwarn('scan_combiner: no scan from %s to group with %s within %.2f s: publishing the '
+                                  'others without it until it is back', missing, alone, self.pairing.single_timeout)
             else:
                 side, problem = notice[1], notice[2]
                 self.warn(rospy.logwarn, (side, problem), 'scan_combiner: dropping a scan from %s: %s'

@@ -15,7 +15,7 @@ import numpy as np
 from laser_node import geometry
 from laser_node.controller import OdomHistory
 from laser_node.params import param_field
-from laser_node.scan import beam_angles, laser_scan_to_points, valid_beams
+from laser_node.scan import laser_scan_to_points, valid_beams
 
 # The TurtleBot's mountings as interface.md tells them ([x m, y m, yaw rad] in base_footprint): the
 # defaults of ~left_to_base and of the simulator's scanners. A real robot measures its own.
@@ -77,15 +77,11 @@ class MotionCompensation:
         return np.column_stack((c * dx + s * dy, -s * dx + c * dy, at[:, 2] - reference[2]))
 
 
-def scan_points_and_times(scan):
-    """((N,2) points [m] in the scanner frame, (N,) time [s] of each beam) of a LaserScan's valid beams:
-    beam i is taken at the header's stamp plus i * time_increment."""
-    r = np.asarray(scan.ranges, dtype=float)
-    mask = valid_beams(r, scan.range_min, scan.range_max)
-    index = np.flatnonzero(mask)
-    theta = beam_angles(scan.angle_min, scan.angle_increment, r.size)[mask]
-    points = np.column_stack((r[mask] * np.cos(theta), r[mask] * np.sin(theta)))
-    return points, scan.header.stamp.to_sec() + index * float(scan.time_increment)
+def beam_times(scan):
+    """(N,) time [s] of each valid beam of a LaserScan, in laser_scan_to_points' order: beam i is taken at
+    the header's stamp plus i * time_increment."""
+    index = np.flatnonzero(valid_beams(scan.ranges, scan.range_min, scan.range_max))
+    return scan.header.stamp.to_sec() + index * float(scan.time_increment)
 
 
 def reference_time(scans):
@@ -133,18 +129,18 @@ class ScanCombiner:
         per scanner. With `compensation` (a MotionCompensation) every beam is moved to the robot's pose
         at reference_time(scans); compensated is False when its odometry does not cover them (the
         points are then merged as they are)."""
+        points = [None if s is None else laser_scan_to_points(s) for s in scans]
         if compensation is None:
-            return self.combine_points([None if s is None else laser_scan_to_points(s) for s in scans]) + (False,)
-        measured = [None if s is None else scan_points_and_times(s) for s in scans]
-        times = [m[1] for m in measured if m is not None]
+            return self.combine_points(points) + (False,)
+        times = [beam_times(s) for s in scans if s is not None]
         motion = compensation.motion(np.concatenate(times), reference_time(scans)) if times else None
         if motion is None:
-            return self.combine_points([None if m is None else m[0] for m in measured]) + (False,)
+            return self.combine_points(points) + (False,)
         parts, labels, start = [], [], 0
-        for label, (transform, m) in enumerate(zip(self.scanner_to_base, measured)):
-            if m is None or not len(m[0]):
+        for label, (transform, pts) in enumerate(zip(self.scanner_to_base, points)):
+            if pts is None or not len(pts):
                 continue
-            pts = geometry.transform_points(transform, m[0])
+            pts = geometry.transform_points(transform, pts)
             dx, dy, dyaw = motion[start:start + len(pts)].T
             start += len(pts)
             c, s = np.cos(dyaw), np.sin(dyaw)

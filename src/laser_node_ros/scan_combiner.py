@@ -56,6 +56,9 @@ class ScanCombinerNode:
             topics = {entry['name']: entry['topic'] for entry in values['scanners']}
             self.combiner = pipeline.make_combiner(values)
             source = 'scanners %s' % ', '.join(topics)
+            if values['use_tf']:
+                rospy.logwarn('scan_combiner: ~use_tf reads laser_left of the two-scanner contract; with ~scanners '
+                              'the mountings are the list\'s and ~mountings_file\'s, TF is not read')
         else:
             topics = {side: 'laser_%s/scan' % side for side in ('left', 'right')}
             transform_file = path_value(values, 'transform_file')

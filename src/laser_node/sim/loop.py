@@ -48,7 +48,6 @@ class CloudStream:
 
     def __init__(self, values, right_to_left):
         self.values = values
-        self.right_to_left = right_to_left
         self.pairing = pipeline.make_pairing(values)
         self.combiner = pipeline.make_combiner(values, right_to_left)
         self.compensation = pipeline.make_motion_compensation(values)

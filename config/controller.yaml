@@ -2,7 +2,8 @@
 # (In parentheses: the range; a value outside it refuses the node at start, naming it.)
 # The approach is the thesis' (turn, drive); the fine stage measures standing still, averaged,
 # and moves on odometry at creep speed, round after round, until within fine_tolerance.
-profile: precise  # (one of 'precise', 'thesis')
+profile: precise  # (one of 'precise', 'thesis', 'holonomic')
+base: differential  # (one of 'differential', 'holonomic') the chassis (a holonomic one obeys linear.y; this profile leaves it 0, the holonomic profile uses it)
 fitness_threshold: 0.0001 # [m^2] (> 0.0) no motion while the Target's fitness is above it (1 cm RMS)
 stale_timeout: 0.35       # [s] (> 0.0) a Target older than this stops the robot (zero Twist)
 rate: 50.0                # [Hz] (> 0.0 and <= 1000.0) control loop

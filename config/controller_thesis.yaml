@@ -2,7 +2,8 @@
 # (In parentheses: the range; a value outside it refuses the node at start, naming it.)
 # Units: metres, radians, seconds; fitness in m^2. Every row is one the thesis regulator reads
 # (laser_node.controller.ThesisParams, whose defaults these are), or the node's own.
-profile: thesis  # (one of 'precise', 'thesis')
+profile: thesis  # (one of 'precise', 'thesis', 'holonomic')
+base: differential  # (one of 'differential', 'holonomic') the chassis: the thesis' regulation drives a differential one only
 fitness_threshold: 0.01   # [m^2] (> 0.0) the thesis' gate: 10 cm RMS
 stale_timeout: 0.35       # [s] (> 0.0) (safety, same in both profiles)
 rate: 50.0                # [Hz](> 0.0 and <= 1000.0)

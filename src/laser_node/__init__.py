@@ -16,8 +16,8 @@ Modules:
   combiner     both scans in base_footprint, cropped, the robot's own body dropped (thesis 4.2)
   calibration  the scanners' extrinsic calibration and the reference scan (thesis 4.1), one module per stage
   aligner      the goal seen from the robot: ICP of the reference onto each combined cloud (thesis 4.3)
-  controller   the docking regulations (thesis 4.4) behind one interface: the thesis' and the precise one
-  motion       odometry moves (turns and straight lines) under one set of limits; the staging geometry
+  controller   the docking regulations (thesis 4.4) behind one interface: the thesis', the precise, the holonomic
+  motion       odometry moves (turns, straight lines, holonomic pose moves) under one set of limits; the staging geometry
   docking      Dock and Undock goals: retries, deadlines, the obstacle check
   docks        the dock database: a folder per taught dock, and teaching one
   health       OK / WARN / ERROR of the pipeline from its numbers, in words a person acts on

@@ -37,6 +37,14 @@ PreciseRegulator (precise)  a robot outside a narrow corridor along the
          less of the dock). The turns of the fine stage are bounded in total;
          when it gives up it turns to the goal heading first and says how far
          it is.
+HolonomicRegulator (holonomic)  a holonomic base (linear.y): the approach
+         moves in x, y and yaw at once onto the goal, wherever it lies (no
+         turn first, no staging), within speed and acceleration limits; then
+         the precise fine stage, each correction one straight move onto the
+         goal pose in x, y and yaw together (laser_node.motion's pose move).
+Each regulator says which `~base` it drives (`bases`): the thesis' only a
+differential one, the holonomic only a holonomic one, the precise either
+(on a holonomic base as on a differential one, linear.y 0).
 
 Turning centre (precise). No base turns exactly about the point its
 integrator told the package (base_footprint, where `~left_to_base` is
@@ -62,7 +70,7 @@ from typing import Optional
 import numpy as np
 
 from laser_node.geometry import compose_se2, invert_se2, relative_se2, wrap_angle
-from laser_node.motion import MOVE, TURN, MoveLimits, OdomMoves, staging_plan, staging_pose, turn_rate, turns_in
+from laser_node.motion import MOVE, POSE, TURN, MoveLimits, OdomMoves, staging_plan, staging_pose, turn_rate, turns_in
 from laser_node.params import param_field
 
 
@@ -182,6 +190,38 @@ class PreciseParams(RegulatorParams):
 
 
 @dataclass
+class HolonomicParams(RegulatorParams):
+    # config/controller_holonomic.yaml holds the same. The approach moves in x, y and yaw at once (turn_kp on the
+    # heading error, no turn first: turn_ki, turn_integral_limit, drive_heading_kp and retarget_bearing are not
+    # read); the fine stage is the precise one's, each correction one straight move in x, y and yaw.
+    final_tolerance: float = default_of(RegulatorParams, 'final_tolerance', 0.001)    # 0.06 deg
+    # A mecanum wheel turns the base with the lever (track + wheelbase) / 2: its dead band is a slower turn.
+    min_angular_speed: float = default_of(RegulatorParams, 'min_angular_speed', 0.03)
+    far_drive_speed: float = default_of(PreciseParams, 'far_drive_speed', 0.2)
+    slow_distance: float = default_of(PreciseParams, 'slow_distance', 0.2)
+    max_lateral_speed: float = param_field(0.2, 'm/s', 'fastest sideways (linear.y; a line needing more is driven '
+                                           'slower along the same line)', low=0.0, low_open=True, high=0.3)
+    linear_acceleration: float = param_field(0.5, 'm/s^2', 'the approach changes its speed at most this fast '
+                                             '(x and y together; the base\'s own limit or below)',
+                                             low=0.0, low_open=True)
+    angular_acceleration: float = param_field(1.5, 'rad/s^2', 'and its turn rate at most this fast',
+                                              low=0.0, low_open=True)
+    odometry_turn_kp: float = default_of(PreciseParams, 'odometry_turn_kp', 4.0)
+    odometry_drive_kp: float = default_of(PreciseParams, 'odometry_drive_kp', 4.0)
+    long_fine_speed: float = param_field(0.1, 'm/s', 'speed of fine moves longer than approach_tolerance',
+                                         low=0.0, low_open=True)
+    max_fine_turn_total: float = default_of(PreciseParams, 'max_fine_turn_total', 1.5)
+    turning_centre: tuple = default_of(PreciseParams, 'turning_centre', (0.0, 0.0))
+    turning_centre_prior_sigma: float = default_of(PreciseParams, 'turning_centre_prior_sigma', 0.01)
+    still_measurement_sigma: float = default_of(PreciseParams, 'still_measurement_sigma', 0.0007)
+    max_turning_centre: float = default_of(PreciseParams, 'max_turning_centre', 0.05)
+    settle_time: float = default_of(PreciseParams, 'settle_time', 0.2)
+    measure_frames: int = default_of(PreciseParams, 'measure_frames', 10)
+    max_fine_iterations: int = default_of(PreciseParams, 'max_fine_iterations', 8)
+    stop_lead_time: float = default_of(PreciseParams, 'stop_lead_time', 0.05)
+
+
+@dataclass
 class Target:
     x: float            # [m] goal in the robot frame at `stamp`
     y: float            # [m]
@@ -205,16 +245,17 @@ class OdomHistory:
     def latest(self):
         return self.poses[-1][1] if self.poses else None
 
-    def velocity(self, window=0.06):
-        """(forward speed [m/s], turn rate [rad/s]) over the last `window` seconds of odometry."""
+    def twist(self, window=0.06):
+        """(forward [m/s], leftward [m/s], turn rate [rad/s]) over the last `window` seconds of odometry,
+        in the robot frame at the window's start."""
         if len(self.poses) < 2:
-            return 0.0, 0.0
+            return 0.0, 0.0, 0.0
         t1, p1 = self.poses[-1]
         t0, p0 = next(((t, p) for t, p in reversed(self.poses) if t <= t1 - window), self.poses[0])
         if t1 <= t0:
-            return 0.0, 0.0
-        dx, _, dyaw = relative_se2(p0, p1)
-        return dx / (t1 - t0), dyaw / (t1 - t0)
+            return 0.0, 0.0, 0.0
+        dx, dy, dyaw = relative_se2(p0, p1)
+        return dx / (t1 - t0), dy / (t1 - t0), dyaw / (t1 - t0)
 
     def at(self, stamp):
         """Pose interpolated at `stamp`; None outside the history."""
@@ -296,6 +337,7 @@ class Regulator:
     read (a docking session's, shared by its attempts); a new one if None.
     """
     params_class = RegulatorParams
+    bases = ('differential', 'holonomic')   # the ~base values (BASES) it may drive (a holonomic base obeys vx and wz too)
 
     def __init__(self, params, odom=None):
         self.p = params
@@ -370,12 +412,16 @@ class Regulator:
         if self.started is None:
             self.started = now
             self.status = TURNING
+        return self.regulate(now, robot), self.status
+
+    def regulate(self, now, robot):
+        """The Twist once the gate lets the robot move; `robot` its odometry pose."""
         gx, gy, gangle = relative_se2(robot, self.goal_odom)
         if self.status in (TURNING, DRIVING):
             v, w = self.approach(now, robot, math.hypot(gx, gy), gx)
         else:
             v, w = self.fine(now, robot, gx, gangle)
-        return Twist(vx=v, wz=w), self.status
+        return Twist(vx=v, wz=w)
 
     def on_doubt(self, now):
         """The robot was stopped for doubt (no odometry, a stale or poor Target) after it had moved."""
@@ -431,6 +477,9 @@ class Regulator:
 class ThesisRegulator(Regulator):
     """The thesis' staged law: approach, correct x at creep speed, turn to the final angle (PI)."""
     params_class = ThesisParams
+    # Its law is the thesis' differential one, kept as the documented baseline: a holonomic base runs the
+    # holonomic profile (pipeline.make_regulator_params refuses the pair at start).
+    bases = ('differential',)
 
     def fine(self, now, robot, gx, gangle):
         if self.status == FINE:
@@ -625,17 +674,100 @@ class PreciseRegulator(Regulator):
         return 0.0, 0.0
 
 
-def fine_move_limits(p):
-    """The fine stage's MoveLimits from PreciseParams `p`: creep speed, to a quarter of the tolerances."""
+def fine_move_limits(p, long_move_speed=None, lateral_speed=math.inf):
+    """The fine stage's MoveLimits from PreciseParams (or HolonomicParams) `p`: creep speed, to a quarter of the
+    tolerances; moves longer than approach_tolerance at `long_move_speed` [m/s] (None: p.backoff_speed), sideways
+    at most `lateral_speed` [m/s]."""
     return MoveLimits(turn_kp=p.odometry_turn_kp, drive_kp=p.odometry_drive_kp, max_turn_speed=p.max_angular_speed,
-                      min_turn_speed=p.min_angular_speed, speed=p.fine_speed, long_move_speed=p.backoff_speed,
+                      min_turn_speed=p.min_angular_speed, speed=p.fine_speed,
+                      long_move_speed=p.backoff_speed if long_move_speed is None else long_move_speed,
                       long_move=p.approach_tolerance, min_speed=p.fine_speed * 0.5,
                       turn_tolerance=p.final_tolerance * 0.25, move_tolerance=p.fine_tolerance * 0.25,
-                      overshoot=4.0, stop_lead_time=p.stop_lead_time, settle_between_moves=True)
+                      overshoot=4.0, stop_lead_time=p.stop_lead_time, settle_between_moves=True,
+                      lateral_speed=lateral_speed)
 
 
+class HolonomicRegulator(PreciseRegulator):
+    """A holonomic base's: x, y and yaw at once onto the goal, then the precise fine stage (module docstring).
+
+    The approach drives the steered point straight at the goal from wherever
+    it lies (ahead, beside or behind: nothing here turns to face it), turning
+    to the goal heading on the way, with the speed slowing into the goal as
+    the precise approach does and every command ramped within the
+    accelerations. Within `approach_tolerance` and `turn_tolerance` the
+    precise fine stage takes over: each correction after a still measurement
+    is one straight move onto the goal pose in x, y and yaw together (no
+    back-off: a sideways error is driven out sideways).
+    """
+    params_class = HolonomicParams
+    bases = ('holonomic',)
+
+    def __init__(self, params, odom=None):
+        super().__init__(params, odom)
+        self.commanded = STOP          # the approach's last command (its ramp starts there)
+
+    def on_doubt(self, now):
+        self.commanded = STOP
+        super().on_doubt(now)
+
+    def regulate(self, now, robot):
+        if self.status in (TURNING, DRIVING):
+            return self.holonomic_approach(now, robot)
+        self.commanded = STOP
+        stage = self.stage
+        if stage.phase == FinePhase.MOVE:
+            twist = Twist(*stage.moves.twist(self.odom, fine_move_limits(self.p, self.p.long_fine_speed, self.p.max_lateral_speed)))
+            if stage.moves.done:
+                stage.enter(FinePhase.SETTLE, now)
+            return twist
+        gx, _, gangle = relative_se2(robot, self.goal_odom)
+        v, w = self.fine(now, robot, gx, gangle)
+        return Twist(vx=v, wz=w)
+
+    def holonomic_approach(self, now, robot):
+        """The Twist of the approach: toward the goal's position and heading at once."""
+        p = self.p
+        gx, gy, gangle = relative_se2(robot, self.goal_odom)
+        distance = math.hypot(gx, gy)
+        if distance < p.approach_tolerance and abs(gangle) < p.turn_tolerance:
+            self.begin_fine(now)
+            self.commanded = STOP
+            return STOP
+        self.status = DRIVING
+        vx = vy = 0.0
+        if distance >= p.approach_tolerance:
+            speed = self.approach_speed(distance)
+            vx, vy = speed * gx / distance, speed * gy / distance
+            if abs(vy) > p.max_lateral_speed:   # slower along the same line
+                vx, vy = vx * p.max_lateral_speed / abs(vy), math.copysign(p.max_lateral_speed, vy)
+        w = self.clamp_w(p.turn_kp * gangle, allow_small=distance >= p.approach_tolerance)
+        self.commanded = ramped(self.commanded, Twist(vx, vy, w), p.linear_acceleration * self.step_period,
+                                p.angular_acceleration * self.step_period)
+        return self.commanded
+
+    def aim_point(self, robot):
+        return self.goal_odom
+
+    def route(self, robot, goal):
+        """One straight move onto `goal` (x, y and heading together)."""
+        return [(POSE, tuple(goal))]
+
+
+def ramped(last, wanted, linear_step, angular_step):
+    """The Twist `wanted`, changed from `last` by at most `linear_step` [m/s] (x and y together) and
+    `angular_step` [rad/s]: within the accelerations over one step."""
+    dx, dy = wanted.vx - last.vx, wanted.vy - last.vy
+    change = math.hypot(dx, dy)
+    if change > linear_step:
+        dx, dy = dx * linear_step / change, dy * linear_step / change
+    dw = max(-angular_step, min(angular_step, wanted.wz - last.wz))
+    return Twist(last.vx + dx, last.vy + dy, last.wz + dw)
+
+
+# ~base: the chassis a regulator may drive (Regulator.bases).
+BASES = ('differential', 'holonomic')
 # ~profile -> the regulator it runs.
-REGULATORS = {'precise': PreciseRegulator, 'thesis': ThesisRegulator}
+REGULATORS = {'precise': PreciseRegulator, 'thesis': ThesisRegulator, 'holonomic': HolonomicRegulator}
 
 
 def make_regulator(params, odom=None):

@@ -24,7 +24,7 @@ from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
 from laser_node.calibration import CalibrationParams, Calibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
-from laser_node.controller import REGULATORS
+from laser_node.controller import BASES, REGULATORS
 from laser_node.docking import DockingParams
 from laser_node.docks import Teacher
 from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
@@ -94,6 +94,9 @@ TEACH_ROWS = _teach_rows()
 CONTROLLER_NODE = [
     Param('profile', 'precise', '', 'the regulation (laser_node.controller.REGULATORS); its parameters are the rows '
           'of its own dataclass, and config/controller*.yaml holds them', choices=tuple(REGULATORS)),
+    Param('base', 'differential', '', "the chassis: differential (cmd_vel's linear.y always 0) or holonomic "
+          "(linear.y obeyed); the profile's regulator must drive it (holonomic: the holonomic profile or the "
+          "precise one; the thesis' is refused). Default: the profile's first", choices=BASES),
     Param('rate', 50.0, 'Hz', 'control loop rate', low=0.0, low_open=True, high=1000.0),
     Param('autostart', False, '', "dock to the default dock as soon as the pipeline runs (the thesis' "
           'experiment); false: wait for Dock goals'),
@@ -118,7 +121,8 @@ CONTROLLER_NODE = [
           choices=('battery_state', 'bool')),
 ] + table(DockingParams) + table(ControllerHealthParams) + TEACH_ROWS
 # The YAML of each profile, in config/: the defaults of every parameter under that profile.
-CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml'}
+CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesis.yaml',
+                       'holonomic': 'controller_holonomic.yaml'}
 
 # ---------------------------------------------------------------- laser_calibration
 # The coarse ICP stage (laser_node.calibration: its own Gauss-Newton fine stage follows).
@@ -194,10 +198,12 @@ def controller_table(profile=None):
     The regulator's parameter dataclass gives the defaults (`_profile:=thesis` by rosrun runs the thesis'
     values); a profile not in REGULATORS is refused (ParameterError naming them).
     """
-    profile_row = CONTROLLER_NODE[0]
+    profile_row, base_row = CONTROLLER_NODE[:2]
     profile = profile_row.check(profile_row.default if profile is None else profile)
-    rows = node_rows('controller', CONTROLLER_NODE, table(REGULATORS[profile].params_class))
-    return [row.renamed(row.name, profile) if row is profile_row else row for row in rows]
+    regulator = REGULATORS[profile]
+    rows = node_rows('controller', CONTROLLER_NODE, table(regulator.params_class))
+    defaults = {profile_row.name: profile, base_row.name: regulator.bases[0]}
+    return [row.renamed(row.name, defaults[row.name]) if row.name in defaults else row for row in rows]
 
 
 def controller_yaml(profile=None):
@@ -252,8 +258,18 @@ def make_aligner(values, reference):
 
 
 def make_regulator_params(values):
-    """The parameter dataclass of the regulator `values['profile']` names, from the controller's values."""
-    return build(REGULATORS[values['profile']].params_class, values)
+    """The parameter dataclass of the regulator `values['profile']` names, from the controller's values.
+
+    A profile whose regulator cannot drive `values['base']` is refused (ParameterError saying which
+    profiles can)."""
+    regulator = REGULATORS[values['profile']]
+    if values['base'] not in regulator.bases:
+        raise ParameterError('~profile %s cannot drive ~base %s (its regulator drives only %s): set ~profile to one '
+                             'of %s, or ~base to %s' % (
+                                 values['profile'], values['base'], ' or '.join(regulator.bases),
+                                 ', '.join(n for n, r in REGULATORS.items() if values['base'] in r.bases),
+                                 ' or '.join(regulator.bases)))
+    return build(regulator.params_class, values)
 
 
 def make_docking_params(values=None):

@@ -31,8 +31,10 @@ does not, the attempt fails (FAILED_TO_CHARGE) and backs off to retry; and an
 Undock succeeds only once the signal says the charging ended.
 
 Something in the path that the reference does not explain
-(path_obstruction) stops the robot; it waits up to `obstacle_wait` and goes
-on, or fails. A goal whose robot already stands within `docked_distance` /
+(path_obstruction) stops the robot; the path is where it travels, in
+whatever direction (travel_of: odometry's, ahead, aside or behind; turning
+in place, the disc it sweeps; standing, toward the goal). It waits up to
+`obstacle_wait` and goes on, or fails. A goal whose robot already stands within `docked_distance` /
 `docked_angle` of the goal succeeds from a still measurement without a move.
 An UndockSession drives straight back out along the dock's axis on
 odometry, the dock still tracked, when the robot is docked.
@@ -133,30 +135,53 @@ class DockingParams:
                                         'this long for it to end', low=0.0, low_open=True)
 
 
-def path_obstruction(live, reference_in_robot, goal_xy, half_width, distance, robot_radius=0.0):
-    """Points of `live` (robot frame) in the path to the goal that the aligned reference does not explain.
+def path_obstruction(live, reference_in_robot, travel_xy, half_width, distance, robot_radius=0.0):
+    """Points of `live` (robot frame) in the path of a travel by `travel_xy` that the aligned reference does not explain.
 
     The path is the band of `half_width` around the segment from the robot
-    centre to the goal position, ahead of the robot's own body
-    (`robot_radius`) and on to the goal plus half_width. A point within
-    `distance` of a reference point (both in the robot frame) is the dock.
+    centre along `travel_xy` [m] (robot frame, any direction: ahead, aside or
+    behind), ahead of the robot's own body (`robot_radius`) and on to its end
+    plus half_width. A travel shorter than half_width (a turn in place, the
+    last millimetres) sweeps the disc of half_width about the robot centre.
+    A point within `distance` of a reference point (both in the robot frame)
+    is the dock.
     """
     live = np.asarray(live, dtype=float)[:, :2]
     if len(live) == 0:
         return live
-    goal = np.asarray(goal_xy, dtype=float)
-    length = float(np.hypot(*goal))
-    if length < 1e-6:
-        return live[:0]
-    axis = goal / length
-    along = live @ axis
-    across = np.abs(live @ np.array([-axis[1], axis[0]]))
-    near = live[(along > robot_radius) & (along < length + half_width) & (across < half_width)]
+    travel = np.asarray(travel_xy, dtype=float)
+    length = float(np.hypot(*travel))
+    if length < half_width:
+        near = live[(live ** 2).sum(axis=1) < half_width ** 2]
+    else:
+        axis = travel / length
+        along = live @ axis
+        across = np.abs(live @ np.array([-axis[1], axis[0]]))
+        near = live[(along > robot_radius) & (along < length + half_width) & (across < half_width)]
     reference = np.asarray(reference_in_robot, dtype=float)[:, :2]
     if len(near) == 0 or len(reference) == 0:
         return near
     d2 = ((near[:, None, :] - reference[None, :, :]) ** 2).sum(axis=2).min(axis=1)
     return near[d2 > distance ** 2]
+
+
+# Odometry faster than these moves or turns the robot (slower: it stands, and goes next toward the goal).
+MOVING_SPEED = 0.01    # [m/s]
+TURNING_RATE = 0.02    # [rad/s]
+
+
+def travel_of(odom, goal_xy):
+    """[m] (x, y) in the robot frame of the travel the obstacle check watches: where odometry says the robot
+    moves (x, y or both, for as far as the goal is), nothing when it turns in place (the swept disc), the goal
+    when it stands. `odom` a controller.OdomHistory, `goal_xy` the goal in the robot frame."""
+    vx, vy, wz = odom.twist()
+    speed = math.hypot(vx, vy)
+    if speed > MOVING_SPEED:
+        reach = math.hypot(*goal_xy) / speed
+        return vx * reach, vy * reach
+    if abs(wz) > TURNING_RATE:
+        return 0.0, 0.0
+    return tuple(goal_xy)
 
 
 @dataclass
@@ -302,7 +327,7 @@ class DockingSession(Session):
         target = self.last_trusted
         if target is None or abs(target.stamp - stamp) > 1e-6:
             return   # only a frame whose Target is trusted says where the path runs
-        self.set_obstruction(path_obstruction(live, reference_in_robot, (target.x, target.y),
+        self.set_obstruction(path_obstruction(live, reference_in_robot, travel_of(self.odom, (target.x, target.y)),
                                               self.p.path_half_width, self.p.obstacle_distance), now)
 
     def set_obstruction(self, points, now):

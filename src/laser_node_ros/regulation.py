@@ -9,7 +9,8 @@ paired by stamp (the session judges what stands in the path) and, with
 ~charging_topic, the charging signal (a sensor_msgs/BatteryState's
 power_supply_status or a std_msgs/Bool, by ~charging_type), steps it at
 ~rate and on every untrusted Target, publishes its Twist (none while the
-navigation stack drives the robot to the staging pose) and says its state.
+navigation stack drives the robot to the staging pose; linear.y only with
+~base holonomic) and says its state.
 The docking server (laser_node_ros.docking_server) starts and cancels sessions.
 """
 import math
@@ -166,7 +167,9 @@ class Regulation:
     # ---------------------------------------------------------------- output
     def publish(self, twist):
         cmd = Twist()
-        cmd.linear.x, cmd.linear.y, cmd.angular.z = twist.vx, twist.vy, twist.wz
+        # linear.y only to a holonomic ~base (a differential one's regulators give 0; never sent to it).
+        cmd.linear.x, cmd.angular.z = twist.vx, twist.wz
+        cmd.linear.y = twist.vy if self.values['base'] == 'holonomic' else 0.0
         try:
             self.pub_cmd.publish(cmd)
         except rospy.ROSException:

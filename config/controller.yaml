@@ -97,6 +97,9 @@ surely_undocked: 0.02     # [m] (> 0.0) one trusted Target this far from the goa
                           # measurement at once (one frame is ~1 mm off): the approach starts 1 s sooner
 obstacle_wait: 10.0       # [s] (>= 0.0) something in the path this long fails the goal (OBSTRUCTED)
 path_half_width: 0.22     # [m] (> 0.0) the path's half width: the TurtleBot 2's radius (0.177 m) and a margin
+turning_radius: 0.18      # [m] (>= 0.0) turning in place, the body sweeps the disc this far about base_footprint
+                          # (the path then): its farthest point (the TurtleBot 2, round, sweeps nothing new; a 2 x 1 m
+                          # base: 1.12 m). The combiner's self filter drops the TurtleBot's own returns within 0.2 m
 obstacle_distance: 0.03   # [m] (> 0.0) a live point farther than this from the aligned reference is not the dock
 obstacle_points: 3        # (>= 1) so many such points in the path are an obstacle (fewer: noise)
 # Docks on the map: Teach stores the dock's pose in ~map_frame when TF has ~map_frame -> ~base_frame; a Dock

@@ -130,10 +130,11 @@ def test_the_obstacle_check_looks_where_the_robot_travels_sideways_behind_or_tur
     found = docking.path_obstruction(live, no_dock, (0.5, 0.0), 0.22, 0.03)   # ahead
     assert len(found) == 3 and np.all(found[:, 0] > 0.3)
     assert len(docking.path_obstruction(live, no_dock, (-0.5, 0.0), 0.22, 0.03)) == 0   # backing away from both
-    # Turning in place (or the last millimetres): the disc it sweeps, not a band toward the goal.
-    touching = np.array([[0.15, -0.1], [0.16, -0.1], [0.15, -0.11]])
-    assert len(docking.path_obstruction(np.vstack((live, touching)), no_dock, (0.0, 0.0), 0.22, 0.03)) == 3
-    assert len(docking.path_obstruction(live, no_dock, (0.001, 0.0), 0.22, 0.03)) == 0
+    # Turning in place: the disc its body sweeps (a 2 x 1 m base: 1.12 m), not a band toward the goal.
+    corner = np.array([[0.9, -0.5], [0.91, -0.5], [0.9, -0.51]])
+    found = docking.path_obstruction(np.vstack((live, corner)), no_dock, None, 0.22, 0.03, turning_radius=1.12)
+    assert len(found) == 9
+    assert len(docking.path_obstruction(np.vstack((live, corner)), no_dock, None, 0.22, 0.03, turning_radius=0.3)) == 0
 
 
 def test_the_travel_watched_is_odometry_s_motion_the_swept_disc_or_the_goal():
@@ -145,7 +146,7 @@ def test_the_travel_watched_is_odometry_s_motion_the_swept_disc_or_the_goal():
     goal = (0.5, 0.0)
     np.testing.assert_allclose(docking.travel_of(odom_moving(0.0, 0.1, 0.0), goal), (0.0, 0.5), atol=1e-9)
     np.testing.assert_allclose(docking.travel_of(odom_moving(-0.05, 0.0, 0.0), goal), (-0.5, 0.0), atol=1e-9)
-    assert docking.travel_of(odom_moving(0.0, 0.0, 0.3), goal) == (0.0, 0.0)
+    assert docking.travel_of(odom_moving(0.0, 0.0, 0.3), goal) is None
     assert docking.travel_of(odom_moving(0.0, 0.0, 0.0), goal) == goal
 
 

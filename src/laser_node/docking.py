@@ -119,6 +119,9 @@ class DockingParams:
                                        low=0.0)
     path_half_width: float = param_field(0.22, 'm', "the path's half width: the TurtleBot 2's radius (0.177 m) "
                                          'and a margin', low=0.0, low_open=True)
+    turning_radius: float = param_field(0.18, 'm', 'turning in place, the body sweeps the disc this far about '
+                                        'base_footprint (its farthest point: the TurtleBot 2, round, 0.177 m, sweeps '
+                                        'nothing new; a 2 x 1 m base 1.12 m)', low=0.0)
     obstacle_distance: float = param_field(0.03, 'm', 'a live point farther than this from the aligned reference '
                                            'is not the dock', low=0.0, low_open=True)
     obstacle_points: int = param_field(3, '', 'so many such points in the path are an obstacle (fewer: noise)',
@@ -135,25 +138,26 @@ class DockingParams:
                                         'this long for it to end', low=0.0, low_open=True)
 
 
-def path_obstruction(live, reference_in_robot, travel_xy, half_width, distance, robot_radius=0.0):
+def path_obstruction(live, reference_in_robot, travel_xy, half_width, distance, robot_radius=0.0, turning_radius=0.0):
     """Points of `live` (robot frame) in the path of a travel by `travel_xy` that the aligned reference does not explain.
 
     The path is the band of `half_width` around the segment from the robot
     centre along `travel_xy` [m] (robot frame, any direction: ahead, aside or
     behind), ahead of the robot's own body (`robot_radius`) and on to its end
-    plus half_width. A travel shorter than half_width (a turn in place, the
-    last millimetres) sweeps the disc of half_width about the robot centre.
-    A point within `distance` of a reference point (both in the robot frame)
-    is the dock.
+    plus half_width. `travel_xy` None is a turn in place: the path is the
+    disc of `turning_radius` that the body sweeps. A point within `distance`
+    of a reference point (both in the robot frame) is the dock.
     """
     live = np.asarray(live, dtype=float)[:, :2]
     if len(live) == 0:
         return live
-    travel = np.asarray(travel_xy, dtype=float)
-    length = float(np.hypot(*travel))
-    if length < half_width:
-        near = live[(live ** 2).sum(axis=1) < half_width ** 2]
+    if travel_xy is None:
+        near = live[(live ** 2).sum(axis=1) < turning_radius ** 2]
     else:
+        travel = np.asarray(travel_xy, dtype=float)
+        length = float(np.hypot(*travel))
+        if length < 1e-6:
+            return live[:0]
         axis = travel / length
         along = live @ axis
         across = np.abs(live @ np.array([-axis[1], axis[0]]))
@@ -172,15 +176,15 @@ TURNING_RATE = 0.02    # [rad/s]
 
 def travel_of(odom, goal_xy):
     """[m] (x, y) in the robot frame of the travel the obstacle check watches: where odometry says the robot
-    moves (x, y or both, for as far as the goal is), nothing when it turns in place (the swept disc), the goal
-    when it stands. `odom` a controller.OdomHistory, `goal_xy` the goal in the robot frame."""
+    moves (x, y or both, for as far as the goal is), None when it turns in place (path_obstruction: the disc
+    it sweeps), the goal when it stands. `odom` a controller.OdomHistory, `goal_xy` the goal in the robot frame."""
     vx, vy, wz = odom.twist()
     speed = math.hypot(vx, vy)
     if speed > MOVING_SPEED:
         reach = math.hypot(*goal_xy) / speed
         return vx * reach, vy * reach
     if abs(wz) > TURNING_RATE:
-        return 0.0, 0.0
+        return None
     return tuple(goal_xy)
 
 
@@ -328,7 +332,8 @@ class DockingSession(Session):
         if target is None or abs(target.stamp - stamp) > 1e-6:
             return   # only a frame whose Target is trusted says where the path runs
         self.set_obstruction(path_obstruction(live, reference_in_robot, travel_of(self.odom, (target.x, target.y)),
-                                              self.p.path_half_width, self.p.obstacle_distance), now)
+                                              self.p.path_half_width, self.p.obstacle_distance,
+                                              self.p.turning_radius, self.p.turning_radius), now)
 
     def set_obstruction(self, points, now):
         """The obstacle points of the latest frame (path_obstruction), or None when none are there."""

@@ -17,7 +17,7 @@
   <!-- true: laser_left's mounting from TF (base_footprint -> laser_left: the robot's URDF), not left_to_base -->
   <arg name="use_tf" default="false"/>
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
-  <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
+  <arg name="profile" default="precise"/>                    <!-- precise, thesis or holonomic -->
   <arg name="fitness_threshold" default=""/>                 <!-- [m^2] '' = the profile's (config/controller*.yaml) -->
   <arg name="autostart" default="false"/>                    <!-- true: dock at once (the thesis' experiment) -->
   <arg name="output" default="screen"/>                     <!-- the nodes' output: screen or log -->

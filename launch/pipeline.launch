@@ -8,7 +8,7 @@
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] laser_left in base_footprint -->
   <arg name="use_tf" default="false"/>                       <!-- true: laser_left's mounting from TF instead -->
   <arg name="crop_radius" default="2.0"/>                    <!-- [m] -->
-  <arg name="profile" default="precise"/>                    <!-- precise or thesis -->
+  <arg name="profile" default="precise"/>                    <!-- precise, thesis or holonomic -->
   <!-- [m^2] the controller's gate and the aligner's loss of track; '' = the profile's YAML (config/) -->
   <arg name="fitness_threshold" default=""/>
   <arg name="lost_fitness" default=""/>
@@ -38,10 +38,13 @@
   </node>
 
   <node pkg="laser_node" type="controller" name="controller" output="$(arg output)" required="true">
-    <rosparam file="$(find laser_node)/config/controller.yaml" command="load" unless="$(eval profile == 'thesis')"/>
-    <rosparam file="$(find laser_node)/config/controller_thesis.yaml" command="load" if="$(eval profile == 'thesis')"/>
-    <!-- The profile itself too: the node refuses any other than precise or thesis (a typo such as
-         profile:=fast must not run the precise profile silently). -->
+    <rosparam file="$(find laser_node)/config/controller.yaml" command="load"
+              unless="$(eval profile in ('thesis', 'holonomic'))"/>
+    <!-- controller_thesis.yaml, controller_holonomic.yaml (its ~base holonomic: linear.y on cmd_vel) -->
+    <rosparam file="$(find laser_node)/config/controller_$(arg profile).yaml" command="load"
+              if="$(eval profile in ('thesis', 'holonomic'))"/>
+    <!-- The profile itself too: the node refuses any other than precise, thesis or holonomic (a typo such
+         as profile:=fast must not run the precise profile silently). -->
     <param name="profile" value="$(arg profile)"/>
     <param name="autostart" value="$(arg autostart)"/>
     <param name="transform_file" value="$(arg transform_file)"/>

@@ -251,6 +251,7 @@ class BadInputCheck(unittest.TestCase):
             (['controller', '_rate:=0'], '~rate'),
             (['controller', '_rate:=-5'], '~rate'),
             (['controller', '_profile:=fast'], '~profile'),
+            (['controller', '_profile:=thesis', '_base:=holonomic'], '~profile thesis cannot drive ~base holonomic'),
             (['scan_combiner', '_crop_radius:=-1.0', '_transform_file:=' + self.transform], '~crop_radius'),
             (['scan_combiner', '_self_filter_radius:=3.0', '_transform_file:=' + self.transform],
              '~self_filter_radius'),
@@ -294,7 +295,7 @@ class BadInputCheck(unittest.TestCase):
         path = os.path.join(self.logs, 'pipeline_fast.log')
         wait_for(lambda: proc.poll() is not None, 90, 'roslaunch to stop after the controller refused profile fast')
         log = read(path)
-        self.assertIn("~profile must be one of 'precise', 'thesis', got 'fast'", log)
+        self.assertIn("~profile must be one of 'precise', 'thesis', 'holonomic', got 'fast'", log)
         self.assertNotIn('Traceback', log)
 
     # ------------------------------------------------------------------ files

@@ -25,12 +25,13 @@ def put_down(sim, goal, start_in_goal):
     sim.advance_to(sim.time + 0.5)
 
 
-def moved(trajectory):
-    """The farthest the robot got from where it was [m], on the ground truth averaged over 0.2 s (its noise)."""
+def moved(trajectory, samples=25):
+    """The farthest the robot got from where it was [m], on the ground truth averaged over `samples` (0.5 s at
+    50 Hz: its 0.3 mm noise per axis averages to 0.06 mm, so that a still robot never reads as 0.5 mm moved)."""
     xy = np.array([p[1:3] for p in trajectory])
-    if len(xy) < 10:
+    if len(xy) < samples:
         return 0.0
-    smooth = np.column_stack([np.convolve(xy[:, k], np.ones(10) / 10, mode='valid') for k in (0, 1)])
+    smooth = np.column_stack([np.convolve(xy[:, k], np.ones(samples) / samples, mode='valid') for k in (0, 1)])
     return float(np.max(np.hypot(*(smooth - smooth[0]).T)))
 
 

@@ -119,6 +119,29 @@ def test_the_approach_ramps_within_its_accelerations_and_a_stale_target_stops_it
     assert (twist.vx, twist.vy, twist.wz) == (0.0, 0.0, 0.0)
 
 
+def test_a_failed_holonomic_attempt_backs_off_to_the_staging_pose_in_one_straight_move():
+    """The dock lost while docking, then back: the retry's back-off is one pose move, sideways as needed."""
+    p = pipeline.make_docking_params()
+    session = docking.DockingSession(p, HolonomicParams(), 0.0)
+    goal = (0.4, -0.3, 0.5)   # in odom: the robot stands at the origin
+    t = 0.0
+    while t < 6.0:
+        session.add_odom(t, (0.0, 0.0, 0.0))
+        if t < 1.5 or t > 4.0:   # seen, lost for 2.5 s, seen again
+            session.add_target(Target(*goal, fitness=1e-5, stamp=t))
+        twist = session.step(t)
+        if session.retreat is not None:
+            break
+        t += 0.02
+    assert session.retreat is not None and session.retries == 1, session.detail
+    (kind, pose), = session.retreat.plan
+    assert kind == POSE
+    np.testing.assert_allclose(pose, geometry.compose_se2(goal, (-p.staging_distance, 0.0, 0.0)), atol=1e-9)
+    session.add_odom(t + 0.02, (0.0, 0.0, 0.0))
+    twist = session.step(t + 0.02)
+    assert twist.vy != 0.0 and twist.vx < 0.0   # back and aside at once, toward the staging pose
+
+
 # ---------------------------------------------------------------- the obstacle check in the direction of travel
 def test_the_obstacle_check_looks_where_the_robot_travels_sideways_behind_or_turning():
     box_left = np.array([[0.0, 0.35], [0.02, 0.36], [-0.02, 0.35]])     # 35 cm to the left

@@ -426,6 +426,11 @@ class Regulator:
     def on_doubt(self, now):
         """The robot was stopped for doubt (no odometry, a stale or poor Target) after it had moved."""
 
+    def retreat_plan(self, robot, goal, distance):
+        """The odometry plan from `robot` back to the staging pose `distance` [m] behind `goal` (a failed
+        attempt's back-off): turn, straight back along the line, turn to the goal heading (the dock stays ahead)."""
+        return staging_plan(robot, goal, distance)
+
     # ---------------------------------------------------------------- the approach
     def approach(self, now, robot, distance, gx):
         """(v, w) of the turn to where it aims and the drive there, until within approach_tolerance."""
@@ -751,6 +756,10 @@ class HolonomicRegulator(PreciseRegulator):
     def route(self, robot, goal):
         """One straight move onto `goal` (x, y and heading together)."""
         return [(POSE, tuple(goal))]
+
+    def retreat_plan(self, robot, goal, distance):
+        """One straight move onto the staging pose, heading as the goal on arrival: no turn to face anything."""
+        return [(POSE, staging_pose(goal, distance))]
 
 
 def ramped(last, wanted, linear_step, angular_step):

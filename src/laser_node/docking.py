@@ -9,7 +9,8 @@ or it fails: the dock never fitted (`acquire_timeout`), was lost while
 driving (`lost_timeout` without a trusted Target), a phase overran its
 timeout, or the controller gave up outside tolerance. A failed attempt backs
 off on odometry to the staging pose, `staging_distance` behind the goal on
-the dock's axis, facing the dock, and tries again, up to `max_retries`
+the dock's axis, facing the dock (the regulator's retreat_plan: a holonomic
+one in one straight move, no turn), and tries again, up to `max_retries`
 times; after the last it backs off there too and is left there, still, and
 the result says why (a documented choice: clear of the dock, where a retry or
 a person starts from, not wherever the last attempt stopped). Goal-level ends
@@ -56,7 +57,7 @@ import numpy as np
 from laser_node.controller import (DOCKED, FAILED, FINAL_TURN, FINE, SEARCHING, STOP, OdomHistory, Twist,
                                    average_poses, make_regulator)
 from laser_node.geometry import compose_se2
-from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_plan, staging_pose
+from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_pose
 from laser_node.params import param_field
 
 # Dock.action's feedback states and result codes (action/Dock.action holds the same numbers).
@@ -444,7 +445,7 @@ class DockingSession(Session):
                 self._new_attempt(now)
                 self.state = FB_RETRYING
                 return
-        self.retreat = OdomMoves(staging_plan(robot, goal, self.p.staging_distance))
+        self.retreat = OdomMoves(self.regulator.retreat_plan(robot, goal, self.p.staging_distance))
         self.retreat_started = now
         self.state = FB_BACKING_OFF
 
@@ -465,7 +466,7 @@ class DockingSession(Session):
                 return STOP
             if robot is None:
                 return STOP
-            v, w = self.retreat.step(self.odom, retreat_limits(self.p))
+            command = Twist(*self.retreat.twist(self.odom, retreat_limits(self.p)))
             if self.retreat.done:
                 self.retreat = None
                 if self.last_failure is not None:
@@ -474,7 +475,7 @@ class DockingSession(Session):
                 self._new_attempt(now)
                 self.state = FB_RETRYING
                 return STOP
-            return Twist(vx=v, wz=w)
+            return command
         if self.docked_at is not None:
             charging = self.charging_now()
             if charging:

@@ -43,7 +43,8 @@ Services used
   aligner/set_reference (laser_node/SetReference)  to dock onto a named dock
 
 Parameters (laser_node.pipeline.controller_table; config/controller.yaml: the 'precise' profile,
-config/controller_thesis.yaml: the thesis'). ~profile picks the regulator (laser_node.controller.REGULATORS),
+config/controller_thesis.yaml: the thesis', config/controller_holonomic.yaml: the holonomic one, which
+commands linear.y and needs ~base holonomic). ~profile picks the regulator (laser_node.controller.REGULATORS),
 whose parameter dataclass gives its rows and their defaults, so that `rosrun laser_node controller
 _profile:=thesis` runs the thesis' values (gate 0.01 m^2) as `pipeline.launch profile:=thesis` does; a
 parameter set explicitly still wins. The precise profile's:

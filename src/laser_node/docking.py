@@ -9,7 +9,8 @@ or it fails: the dock never fitted (`acquire_timeout`), was lost while
 driving (`lost_timeout` without a trusted Target), a phase overran its
 timeout, or the controller gave up outside tolerance. A failed attempt backs
 off on odometry to the staging pose, `staging_distance` behind the goal on
-the dock's axis, facing the dock, and tries again, up to `max_retries`
+the dock's axis, facing the dock (the regulator's retreat_plan: a holonomic
+one in one straight move, no turn), and tries again, up to `max_retries`
 times; after the last it backs off there too and is left there, still, and
 the result says why (a documented choice: clear of the dock, where a retry or
 a person starts from, not wherever the last attempt stopped). Goal-level ends
@@ -31,8 +32,10 @@ does not, the attempt fails (FAILED_TO_CHARGE) and backs off to retry; and an
 Undock succeeds only once the signal says the charging ended.
 
 Something in the path that the reference does not explain
-(path_obstruction) stops the robot; it waits up to `obstacle_wait` and goes
-on, or fails. A goal whose robot already stands within `docked_distance` /
+(path_obstruction) stops the robot; the path is where it travels, in
+whatever direction (travel_of: odometry's, ahead, aside or behind; turning
+in place, the disc it sweeps; standing, toward the goal). It waits up to
+`obstacle_wait` and goes on, or fails. A goal whose robot already stands within `docked_distance` /
 `docked_angle` of the goal succeeds from a still measurement without a move.
 An UndockSession drives straight back out along the dock's axis on
 odometry, the dock still tracked, when the robot is docked.
@@ -54,7 +57,7 @@ import numpy as np
 from laser_node.controller import (DOCKED, FAILED, FINAL_TURN, FINE, SEARCHING, STOP, OdomHistory, Twist,
                                    average_poses, make_regulator)
 from laser_node.geometry import compose_se2
-from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_plan, staging_pose
+from laser_node.motion import MOVE, MoveLimits, OdomMoves, staging_pose
 from laser_node.params import param_field
 
 # Dock.action's feedback states and result codes (action/Dock.action holds the same numbers).
@@ -117,6 +120,9 @@ class DockingParams:
                                        low=0.0)
     path_half_width: float = param_field(0.22, 'm', "the path's half width: the TurtleBot 2's radius (0.177 m) "
                                          'and a margin', low=0.0, low_open=True)
+    turning_radius: float = param_field(0.18, 'm', 'turning in place, the body sweeps the disc this far about '
+                                        'base_footprint (its farthest point: the TurtleBot 2, round, 0.177 m, sweeps '
+                                        'nothing new; a 2 x 1 m base 1.12 m)', low=0.0)
     obstacle_distance: float = param_field(0.03, 'm', 'a live point farther than this from the aligned reference '
                                            'is not the dock', low=0.0, low_open=True)
     obstacle_points: int = param_field(3, '', 'so many such points in the path are an obstacle (fewer: noise)',
@@ -133,30 +139,54 @@ class DockingParams:
                                         'this long for it to end', low=0.0, low_open=True)
 
 
-def path_obstruction(live, reference_in_robot, goal_xy, half_width, distance, robot_radius=0.0):
-    """Points of `live` (robot frame) in the path to the goal that the aligned reference does not explain.
+def path_obstruction(live, reference_in_robot, travel_xy, half_width, distance, robot_radius=0.0, turning_radius=0.0):
+    """Points of `live` (robot frame) in the path of a travel by `travel_xy` that the aligned reference does not explain.
 
     The path is the band of `half_width` around the segment from the robot
-    centre to the goal position, ahead of the robot's own body
-    (`robot_radius`) and on to the goal plus half_width. A point within
-    `distance` of a reference point (both in the robot frame) is the dock.
+    centre along `travel_xy` [m] (robot frame, any direction: ahead, aside or
+    behind), ahead of the robot's own body (`robot_radius`) and on to its end
+    plus half_width. `travel_xy` None is a turn in place: the path is the
+    disc of `turning_radius` that the body sweeps. A point within `distance`
+    of a reference point (both in the robot frame) is the dock.
     """
     live = np.asarray(live, dtype=float)[:, :2]
     if len(live) == 0:
         return live
-    goal = np.asarray(goal_xy, dtype=float)
-    length = float(np.hypot(*goal))
-    if length < 1e-6:
-        return live[:0]
-    axis = goal / length
-    along = live @ axis
-    across = np.abs(live @ np.array([-axis[1], axis[0]]))
-    near = live[(along > robot_radius) & (along < length + half_width) & (across < half_width)]
+    if travel_xy is None:
+        near = live[(live ** 2).sum(axis=1) < turning_radius ** 2]
+    else:
+        travel = np.asarray(travel_xy, dtype=float)
+        length = float(np.hypot(*travel))
+        if length < 1e-6:
+            return live[:0]
+        axis = travel / length
+        along = live @ axis
+        across = np.abs(live @ np.array([-axis[1], axis[0]]))
+        near = live[(along > robot_radius) & (along < length + half_width) & (across < half_width)]
     reference = np.asarray(reference_in_robot, dtype=float)[:, :2]
     if len(near) == 0 or len(reference) == 0:
         return near
     d2 = ((near[:, None, :] - reference[None, :, :]) ** 2).sum(axis=2).min(axis=1)
     return near[d2 > distance ** 2]
+
+
+# Odometry faster than these moves or turns the robot (slower: it stands, and goes next toward the goal).
+MOVING_SPEED = 0.01    # [m/s]
+TURNING_RATE = 0.02    # [rad/s]
+
+
+def travel_of(odom, goal_xy):
+    """[m] (x, y) in the robot frame of the travel the obstacle check watches: where odometry says the robot
+    moves (x, y or both, for as far as the goal is), None when it turns in place (path_obstruction: the disc
+    it sweeps), the goal when it stands. `odom` a controller.OdomHistory, `goal_xy` the goal in the robot frame."""
+    vx, vy, wz = odom.twist()
+    speed = math.hypot(vx, vy)
+    if speed > MOVING_SPEED:
+        reach = math.hypot(*goal_xy) / speed
+        return vx * reach, vy * reach
+    if abs(wz) > TURNING_RATE:
+        return None
+    return tuple(goal_xy)
 
 
 @dataclass
@@ -302,8 +332,9 @@ class DockingSession(Session):
         target = self.last_trusted
         if target is None or abs(target.stamp - stamp) > 1e-6:
             return   # only a frame whose Target is trusted says where the path runs
-        self.set_obstruction(path_obstruction(live, reference_in_robot, (target.x, target.y),
-                                              self.p.path_half_width, self.p.obstacle_distance), now)
+        self.set_obstruction(path_obstruction(live, reference_in_robot, travel_of(self.odom, (target.x, target.y)),
+                                              self.p.path_half_width, self.p.obstacle_distance,
+                                              self.p.turning_radius, self.p.turning_radius), now)
 
     def set_obstruction(self, points, now):
         """The obstacle points of the latest frame (path_obstruction), or None when none are there."""
@@ -414,7 +445,7 @@ class DockingSession(Session):
                 self._new_attempt(now)
                 self.state = FB_RETRYING
                 return
-        self.retreat = OdomMoves(staging_plan(robot, goal, self.p.staging_distance))
+        self.retreat = OdomMoves(self.regulator.retreat_plan(robot, goal, self.p.staging_distance))
         self.retreat_started = now
         self.state = FB_BACKING_OFF
 
@@ -435,7 +466,7 @@ class DockingSession(Session):
                 return STOP
             if robot is None:
                 return STOP
-            v, w = self.retreat.step(self.odom, retreat_limits(self.p))
+            command = Twist(*self.retreat.twist(self.odom, retreat_limits(self.p)))
             if self.retreat.done:
                 self.retreat = None
                 if self.last_failure is not None:
@@ -444,7 +475,7 @@ class DockingSession(Session):
                 self._new_attempt(now)
                 self.state = FB_RETRYING
                 return STOP
-            return Twist(vx=v, wz=w)
+            return command
         if self.docked_at is not None:
             charging = self.charging_now()
             if charging:

@@ -127,7 +127,8 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
     A session with a charging signal (`charging_required`) reads the simulator's contacts as it; one
     that checks whether the dock is in view is told the robot's true pose as its map pose; one
     that asks for navigation (`navigation_goal`, in the map frame, here the world) is driven there by
-    navigator(sim, goal) -> (arrived, message), in one go, the pipeline paused meanwhile.
+    navigator(sim, goal) -> (arrived, message), in one go, the pipeline paused meanwhile (the scan pairing
+    and the aligner start afresh after it).
     """
     navigator = navigator or navigate_in_process
     import time as wall
@@ -136,7 +137,8 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
     controller_values = pipeline.node_values('controller', config.get('controller'), profile)
     pairing = pipeline.make_pairing(combiner_values)
     combiner = pipeline.make_combiner(combiner_values, right_to_left)
-    aligner = pipeline.make_aligner(pipeline.node_values('aligner', config.get('aligner'), profile), reference)
+    aligner_values = pipeline.node_values('aligner', config.get('aligner'), profile)
+    aligner = pipeline.make_aligner(aligner_values, reference)
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
     state = None
@@ -191,6 +193,10 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
             t = sim.time
             session.navigation_ended(t, arrived, message)
             pairing = pipeline.make_pairing(combiner_values)   # scans from before the drive are stale
+            # So is the aligner's track: the node's aligner sees every frame of the drive and loses a track
+            # it cannot follow; here it saw none, and a track from before (a fit onto another dock's scene
+            # during the view check) would warm-start the first frame at the staging pose.
+            aligner = pipeline.make_aligner(aligner_values, reference)
         if session.done and end_at is None:
             end_at = t
             run.result = DOCKED if session.result.success else FAILED

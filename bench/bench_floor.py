@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """A day on the floor: Dock(bay) -> Undock -> the next bay, navigation in between, the contacts confirmed.
 
-  ./run.sh shell nice /usr/bin/python3 bench/bench_floor.py [--goals 100] [--seed 1] [--peer-goals 20]
+  ./run.sh shell nice /usr/bin/python3 bench/bench_floor.py [--goals 100] [--seed 1] [--peer-goals 100]
   ./run.sh shell nice /usr/bin/python3 bench/bench_floor.py --goals 6 --peer-goals 0 --results /tmp/floor.md
 
 The floor world (config/worlds/floor.yaml), in process: the core objects the
@@ -28,7 +28,7 @@ ground truth [mm] and heading [deg] against the taught goal, the time from
 the staging pose (the Dock result's docking_time less the view check and the
 navigation) and the navigation's time.
 
-The peer, in the same run: the first --peer-goals of the same plan on the
+The peer, in the same run: the first --peer-goals (default: all) of the same plan on the
 exact robot (mountings as told, turning about base_footprint, wheels exact),
 calibrated and taught the same way: what the robot's errors cost.
 
@@ -91,18 +91,14 @@ class Navigator(object):
 
 
 def teach(sim, contacts, right_to_left):
-    """(reference, goal on the map) of the dock with `contacts`, taught as the Teach goal teaches (its
-    ~teach_scans scan pairs) with the robot at the middle of the press window."""
+    """(reference, goal on the map) of the dock with `contacts`, taught with the robot at the middle of the
+    press window."""
     from laser_node.sim import loop
-    values = pipeline.node_values('controller')
     sim.set_pose(sim.time, *contacts.mated_pose(sim.cfg['contacts_press']))
     sim.advance_to(sim.time + 0.5)
-    teacher = pipeline.make_teacher(values, right_to_left)
-    while teacher.scans < values['teach_scans']:   # as the Teach goal does: ~teach_scans pairs, 10 at a time
-        teacher.add(*loop.scans_of(sim.advance_to(sim.time + 1.0)))
-    reference, problem = teacher.reference()
+    reference, problem = loop.teach(sim, right_to_left)
     if problem is not None:
-        raise SystemExit('bench_floor: teaching %s failed: %s' % (contacts.name, problem))
+        raise SystemExit('bench_floor: teaching %s failed: %s' % (contacts.name, problem[1]))
     return reference, sim.true_pose()
 
 
@@ -240,13 +236,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--goals', type=int, default=100, help='Dock goals in the day (default 100)')
     ap.add_argument('--seed', type=int, default=1, help="the robot's errors and the bays' order")
-    ap.add_argument('--peer-goals', type=int, default=20,
-                    help='goals of the same plan on the exact robot (the peer); 0: none')
+    ap.add_argument('--peer-goals', type=int, default=-1,
+                    help='the first goals of the same plan on the exact robot (the peer); 0: none; default: all')
     ap.add_argument('--results', default=str(HERE / 'results_floor.md'), help='the report to write')
     args = ap.parse_args(argv)
-    if args.goals < 1 or args.peer_goals < 0:
-        ap.error('--goals must be at least 1 and --peer-goals at least 0 (got %d, %d)' % (args.goals,
-                                                                                          args.peer_goals))
+    if args.peer_goals < 0:
+        args.peer_goals = args.goals
+    if args.goals < 1:
+        ap.error('--goals must be at least 1 (got %d)' % args.goals)
     started = time.monotonic()
     bays = plan_goals(max(args.goals, args.peer_goals), args.seed)
     runs = [('robot not as told', run_day(bays[:args.goals], args.seed, False, 'not as told'))]

@@ -182,3 +182,26 @@ def test_contacts_too_narrow_to_mate_fail_to_charge_after_the_retries_at_the_sta
     dx, dy, dyaw = geometry.relative_se2(staging_pose(truth, STAGING), run.final)
     assert math.hypot(dx, dy) < 0.03 and abs(dyaw) < 0.05, (dx, dy, dyaw)
     assert sim.mated_contacts() is None
+
+
+@pytest.mark.slow
+def test_from_one_dock_to_the_flat_bay_beside_its_look_alike_by_navigation_mated_on_the_first_try(floor):
+    """The day on the floor's step (bench/bench_floor.py): undocked at bay_1, Dock(bay_3) out of view
+    navigates (the view check fits bay_3's reference onto bay_1's scene first), docks at the flat bay in
+    the corridor beside its look-alike, mated on the first try, within 2 mm of the taught goal."""
+    from laser_node.sim import loop
+    sim, bay_1, _, right_to_left = floor
+    bay_3 = next(c for c in sim.world.contacts if c.name == 'bay_3')
+    sim.set_pose(sim.time, *bay_3.mated_pose(PRESS))
+    sim.advance_to(sim.time + 0.5)
+    reference, problem = loop.teach(sim, right_to_left)
+    assert problem is None, problem
+    goal = sim.true_pose()
+    sim.set_pose(sim.time, *staging_pose(bay_1, 0.5))
+    sim.advance_to(sim.time + 0.5)
+    run, outcome = loop.dock_goal(sim, reference, right_to_left, session=floor_session(sim.time, dock_on_map=goal),
+                                  timeout=300.0)
+    assert outcome.success and outcome.navigated and outcome.charging, outcome
+    assert outcome.num_retries == 0 and sim.mated_contacts() == 'bay_3'
+    dx, dy, _ = geometry.relative_se2(goal, run.final)
+    assert math.hypot(dx, dy) < 0.002

@@ -48,6 +48,17 @@ def calibrate(sim, overrides=None, cycles=6):
     return calibrator
 
 
+def teach(sim, right_to_left, overrides=None):
+    """A reference taught with the robot where it stands, as the Teach goal teaches it (the controller's
+    ~teach_scans scan pairs, 10 at a time; its YAML, then `overrides`): (reference, None) or (None,
+    (code, message))."""
+    values = pipeline.node_values('controller', overrides)
+    teacher = pipeline.make_teacher(values, right_to_left)
+    while teacher.scans < values['teach_scans']:
+        teacher.add(*scans_of(sim.advance_to(sim.time + 1.0)))
+    return teacher.reference()
+
+
 @dataclass
 class Run:
     result: str                 # docked, failed or timeout (the session had not ended)

@@ -105,6 +105,17 @@ def calibrate(sim, overrides=None, cycles=6):
     return calibrator
 
 
+def teach(sim, right_to_left, overrides=None):
+    """A reference taught with the robot where it stands, as the Teach goal teaches it (the controller's
+    ~teach_scans scan pairs, 10 at a time; its YAML, then `overrides`): (reference, None) or (None,
+    (code, message))."""
+    values = pipeline.node_values('controller', overrides)
+    teacher = pipeline.make_teacher(values, right_to_left)
+    while teacher.scans < values['teach_scans']:
+        teacher.add(*scans_of(sim.advance_to(sim.time + 1.0)))
+    return teacher.reference()
+
+
 @dataclass
 class Run:
     result: str                 # docked, failed or timeout (the session had not ended)
@@ -184,14 +195,16 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
     A session with a charging signal (`charging_required`) reads the simulator's contacts as it; one
     that checks whether the dock is in view is told the robot's true pose as its map pose; one
     that asks for navigation (`navigation_goal`, in the map frame, here the world) is driven there by
-    navigator(sim, goal) -> (arrived, message), in one go, the pipeline paused meanwhile.
+    navigator(sim, goal) -> (arrived, message), in one go, the pipeline paused meanwhile (the scan pairing
+    and the aligner start afresh after it).
     """
     navigator = navigator or navigate_in_process
     import time as wall
     config = config or {}
     controller_values = pipeline.node_values('controller', config.get('controller'), profile)
     stream = CloudStream(combiner_values(sim, config.get('scan_combiner')), right_to_left)
-    aligner = pipeline.make_aligner(pipeline.node_values('aligner', config.get('aligner'), profile), reference)
+    aligner_values = pipeline.node_values('aligner', config.get('aligner'), profile)
+    aligner = pipeline.make_aligner(aligner_values, reference)
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
     state = None
@@ -243,6 +256,10 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
             t = sim.time
             session.navigation_ended(t, arrived, message)
             stream.restart()   # scans from before the drive are stale
+            # So is the aligner's track: the node's aligner sees every frame of the drive and loses a track
+            # it cannot follow; here it saw none, and a track from before (a fit onto another dock's scene
+            # during the view check) would warm-start the first frame at the staging pose.
+            aligner = pipeline.make_aligner(aligner_values, reference)
         if session.done and end_at is None:
             end_at = t
             run.result = DOCKED if session.result.success else FAILED

@@ -14,6 +14,8 @@ jump_margin_linear: 0.03  # [m] (>= 0.0)
 jump_margin_angular: 0.05 # [rad] (>= 0.0)
 require_both_scanners: true  # a cloud from one scanner only (its 'scanner' field) is tracked but not
                              # trusted: the reference is both scanners', and a dead scanner is a fault
+min_scanners: 2           # (>= 1) with require_both_scanners: a trusted cloud holds this many scanners; 2 for
+                          # laser_left and laser_right (config/aligner_industrial.yaml: all 4 of the list)
 reacquire_after: 5        # (>= 1) untrusted frames in a row before the hypotheses are searched again
 # Acquisition grid: goal poses in the robot frame tried on the first frame and when lost.
 # It covers the thesis' starts: the dock in view, up to ~1.2 m and 30 deg from the goal.

@@ -20,8 +20,8 @@ import numpy as np
 from laser_node import geometry
 from laser_node.params import param_field
 
-TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER, SEARCHING = (
-    'tracking', 'acquired', 'jumped', 'lost', 'one scanner only', 'searching')
+TRACKING, ACQUIRED, JUMPED, LOST, ONE_SCANNER, SCANNER_MISSING, SEARCHING = (
+    'tracking', 'acquired', 'jumped', 'lost', 'one scanner only', 'scanner missing', 'searching')
 
 
 @dataclass
@@ -37,7 +37,11 @@ class AlignerParams:
     jump_margin_linear: float = param_field(0.03, 'm', 'allowed on top of speed x time', low=0.0)
     jump_margin_angular: float = param_field(0.05, 'rad', 'allowed on top of speed x time', low=0.0)
     reacquire_after: int = param_field(5, '', 'untrusted frames in a row before searching again', low=1)
-    require_both_scanners: bool = param_field(True, '', 'a cloud from one scanner only is tracked but not trusted')
+    require_both_scanners: bool = param_field(True, '', 'a cloud from fewer than ~min_scanners scanners (one only, '
+                                              'by default) is tracked but not trusted')
+    min_scanners: int = param_field(2, '', "with ~require_both_scanners: scanners a trusted cloud holds (its "
+                                    "'scanner' field); the industrial robot's 4: every scanner of the list",
+                                    low=1)
     hypothesis_x: list = param_field([0.0, 0.6, 1.2], 'm', 'goal positions tried, robot frame')
     hypothesis_y: list = param_field([-0.6, 0.0, 0.6], 'm', 'goal positions tried, robot frame')
     hypothesis_yaw: list = param_field([-0.5, 0.0, 0.5], 'rad', 'goal headings tried',
@@ -142,9 +146,10 @@ class DockAligner:
         """Alignment for a live cloud ((N,2) or (N,3), base_footprint) taken at `stamp` [s].
 
         `scanners`, optional: the set of scanners whose points the cloud holds.
-        The reference was taken with both; one alone may still fit (from afar
-        it sees most of the dock), but a dead scanner is a fault: the cloud is
-        tracked, and the result is not trusted. With `acquire` False a cloud
+        The reference was taken with all of them; fewer may still fit (from
+        afar one sees most of the dock), but a dead scanner is a fault: a
+        cloud of fewer than ~min_scanners is tracked, and the result is not
+        trusted (missing_scanners). With `acquire` False a cloud
         that finds no track is answered at once as lost (status 'searching')
         and the search is left to acquire_at().
         """
@@ -152,14 +157,26 @@ class DockAligner:
             if self.last is None and not acquire:
                 return self._lose('searching', SEARCHING)
             result = self._update(live, stamp)
-        if self.one_scanner_only(scanners) and result.good:
-            result.good, result.status = False, ONE_SCANNER
-            result.reason = 'the cloud holds one scanner only'
+        if self.missing_scanners(scanners) and result.good:
+            result.good = False
+            if len(scanners) < 2:
+                result.status, result.reason = ONE_SCANNER, 'the cloud holds one scanner only'
+            else:
+                result.status, result.reason = SCANNER_MISSING, 'the cloud holds %d of the %d scanners' % (
+                    len(scanners), self.params.min_scanners)
         return result
 
-    def one_scanner_only(self, scanners):
-        """True when a cloud of `scanners` (a set, or None: not known) is not to be trusted whatever it fits."""
-        return self.params.require_both_scanners and scanners is not None and len(scanners) < 2
+    def missing_scanners(self, scanners):
+        """True when a cloud of `scanners` (a set, or None: not known) is not to be trusted whatever it fits.
+
+        Every scanner of the list, not a share of the reference seen: the
+        reference is the surroundings all of them saw at Teach, the obstacle
+        check looks through each, and a safety scanner that went silent is a
+        fault to stop on, whichever side the dock is on; ~min_inlier_fraction
+        already judges how much of the reference a cloud covers.
+        """
+        p = self.params
+        return p.require_both_scanners and scanners is not None and len(scanners) < p.min_scanners
 
     def _update(self, live, stamp):
         live = np.asarray(live, dtype=float)

@@ -5,8 +5,10 @@ Layout (`~docks_dir`, default ~/.ros/laser_node/docks/): `<id>/reference.pcd`
 `<id>/dock.yaml`: when it was taught, the right -> left transform it was
 taught with, the scan pairs averaged, its point count and, when known, the
 goal's pose in `odom` and in the map frame (`goal_in_map`, `map_frame`: what
-a Dock goal navigates by) at teaching time. A dock taught with another transform
-than the current transform.txt is stale: its reference would put the dock
+a Dock goal navigates by) at teaching time; on a robot of N scanners
+`mountings` (each one's pose in base_footprint) in place of the transform.
+A dock taught with another transform than the current transform.txt (other
+mountings than the scan_combiner's) is stale: its reference would put the dock
 where the combined cloud no longer does, so it is refused until taught again.
 The default dock (id '') is the calibration's reference.pcd, which the
 calibration writes together with the transform.
@@ -25,7 +27,7 @@ import numpy as np
 import yaml
 
 from laser_node import files, geometry, icp
-from laser_node.calibration.averaging import ScanPairAverage
+from laser_node.calibration.averaging import ScanPairAverage, ScanSetAverage
 from laser_node.calibration.reference import near_robot, reference_cloud
 
 ID_PATTERN = re.compile(r'^[A-Za-z0-9_-]{1,64}$')
@@ -46,10 +48,16 @@ class DockError(ValueError):
 
 
 class DockDatabase:
-    def __init__(self, folder, default_reference, transform_file):
+    """The taught docks in `folder`. `mountings`, for a robot of N scanners (the scan_combiner's ~scanners):
+    {name: (x m, y m, yaw rad)} of each in base_footprint, the calibration a dock is taught with and checked
+    against in place of transform.txt; None for laser_left and laser_right."""
+
+    def __init__(self, folder, default_reference, transform_file, mountings=None):
         self.folder = os.path.abspath(os.path.expanduser(folder))
         self.default_reference = os.path.abspath(os.path.expanduser(default_reference))
         self.transform_file = os.path.abspath(os.path.expanduser(transform_file))
+        self.mountings = None if mountings is None else {
+            str(name): [float(v) for v in pose] for name, pose in mountings.items()}
 
     def ids(self):
         if not os.path.isdir(self.folder):
@@ -62,8 +70,10 @@ class DockDatabase:
             return yaml.safe_load(f) or {}
 
     def current_transform(self):
-        """transform.txt, or DockError NOT_CALIBRATED naming what to do."""
+        """transform.txt (the mountings with N scanners), or DockError NOT_CALIBRATED naming what to do."""
         from laser_node.docking import NOT_CALIBRATED
+        if self.mountings is not None:
+            return self.mountings
         try:
             return files.read_transform(self.transform_file)
         except files.TransformFileError as exc:
@@ -71,8 +81,16 @@ class DockDatabase:
                                             '(roslaunch laser_node calibration.launch)' % exc)
 
     def stale(self, dock_id, transform=None):
-        taught = np.asarray(self.info(dock_id).get('right_to_left', np.eye(4)), dtype=float)
+        """True when dock `dock_id` was taught with another calibration than `transform` (current_transform's)."""
+        info = self.info(dock_id)
         current = self.current_transform() if transform is None else transform
+        if isinstance(current, dict):
+            taught = info.get('mountings') or {}
+            return sorted(taught) != sorted(current) or not all(
+                np.allclose(taught[name], current[name], atol=SAME_TRANSFORM) for name in current)
+        if 'right_to_left' not in info and 'mountings' in info:
+            return True   # taught on the robot's N scanners
+        taught = np.asarray(info.get('right_to_left', np.eye(4)), dtype=float)
         return not np.allclose(taught, current, atol=SAME_TRANSFORM)
 
     def reference_file(self, dock_id):
@@ -89,7 +107,9 @@ class DockDatabase:
                             % (dock_id, self.folder, ', '.join(self.ids()) or 'none'))
         if self.stale(dock_id, transform):
             raise DockError(STALE_REFERENCE, "dock '%s' was taught with another transform than %s (the scanners "
-                            'were calibrated again since): teach it again' % (dock_id, self.transform_file))
+                            'were calibrated again since): teach it again' % (
+                                dock_id, 'the mountings of ~scanners' if self.mountings is not None
+                                else self.transform_file))
         return os.path.join(self.folder, dock_id, 'reference.pcd')
 
     def map_pose(self, dock_id):
@@ -104,6 +124,7 @@ class DockDatabase:
              map_frame=''):
         """Write dock `dock_id` whole; DockError TEACH_EXISTS / TEACH_BAD_ID when it may not.
 
+        right_to_left: current_transform()'s (with N scanners their mountings, kept as `mountings`).
         goal_map: the goal's pose in `map_frame` (x [m], y [m], yaw [rad]) when TF had it, else None.
         """
         if not ID_PATTERN.match(dock_id or ''):
@@ -118,7 +139,9 @@ class DockDatabase:
             icp.write_pcd(os.path.join(fresh, 'reference.pcd'), reference)
             meta = {'dock_id': dock_id,
                     'taught': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-                    'right_to_left': np.asarray(right_to_left, dtype=float).tolist(),
+                    **({'mountings': {str(n): [float(v) for v in pose] for n, pose in right_to_left.items()}}
+                       if isinstance(right_to_left, dict) else
+                       {'right_to_left': np.asarray(right_to_left, dtype=float).tolist()}),
                     'transform_file': self.transform_file, 'scans': int(scans), 'points': int(len(reference)),
                     'goal_in_odom': [float(v) for v in goal_odom] if goal_odom is not None else None,
                     'goal_in_map': [float(v) for v in goal_map] if goal_map is not None else None,
@@ -154,6 +177,13 @@ class Teacher:
     scene_change_share) and the reference's cut (reference_radius,
     self_filter_radius, min_dock_points), so a taught reference is cut as
     the calibration's is. `right_to_left`: the current transform.
+
+    `of_scanners` teaches a robot of N scanners (the scan_combiner's
+    ~scanners): every scanner's batch averaged (ScanSetAverage), each moved
+    into base_footprint by its mounting, the reference all of them within
+    reference_radius: the surroundings all round. There the dock may lie on
+    one side only (behind the rear scanners), so the whole reference, not
+    each scanner, must hold min_dock_points.
     """
 
     def __init__(self, params, right_to_left):
@@ -161,11 +191,26 @@ class Teacher:
         self.left_to_base = geometry.se2_to_matrix(*params.left_to_base)
         self.right_to_left = np.asarray(right_to_left, dtype=float)
         self.average = ScanPairAverage(params.scene_change, params.scene_change_share)
+        self.names = None            # with of_scanners: the scanners' names, in the order of add's batches
+        self.scanner_to_base = None  # with of_scanners: each one's 4x4 mounting in base_footprint
         self.moved = False
         self.scans = 0
 
-    def add(self, left_scans, right_scans):
-        if self.average.add(left_scans, right_scans):
+    @classmethod
+    def of_scanners(cls, params, names, scanner_to_base):
+        """A Teacher of the scanners `names`, mounted at `scanner_to_base` (4x4 each) in base_footprint."""
+        if len(names) != len(scanner_to_base) or len(names) < 2:
+            raise ValueError('%d scanner names for %d mountings: give one mounting per scanner, two or more'
+                             % (len(names), len(scanner_to_base)))
+        teacher = cls(params, np.eye(4))
+        teacher.names = tuple(names)
+        teacher.scanner_to_base = [np.asarray(m, dtype=float) for m in scanner_to_base]
+        teacher.average = ScanSetAverage(len(names), params.scene_change, params.scene_change_share)
+        return teacher
+
+    def add(self, *batches):
+        """One batch of scans per scanner (laser_left's and laser_right's, or in of_scanners' order)."""
+        if self.average.add(*batches):
             self.moved = True
         self.scans = self.average.scans
 
@@ -175,6 +220,8 @@ class Teacher:
         if self.moved:
             return None, (TEACH_NOT_STATIC, 'the scene changed while averaging (the robot or something in view '
                                             'moved): keep both still and teach again')
+        if self.names is not None:
+            return self._reference_of_scanners()
         left, right = self.average.left.points(), self.average.right.points()
         right_in_left = geometry.transform_points(self.right_to_left, right)
         seen = [int(np.count_nonzero(near_robot(pts, self.left_to_base @ to_left, p.reference_radius,
@@ -187,3 +234,18 @@ class Teacher:
                                   name, count, p.reference_radius, p.min_dock_points))
         return reference_cloud(left, right_in_left, self.left_to_base, p.reference_radius,
                                p.self_filter_radius), None
+
+    def _reference_of_scanners(self):
+        p = self.params
+        parts = []
+        for averager, to_base in zip(self.average.current, self.scanner_to_base):
+            points = averager.points()
+            parts.append(geometry.transform_points(to_base, points[near_robot(
+                points, to_base, p.reference_radius, p.self_filter_radius)]))
+        reference = np.vstack(parts)
+        if len(reference) < p.min_dock_points:
+            seen = ', '.join('%s %d' % (n, len(part)) for n, part in zip(self.names, parts))
+            return None, (TEACH_DOCK_NOT_SEEN, 'the scanners see %d points within %.2f m (%s; need %d): stand the '
+                          'robot at the goal with the dock within ~teach/reference_radius' % (
+                              len(reference), p.reference_radius, seen, p.min_dock_points))
+        return reference, None

@@ -205,6 +205,7 @@ def fit_status(frame, since_frame, now, started, p):
     if not frame.good:
         hint = {'searching': 'is the dock in front of the robot, within about 1.2 m?',
                 'one scanner only': "a scanner is missing: see scan_combiner's diagnostics",
+                'scanner missing': "a scanner is missing: see scan_combiner's diagnostics",
                 'jumped': 'the fit moved farther than the robot can: something moved in front of the dock?'}.get(
                     frame.status, 'is the dock in view of both scanners, and the reference this dock\'s?')
         because = frame.reason or 'not trusted'

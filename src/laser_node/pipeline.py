@@ -180,8 +180,8 @@ CALIBRATION = node_rows('laser_calibration', [
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
              'laser_calibration': 'calibration.yaml'}
 # Loaded over NODE_YAML under a profile (pipeline.launch profile:=thesis); the controller's are CONTROLLER_PROFILES.
-# The scan_combiner's 'industrial': the four-scanner robot (laser_node.sim: config/simulator_industrial.yaml).
-PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml',
+# The scan_combiner's and the aligner's 'industrial': the four-scanner robot (laser_node.sim: config/simulator_industrial.yaml).
+PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml', ('aligner', 'industrial'): 'aligner_industrial.yaml',
                 ('scan_combiner', 'industrial'): 'scan_combiner_industrial.yaml'}
 NODES = ('scan_combiner', 'aligner', 'controller', 'laser_calibration')
 
@@ -335,10 +335,16 @@ def make_calibrator(values):
     return Calibrator(build(CalibrationParams, values), icp.IcpAligner(**icp_settings(values, 'icp_coarse/')))
 
 
-def make_teacher(values, right_to_left):
-    """docks.Teacher from the controller node's values (its teach/ rows and ~left_to_base)."""
+def make_teacher(values, right_to_left, combiner_values=None):
+    """docks.Teacher from the controller node's values (its teach/ rows and ~left_to_base); with
+    `combiner_values`, the scan_combiner's holding ~scanners, a Teacher of those scanners at their mountings
+    (scanner_mountings; `right_to_left` unused)."""
     settings = {name: values['teach/' + name] for name in TEACH_CALIBRATION_ROWS}
-    return Teacher(CalibrationParams(left_to_base=tuple(values['left_to_base']), **settings), right_to_left)
+    params = CalibrationParams(left_to_base=tuple(values['left_to_base']), **settings)
+    if combiner_values is not None and combiner_values.get('scanners'):
+        return Teacher.of_scanners(params, [s['name'] for s in combiner_values['scanners']],
+                                   [geometry.se2_to_matrix(*m) for m in scanner_mountings(combiner_values)])
+    return Teacher(params, right_to_left)
 
 
 # ---------------------------------------------------------------- documentation

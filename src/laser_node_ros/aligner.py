@@ -117,8 +117,8 @@ class AlignerNode:
             return
         stamp = msg.header.stamp.to_sec()
         aligner = self.aligner   # one reference for the whole frame (set_reference may swap it)
-        one_scanner = aligner.one_scanner_only(scanners)
-        if one_scanner:
+        missing = aligner.missing_scanners(scanners)
+        if missing:
             # Untrusted whatever the ICP says: said before it runs, so that the controller
             # stops a tracking ICP sooner (a dead scanner must stop the robot within 0.5 s).
             self.publish_untrusted(header)
@@ -129,7 +129,7 @@ class AlignerNode:
             self.search = self.pool.submit(self.acquire, aligner, live, stamp)
 
         x, y, angle = result.pose
-        if not one_scanner:
+        if not missing:
             self.pub_target.publish(Target(header=header, x=x, y=y, angle=angle,
                                            fitness_score=result.fitness_score if result.good else float('inf')))
         self.health.on_target(stamp, result)

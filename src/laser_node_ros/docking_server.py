@@ -9,6 +9,15 @@ same. One goal at a time, the autostart goal included. Teach averages still
 scan pairs at the goal into a named dock's reference, and stores the goal's
 pose in ~map_frame when TF has ~map_frame -> ~base_frame.
 
+A robot of N scanners: this node reads the scan_combiner's own ~scanners
+and ~mountings_file from the parameter server (`scan_combiner/...` beside
+this node, COMBINER_NODE), so that one list in one YAML
+(config/scan_combiner_industrial.yaml) serves both and they cannot disagree.
+Teach then groups every scanner's scans (ScanGrouping, all of them in each
+group), averages each scanner's batch and cuts the reference from all of
+them at their mountings; a dock records those mountings and is stale once
+they change (laser_node.docks).
+
 A Dock goal with navigate_to_staging_pose: while the session looks for the
 dock in view, this server tells it the robot's pose in ~map_frame (TF); not
 in view, the session asks for the staging pose (~staging_distance in front
@@ -29,6 +38,7 @@ from sensor_msgs.msg import LaserScan
 
 from laser_node import docking, docks, pipeline
 from laser_node.geometry import quaternion_yaw
+from laser_node.params import ParameterError
 from laser_node.msg import (DockAction, DockFeedback, DockResult, TeachAction, TeachFeedback, TeachResult,
                             UndockAction, UndockFeedback, UndockResult)
 from laser_node.srv import ListDocks, ListDocksResponse, RemoveDock, RemoveDockResponse, SetReference
@@ -37,6 +47,7 @@ from laser_node_ros.common import path_value
 GOAL_POLL = 0.02   # [s] how often a goal's thread looks for a cancel: a zero Twist within 0.2 s
 MOVE_BASE_WAIT = 5.0   # [s] how long a navigating goal waits for the move_base server to be there
 TF_WAIT = 0.5      # [s] how long Teach waits for map -> base_footprint
+COMBINER_NODE = 'scan_combiner'   # the scan_combiner's name beside this node: its ~scanners are Teach's
 
 
 def refuse(server, result, code, message):
@@ -104,8 +115,6 @@ class DockingServer:
         self.regulation = regulation
         self.values = regulation.values
         self.lock = regulation.lock
-        self.docks = docks.DockDatabase(path_value(self.values, 'docks_dir'), path_value(self.values, 'reference_file'),
-                                        path_value(self.values, 'transform_file'))
         self.teaching = None           # the Teacher while a Teach goal runs
         self.reference_in_use = None   # the aligner's reference file, when this node set it
         self.set_reference = rospy.ServiceProxy('aligner/set_reference', SetReference)
@@ -120,6 +129,27 @@ class DockingServer:
             server.start()
         rospy.Service('~list_docks', ListDocks, self.on_list_docks)
         rospy.Service('~remove_dock', RemoveDock, self.on_remove_dock)
+
+    def combiner_values(self):
+        """The scan_combiner's values when its ~scanners lists N scanners, else None (laser_left and
+        laser_right). ParameterError names a list or mountings file it cannot use."""
+        scanners = rospy.get_param(COMBINER_NODE + '/scanners', [])
+        if not scanners:
+            return None
+        overrides = {'scanners': scanners}
+        if rospy.has_param(COMBINER_NODE + '/mountings_file'):
+            overrides['mountings_file'] = rospy.get_param(COMBINER_NODE + '/mountings_file')
+        return pipeline.node_values('scan_combiner', overrides)
+
+    @property
+    def docks(self):
+        """The dock database; with N scanners checked against their current mountings (read per use: a
+        joint calibration may have written new ones)."""
+        combiner = self.combiner_values()
+        mountings = None if combiner is None else dict(zip([s['name'] for s in combiner['scanners']],
+                                                           pipeline.scanner_mountings(combiner)))
+        return docks.DockDatabase(path_value(self.values, 'docks_dir'), path_value(self.values, 'reference_file'),
+                                  path_value(self.values, 'transform_file'), mountings)
 
     @property
     def odom(self):
@@ -166,9 +196,9 @@ class DockingServer:
             navigation.cancel()
         return False
 
-    def dock_on_map(self, dock_id):
+    def dock_on_map(self, dock_id, database=None):
         """(the dock's goal pose in the map frame or None, the frame)."""
-        pose, frame = self.docks.map_pose(dock_id) if dock_id else (None, '')
+        pose, frame = (database or self.docks).map_pose(dock_id) if dock_id else (None, '')
         return pose, frame or self.values['map_frame']
 
     def execute_dock(self, goal):
@@ -176,7 +206,11 @@ class DockingServer:
         if self.busy('dock'):
             return refuse(server, result, docking.BUSY, 'another goal is running: cancel it first')
         try:
-            reference = self.docks.reference_file(goal.dock_id)
+            database = self.docks
+        except ParameterError as exc:
+            return refuse(server, result, docking.NOT_CALIBRATED, '%s/%s' % (COMBINER_NODE, exc))
+        try:
+            reference = database.reference_file(goal.dock_id)
             self.use_reference(reference)
         except docks.DockError as exc:
             return refuse(server, result, exc.code, str(exc))
@@ -186,7 +220,7 @@ class DockingServer:
         navigation = None
         dock_pose = None
         if goal.navigate_to_staging_pose:
-            dock_pose, frame = self.dock_on_map(goal.dock_id)
+            dock_pose, frame = self.dock_on_map(goal.dock_id, database)
             navigation = StagingNavigation(self.move_base, self.values['move_base_action'], frame,
                                            lambda: self.robot_on_map(frame, 0.0))
         session = self.regulation.dock_session(rospy.get_time(), goal.max_time, goal.navigate_to_staging_pose,
@@ -252,31 +286,41 @@ class DockingServer:
         if not docks.ID_PATTERN.match(goal.dock_id or ''):
             return refuse_teach(docks.TEACH_BAD_ID,
                                 "dock id %r: use 1-64 letters, digits, '_' or '-'" % goal.dock_id)
-        if goal.dock_id in self.docks.ids() and not goal.overwrite:
+        try:
+            combiner = self.combiner_values()
+            database = self.docks
+        except ParameterError as exc:
+            return refuse_teach(docks.TEACH_NOT_CALIBRATED, '%s/%s' % (COMBINER_NODE, exc))
+        if goal.dock_id in database.ids() and not goal.overwrite:
             return refuse_teach(docks.TEACH_EXISTS, "dock '%s' exists: set overwrite to replace it" % goal.dock_id)
         try:
-            right_to_left = self.docks.current_transform()
+            right_to_left = database.current_transform()
         except docks.DockError as exc:
             return refuse_teach(docks.TEACH_NOT_CALIBRATED, str(exc))
-        teacher = pipeline.make_teacher(self.values, right_to_left)
+        teacher = pipeline.make_teacher(self.values, right_to_left, combiner)
         wanted = goal.scans or self.values['teach_scans']
-        # Pairs only (averaging wants both scanners): a scan alone never goes.
-        pairing = pipeline.make_pairing({'pair_slop': self.values['teach/pair_slop'], 'single_timeout': float('inf')})
+        # Whole groups only (averaging wants every scanner): a scan alone never goes.
+        grouping = {'pair_slop': self.values['teach/pair_slop'], 'single_timeout': float('inf')}
+        if combiner is not None:
+            grouping['scanners'] = combiner['scanners']
+            topics = [(s['name'], s['topic']) for s in combiner['scanners']]
+        else:
+            topics = [(side, 'laser_%s/scan' % side) for side in ('left', 'right')]
+        pairing = pipeline.make_pairing(grouping)
         batch = []
         lock = threading.Lock()
 
-        def on_scan(scan, side):
+        def on_scan(scan, name):
             with lock:
-                for r in pairing.add(side, scan, scan.header.stamp.to_sec(), rospy.get_time()):
-                    if r.left is not None and r.right is not None:
-                        batch.append((r.left, r.right))
+                for r in pairing.add(name, scan, scan.header.stamp.to_sec(), rospy.get_time()):
+                    if all(s is not None for s in r.scans):
+                        batch.append(r.scans)
                 pairing.take_notices()
 
         with self.lock:
             self.teaching = teacher
         self.say_state('teaching')
-        subs = [rospy.Subscriber('laser_%s/scan' % side, LaserScan, on_scan, side, queue_size=10)
-                for side in ('left', 'right')]
+        subs = [rospy.Subscriber(topic, LaserScan, on_scan, name, queue_size=10) for name, topic in topics]
         deadline = rospy.get_time() + wanted / 10.0 * 2.0 + 5.0
         try:
             while teacher.scans < wanted and not rospy.is_shutdown():
@@ -286,12 +330,13 @@ class DockingServer:
                     return
                 if rospy.get_time() > deadline:
                     return refuse_teach(docks.TEACH_TIMEOUT,
-                                        'only %d of %d scan pairs came: are both scanners running?'
-                                        % (teacher.scans, wanted))
+                                        'only %d of %d scan %s came: are %s running?'
+                                        % (teacher.scans, wanted, 'groups' if combiner else 'pairs',
+                                           ', '.join(t for _, t in topics)))
                 with lock:
                     ready, batch[:] = (list(batch), []) if len(batch) >= 10 else ([], batch)
                 if ready:
-                    teacher.add([l for l, _ in ready], [r for _, r in ready])
+                    teacher.add(*[list(scans) for scans in zip(*ready)])
                     server.publish_feedback(TeachFeedback(scans=teacher.scans))
                 rospy.sleep(GOAL_POLL)
             reference, problem = teacher.reference()
@@ -300,7 +345,7 @@ class DockingServer:
             odom = getattr(self, 'odom', None)
             goal_map, map_problem = self.robot_on_map(self.values['map_frame'], TF_WAIT)
             try:
-                path = self.docks.save(goal.dock_id, reference, right_to_left, teacher.scans,
+                path = database.save(goal.dock_id, reference, right_to_left, teacher.scans,
                                        odom[1] if odom else None, goal.overwrite, goal_map, self.values['map_frame'])
             except docks.DockError as exc:
                 return refuse_teach(exc.code, str(exc))
@@ -336,14 +381,15 @@ class DockingServer:
         return (t.translation.x, t.translation.y, quaternion_yaw(t.rotation)), None
 
     def on_list_docks(self, _request):
-        ids = self.docks.ids()
+        database = self.docks
+        ids = database.ids()
         try:
-            transform = self.docks.current_transform()
+            transform = database.current_transform()
         except docks.DockError:
             transform = None
-        on_map = [self.docks.map_pose(i) for i in ids]
-        return ListDocksResponse(dock_ids=ids, taught=[str(self.docks.info(i).get('taught', '')) for i in ids],
-                                 stale=[transform is None or self.docks.stale(i, transform) for i in ids],
+        on_map = [database.map_pose(i) for i in ids]
+        return ListDocksResponse(dock_ids=ids, taught=[str(database.info(i).get('taught', '')) for i in ids],
+                                 stale=[transform is None or database.stale(i, transform) for i in ids],
                                  on_map=[pose is not None for pose, _ in on_map],
                                  map_pose=[Pose2D(*(pose or (0.0, 0.0, 0.0))) for pose, _ in on_map],
                                  map_frame=[frame for _, frame in on_map])

@@ -4,6 +4,8 @@ set -euo pipefail
 export PATH="/usr/bin:/bin:$PATH"
 cd "$(dirname "$0")"
 /usr/bin/python3 bench_icp.py
+/usr/bin/python3 bench_cost.py
+/usr/bin/python3 bench_cost.py --crop-radius 30 --out results_cost_all_beams.md
 /usr/bin/python3 bench_simulator.py
 /usr/bin/python3 bench_calibration.py
 /usr/bin/python3 bench_calibration_matrix.py --seeds 2 --jobs 2 --turn-docks 'flat_notch,dock_100deg'

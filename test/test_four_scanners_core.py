@@ -47,7 +47,7 @@ def taught_reference(sim, scans=40):
     return teacher.reference()
 
 
-def live_clouds(sim, duration=0.6):
+def live_clouds(sim, duration=0.3):
     stream = loop.CloudStream(loop.combiner_values(sim), None)
     clouds, t = [], sim.time
     while sim.time < t + duration - 1e-9:
@@ -76,9 +76,12 @@ def test_teach_builds_the_reference_from_every_scanner_all_round(reference):
     assert (np.abs(bearings) > 2.5).sum() > 100    # the station behind, seen by the rear scanners
 
 
-@pytest.mark.parametrize('offset', [(0.0, 0.5, 0.0), (0.0, -0.5, 0.1), (0.5, 0.0, 0.0)],
-                         ids=['beside_left', 'beside_right_turned', 'farther_out'])
+@pytest.mark.parametrize('offset', [(0.0, 0.5, 0.0), (0.0, -0.5, 0.1), (0.5, 0.0, 0.0), (0.5, 0.0, math.pi),
+                                    (1.2, -0.8, -1.0)],
+                         ids=['beside_left', 'beside_right_turned', 'farther_out', 'facing_the_station',
+                              'far_beside_turned'])
 def test_the_aligner_finds_the_taught_goal_from_beside_and_farther_out(reference, offset):
+    """From any side (the industrial acquisition grid: goals all round, any heading), within 3 mm / 0.2 deg."""
     goal, points = reference
     start = geometry.compose_se2(goal, offset)
     sim = industrial_sim(start)
@@ -88,7 +91,7 @@ def test_the_aligner_finds_the_taught_goal_from_beside_and_farther_out(reference
     last = results[-1]
     assert last.good, last.reason
     x, y, yaw = last.pose
-    assert math.hypot(x - truth[0], y - truth[1]) < 0.003 and abs(yaw - truth[2]) < math.radians(0.2)
+    assert math.hypot(x - truth[0], y - truth[1]) < 0.003 and abs(geometry.wrap_angle(yaw - truth[2])) < math.radians(0.2)
 
 
 def test_a_cloud_without_one_of_the_four_scanners_is_tracked_but_not_trusted(reference):

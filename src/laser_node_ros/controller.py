@@ -25,6 +25,7 @@ Subscribed topics
   odom (nav_msgs/Odometry)         the base's odometry, to bridge the Targets' latency
   combined_cloud, aligned_reference (sensor_msgs/PointCloud2)  paired by stamp: what is in the path
   laser_left/scan, laser_right/scan (sensor_msgs/LaserScan)    only while teaching
+                                   (or each topic of the scan_combiner's scanner list)
 
 Published topics
   cmd_vel (geometry_msgs/Twist)    remap to /mobile_base/commands/velocity for a TurtleBot 2;

@@ -202,7 +202,7 @@ def icp_trials(reference, n_trials):
     return trials
 
 
-def icp_table(results, notes):
+def icp_table(results):
     lines = ['| case | method | median us | p99 us | time / ours p2l | time / fastest peer | success |',
              '|---|---|---|---|---|---|---|']
     ratios = {}
@@ -247,7 +247,7 @@ def main():
     share = {part: 100.0 * c / wall for part, c in cpu.items()}
     total = sum(share.values())
     good = sum(s in ('tracking', 'acquired') for s in statuses)
-    lines, ratios = icp_table(results, notes)
+    lines, ratios = icp_table(results)
     warm = ratios.get('a')
     live_sizes = [len(t['live']) for ts in trials.values() for t in ts]
 

@@ -89,6 +89,11 @@ ambiguity_distance: 0.001    # [m] (> 0.0) (yaw: this over a 0.3 m lever arm)
 poses: 1                  # (>= 1) static poses fitted together (1: the thesis' single pose)
 min_pose_scans: 50        # (>= 1) a pose averaged over fewer scans than this is dropped when the robot moves on
 report_file: ''           # '' = calibration_report.yaml next to transform_file (the node's default)
+# N scanners calibrated together (laser_node.calibration.joint; config/calibration_industrial.yaml for the four-corner
+# robot): each {name, pose: [x m, y m, yaw rad] measured in base_footprint, topic (default <name>/scan), frame
+# (default the name)}; the first is the gauge, held at its pose. [] = the two-scanner calibration (transform.txt).
+scanners: []              # (a list of {name, pose, topic?, frame?})
+mountings_file: ~/.ros/laser_node/mountings.yaml  # with scanners: each mounting and its covariance (accepted only)
 pair_slop: 0.06           # [s] (> 0.0) scans of the two scanners further apart are not paired
 scan_timeout: 5.0         # [s] (> 0.0) a scanner silent this long is reported by topic name (and the run fails)
 # The coarse stage: point-to-line with long correspondences pulls in a start tens of degrees off; it runs

@@ -20,12 +20,21 @@
        use_tf); leave false where the robot's URDF publishes those joints already -->
   <arg name="publish_tf" default="false"/>
   <arg name="initial_yaw" default="3.92699"/>                <!-- [rad] 225 deg -->
-  <arg name="reference_radius" default="0.8"/>               <!-- [m] -->
+  <arg name="reference_radius" default="0.8"/>               <!-- [m] (two scanners; the scanners file sets its own) -->
   <arg name="cycles" default="0"/>                           <!-- 0: the default length (until the target 1-sigma, then exits) -->
   <arg name="save_transform" default="true"/>                 <!-- false: keep the transform, take a new reference -->
   <arg name="report_file" default=""/>                       <!-- '': calibration_report.yaml next to transform_file -->
-  <arg name="poses" default="1"/>                            <!-- static poses fitted together; 1: the thesis' single pose -->
+  <arg name="poses" default="1"/>                            <!-- static poses fitted together; 1: the thesis' single pose (two scanners; the scanners file sets its own) -->
   <arg name="output" default="screen"/>                     <!-- the nodes' output: screen or log -->
+  <!-- turtlebot: the two scanners, transform.txt; industrial: the scanners of config/calibration_industrial.yaml
+       calibrated together (laser_node.calibration.joint), mountings.yaml -->
+  <arg name="robot" default="turtlebot"/>
+  <!-- a YAML loaded last (its rows win over the args above): ~scanners and the settings of their robot; '' = the
+       robot's (robot:=industrial: config/calibration_industrial.yaml) -->
+  <arg name="scanners_file" default=""/>
+  <arg name="mountings_file" default="$(env HOME)/.ros/laser_node/mountings.yaml"/>  <!-- with ~scanners -->
+  <arg name="joint" value="$(eval robot == 'industrial' or scanners_file != '')"/>
+  <arg name="checked_robot" value="$(eval robot if robot in ('turtlebot', 'industrial') else arg('robot:=' + robot + ' is not one of turtlebot, industrial'))"/>
 
   <include file="$(find laser_node)/launch/drivers.launch">
     <arg name="sim" value="$(arg sim)"/>
@@ -47,10 +56,14 @@
     <param name="use_tf" value="$(arg use_tf)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
     <param name="initial_yaw" value="$(arg initial_yaw)"/>
-    <param name="reference_radius" value="$(arg reference_radius)"/>
+    <param name="reference_radius" value="$(arg reference_radius)" unless="$(arg joint)"/>
     <param name="cycles" value="$(arg cycles)"/>
     <param name="save_transform" value="$(arg save_transform)"/>
     <param name="report_file" value="$(arg report_file)"/>
-    <param name="poses" value="$(arg poses)"/>
+    <param name="poses" value="$(arg poses)" unless="$(arg joint)"/>
+    <param name="mountings_file" value="$(arg mountings_file)"/>
+    <rosparam if="$(eval robot == 'industrial' and scanners_file == '')" command="load"
+              file="$(find laser_node)/config/calibration_industrial.yaml"/>
+    <rosparam if="$(eval scanners_file != '')" file="$(arg scanners_file)" command="load"/>
   </node>
 </launch>

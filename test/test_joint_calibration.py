@@ -192,3 +192,19 @@ def test_mountings_that_are_no_mountings_are_neither_written_nor_read(tmp_path):
     path.write_text(path.read_text().replace('-2.35', '.nan'))
     with pytest.raises(files.MountingsFileError, match='b: the mounting must be 3 finite numbers'):
         files.read_mountings(str(path))
+
+
+@pytest.mark.unit
+def test_the_industrial_profile_lists_the_simulated_robots_scanners_as_measured_and_a_bad_entry_is_named():
+    from laser_node import pipeline
+    from laser_node.params import ParameterError
+    values = pipeline.node_values('laser_calibration', profile='industrial')
+    calibrator = pipeline.make_joint_calibrator(values)
+    told = {s['name']: s['pose'] for s in INDUSTRIAL['scanners']}
+    assert calibrator.names == list(told) and np.allclose(calibrator.guesses, list(told.values()))
+    assert [s['topic'] for s in values['scanners']] == [n + '/scan' for n in told]
+    assert (calibrator.params.calibration_radius, calibrator.params.poses) == (12.0, 3)
+    with pytest.raises(ParameterError, match=r'~scanners\[1\] has no pose'):
+        pipeline.node_values('laser_calibration', {'scanners': [{'name': 'a', 'pose': [0, 0, 0]}, {'name': 'b'}]})
+    with pytest.raises(ParameterError, match='names a more than once'):
+        pipeline.node_values('laser_calibration', {'scanners': [{'name': 'a', 'pose': [0, 0, 0]}] * 2})

@@ -198,6 +198,19 @@ def test_calibration_launch_passes_the_contract_args():
     assert '/simulator simulator' in out['nodes']
 
 
+def test_calibration_launch_robot_industrial_calibrates_the_four_scanners_together():
+    """robot:=industrial loads config/calibration_industrial.yaml last: the scanner list and the hall's radii win."""
+    from laser_node import pipeline
+    params = launched_params('calibration.launch', ['sim:=true', 'robot:=industrial', 'mountings_file:=/tmp/m.yaml'])
+    node = {key[len('/laser_calibration/'):]: value for key, value in params.items()
+            if key.startswith('/laser_calibration/')}
+    assert [s['name'] for s in node['scanners']] == ['laser_front_left', 'laser_front_right', 'laser_rear_right',
+                                                     'laser_rear_left']
+    assert (node['reference_radius'], node['poses'], node['mountings_file']) == (12.0, 3, '/tmp/m.yaml')
+    assert pipeline.check_values(pipeline.CALIBRATION, node)['scanners'][1]['topic'] == 'laser_front_right/scan'
+    assert launched_params('calibration.launch', ['sim:=true'])['/laser_calibration/scanners'] == []
+
+
 def launched_params(name, args):
     """{param: value} as roslaunch resolves `name` with `args` (values as Python, not text)."""
     code = textwrap.dedent('''

@@ -126,6 +126,55 @@ class Param:
         return value
 
 
+class MappingListParam(Param):
+    """A row whose value is a list of mappings (one per scanner), each checked key by key.
+
+    `keys`: {key: (required, Param row that checks its value)}; `finish(where,
+    entry, error)`: the checked entry with its optional keys filled in (and
+    any rule across its keys); `unique`: the key no two entries may share,
+    `unique_why` says why in the refusal.
+    """
+
+    def __init__(self, name, default, unit, doc, keys, finish=None, unique='name', unique_why=''):
+        super().__init__(name, default, unit, doc)
+        self.keys, self.finish, self.unique, self.unique_why = keys, finish, unique, unique_why
+
+    def range_text(self):
+        return 'a list of {%s}' % ', '.join(key if required else key + '?' for key, (required, _) in
+                                           self.keys.items())
+
+    def check(self, value, error=ParameterError):
+        if not isinstance(value, (list, tuple)):
+            raise error('~%s must be %s, got %r' % (self.name, self.range_text(), value))
+        out = [self._entry(k, entry, error) for k, entry in enumerate(value)]
+        names = [entry.get(self.unique) for entry in out]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise error('~%s names %s more than once: each entry needs its own %s%s'
+                        % (self.name, ', '.join(twice), self.unique, self.unique_why))
+        return out
+
+    def _entry(self, k, entry, error):
+        where = '~%s[%d]' % (self.name, k)
+        if not isinstance(entry, dict):
+            raise error('%s must be a mapping {%s}, got %r' % (where, ', '.join(self.keys), entry))
+        unknown = unknown_names(sorted(entry), self.keys)
+        if unknown:
+            raise error('%s has unknown keys: %s' % (where, ', '.join(
+                '%s%s' % (name, ' (did you mean %s?)' % guess if guess else '') for name, guess in unknown)))
+        out = {}
+        for key, (required, row) in self.keys.items():
+            if key not in entry:
+                if required:
+                    raise error('%s has no %s: %s' % (where, key, row.doc))
+                continue
+            try:
+                out[key] = row.check(entry[key], error)
+            except ParameterError as exc:
+                raise error('%s.%s' % (where, str(exc).lstrip('~')))
+        return self.finish(where, out, error) if self.finish else out
+
+
 def _number(x):
     if isinstance(x, float) and abs(abs(x) - math.pi) < 1e-12:
         return '-pi' if x < 0 else 'pi'

@@ -22,16 +22,16 @@ import yaml
 
 from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
-from laser_node.calibration import CalibrationParams, Calibrator
+from laser_node.calibration import CalibrationParams, Calibrator, JointCalibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, ScanCombiner
 from laser_node.controller import REGULATORS
 from laser_node.docking import DockingParams
 from laser_node.docks import Teacher
-from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
+from laser_node.files import DEFAULT_DOCKS_DIR, DEFAULT_MOUNTINGS_FILE, DEFAULT_REFERENCE_FILE, DEFAULT_TRANSFORM_FILE
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
 from laser_node.pairing import ScanPairing
-from laser_node.params import Param, ParameterError, build, check_values, node_rows, table
+from laser_node.params import MappingListParam, Param, ParameterError, build, check_values, node_rows, table
 from laser_node.tuning import TUNABLE
 
 
@@ -125,6 +125,34 @@ CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesi
 CALIBRATION_COARSE_ICP = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
                           'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
+# laser_calibration's ~scanners (interface.md "Industrial robot"): key -> (required, the row checking its value)
+CALIBRATION_SCANNER_KEYS = {
+    'name': (True, Param('name', '', '', 'the scanner; its topic <name>/scan and frame <name> unless given')),
+    'pose': (True, Param('pose', (0.0, 0.0, 0.0), 'm, m, rad', 'its measured mounting in base_footprint (the '
+                         'guess; the first scanner is held at it)', lengths=(3,))),
+    'topic': (False, Param('topic', '', '', 'its LaserScan topic; default <name>/scan')),
+    'frame': (False, Param('frame', '', '', 'frame_id of its scans; default the name')),
+}
+
+
+def _calibration_scanner(where, entry, error):
+    """One checked ~scanners entry of laser_calibration: a name, topic and frame filled in."""
+    if not entry['name']:
+        raise error('%s: the name must not be empty, got %r' % (where, entry))
+    entry['topic'] = entry.get('topic') or entry['name'] + '/scan'
+    entry['frame'] = entry.get('frame') or entry['name']
+    return entry
+
+
+CALIBRATION_SCANNERS = [
+    MappingListParam('scanners', [], '', "N scanners calibrated together (laser_node.calibration.joint): name, "
+                     'pose [m, m, rad] measured, topic (default <name>/scan), frame (default the name); the '
+                     'first is the gauge, held at its pose; [] is the two-scanner calibration (laser_left, '
+                     'laser_right, transform.txt)', CALIBRATION_SCANNER_KEYS, _calibration_scanner,
+                     unique_why=' (its topic is <name>/scan)'),
+    Param('mountings_file', DEFAULT_MOUNTINGS_FILE, '', 'with ~scanners: every mounting in base_footprint and '
+          'its covariance, written for an accepted joint calibration'),
+]
 CALIBRATION = node_rows('laser_calibration', [
     # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
     Param('cycles', 0, '', 'exit after this many cycles (0: the default length, until the target 1-sigma); a '
@@ -143,13 +171,14 @@ CALIBRATION = node_rows('laser_calibration', [
           '(with ~save_transform false, <reference>_report.yaml)'),
     Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
           '-> laser_left unless ~use_tf); false where a URDF already publishes them'),
-], TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
+], CALIBRATION_SCANNERS, TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
 
 # The YAML each node's launch loads (config/), the controller's by profile.
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
              'laser_calibration': 'calibration.yaml'}
 # Loaded over NODE_YAML under a profile (pipeline.launch profile:=thesis); the controller's are CONTROLLER_PROFILES.
-PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml'}
+PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml',
+                ('laser_calibration', 'industrial'): 'calibration_industrial.yaml'}
 NODES = ('scan_combiner', 'aligner', 'controller', 'laser_calibration')
 
 
@@ -264,6 +293,11 @@ def make_docking_params(values=None):
 
 def make_calibrator(values):
     return Calibrator(build(CalibrationParams, values), icp.IcpAligner(**icp_settings(values, 'icp_coarse/')))
+
+
+def make_joint_calibrator(values):
+    """The JointCalibrator of laser_calibration's ~scanners (checked rows: _calibration_scanner's entries)."""
+    return JointCalibrator(build(CalibrationParams, values), [(s['name'], s['pose']) for s in values['scanners']])
 
 
 def make_teacher(values, right_to_left):

@@ -15,6 +15,14 @@ batches (on command or by hand; keep it still for at least ~min_pose_scans
 scans each time): one transform is fitted to every pose, the reference is
 the first pose's (stand the robot at the goal first).
 
+N scanners (~scanners, the industrial robot: calibration.launch robot:=industrial loads
+config/calibration_industrial.yaml): every listed scanner's mounting in base_footprint is calibrated at
+once from their overlaps (JointCalibrationNode, laser_node.calibration.joint; the first scanner is held
+at its measured pose), judged by the same checks scanner by scanner and by the loop closure; an
+accepted calibration writes the reference (every scanner) and ``~mountings_file`` (mountings.yaml),
+each atomically, a refused one nothing; ~cycles and the exit statuses as below. ``~scanners`` [] (the
+default) is the two-scanner calibration described here.
+
 The mounting on TF: with ``~use_tf`` laser_left's mounting is read once at
 start from TF (base_footprint -> laser_left, the robot's URDF through
 robot_state_publisher) instead of ``~left_to_base``. A saved transform is
@@ -63,15 +71,37 @@ from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp, mounting, pipeline
 from laser_node.calibration import CycleResult, report, report_text, stopping_decision, target_sigma
+from laser_node.scan import check_scan
 from laser_node_ros.common import ParameterError, ThrottledLog, left_mounting, path_value, read_params, run_node
 
 
 __doc__ %= pipeline.parameter_doc(pipeline.CALIBRATION)
 
 
+def run_guarded(node, scans):
+    """node.run_cycle(scans), one cycle at a time, whichever scanner's callback completed the batch."""
+    with node.cycle_lock:
+        try:
+            node.run_cycle(scans)
+        except Exception as exc:  # a fault in one cycle must not leave a half-done calibration
+            node.finish('calibration cycle failed: %s' % exc)
+
+
+def end_by_default_length(node, result):
+    """The default length (~cycles 0) after `result`: until the uncertainty is good enough, then save once and
+    finish; or refuse, saying why. Returns the decision ('save', 'refuse', 'continue')."""
+    history = node.calibrator.history
+    decision, reason = stopping_decision(history, len(history), node.max_cycles, node.scans_per_cycle, node.params)
+    if decision == 'save':
+        node.save(result)
+        node.finish(None)
+    elif decision == 'refuse':
+        node.finish(reason)
+    return decision
+
+
 class CalibrationNode:
-    def __init__(self):
-        values = read_params(pipeline.CALIBRATION)
+    def __init__(self, values):
         self.cycles = values['cycles']
         self.max_cycles = values['max_cycles']
         self.scans_per_cycle = values['scans_per_cycle']
@@ -164,11 +194,7 @@ class CalibrationNode:
             if len(self.pairs) < self.scans_per_cycle:
                 return
             pairs, self.pairs = self.pairs, []
-        with self.cycle_lock:
-            try:
-                self.run_cycle(pairs)
-            except Exception as exc:  # a fault in one cycle must not leave a half-done calibration
-                self.finish('calibration cycle failed: %s' % exc)
+        run_guarded(self, pairs)
 
     def run_cycle(self, pairs):
         if self.calibrator.add_scans([p[0] for p in pairs], [p[1] for p in pairs]):
@@ -188,16 +214,7 @@ class CalibrationNode:
             if self.cycles and len(self.calibrator.history) >= self.cycles:
                 self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
             return
-        # The default length: until the uncertainty is good enough, then save once; or refuse, saying why.
-        history = self.calibrator.history
-        decision, reason = stopping_decision(history, len(history), self.max_cycles, self.scans_per_cycle,
-                                             self.params)
-        if decision == 'save':
-            self.save(result)
-            self.finish(None)
-        elif decision == 'refuse':
-            self.finish(reason)
-        elif result.accepted:
+        if end_by_default_length(self, result) == 'continue' and result.accepted:
             xy, yaw = target_sigma(self.params)
             rospy.loginfo('laser_calibration: accepted but not yet at the target 1-sigma (%.2f mm, %.4f deg): '
                           'averaging on (~max_cycles %d)', xy * 1e3, math.degrees(yaw), self.max_cycles)
@@ -298,6 +315,132 @@ class CalibrationNode:
         rospy.signal_shutdown('calibration finished')
 
 
+class JointCalibrationNode:
+    """laser_calibration with ~scanners: every listed scanner's mounting in base_footprint at once.
+
+    Each cycle takes ~scans_per_cycle scans of every scanner (static batches, no pairing by time: the
+    robot stands still), feeds them to laser_node.calibration.JointCalibrator and judges the joint
+    result by the same named checks, scanner by scanner, then the loop closure. An accepted cycle
+    writes the reference (every scanner at the first pose) and then mountings.yaml, each atomically;
+    a refused calibration writes nothing. ~cycles and the default length (~cycles 0,
+    laser_node.calibration.stopping) end it as they end the two-scanner calibration, with the same exit
+    statuses. With ~poses > 1 the robot is turned in place between batches: the batch in which it
+    turned is left out, each pose is averaged from the next one on.
+    """
+
+    def __init__(self, values):
+        self.scanners = values['scanners']
+        if len(self.scanners) < 2:
+            raise ParameterError('~scanners lists %d scanner; a joint calibration needs at least 2 (or leave '
+                                 '~scanners empty for the two-scanner calibration)' % len(self.scanners))
+        if not values['save_transform']:
+            raise ParameterError('~save_transform false (a new reference with the transform kept) is the two-'
+                                 'scanner calibration\'s; with ~scanners the mountings and the reference are '
+                                 'calibrated together: leave ~save_transform true')
+        self.cycles, self.max_cycles = values['cycles'], values['max_cycles']
+        self.scans_per_cycle, self.scan_timeout = values['scans_per_cycle'], values['scan_timeout']
+        self.mountings_file = path_value(values, 'mountings_file')
+        self.reference_file = path_value(values, 'reference_file')
+        for path in (self.reference_file, self.mountings_file):
+            problem = files.check_writable(path)
+            if problem:
+                raise ParameterError('cannot write %s: %s; choose another path (~mountings_file, ~reference_file) '
+                                     'or fix the permissions' % (path, problem))
+        self.calibrator = pipeline.make_joint_calibrator(values)
+        self.params = self.calibrator.params
+        self.names = [s['name'] for s in self.scanners]
+        self.lock = threading.Lock()
+        self.cycle_lock = threading.Lock()
+        self.batches = [[] for _ in self.scanners]
+        self.seen = [0] * len(self.scanners)
+        self.saved = False
+        self.done = threading.Event()
+        self.warn = ThrottledLog()
+        self.pub_combined = rospy.Publisher('calibration/combined_cloud', PointCloud2, queue_size=1, latch=True)
+        self.topics = [rospy.Subscriber(s['topic'], LaserScan, self.on_scan, k, queue_size=50).resolved_name
+                       for k, s in enumerate(self.scanners)]
+        self.started = rospy.get_time()
+        rospy.Timer(rospy.Duration(1.0), self.check_silence)
+        rospy.loginfo('laser_calibration: joint calibration of %d scanners (%s; %s held as measured), %s cycles '
+                      'of %d scans each, %d pose%s; writing %s and %s', len(self.names), ', '.join(self.topics),
+                      self.names[0], self.cycles or 'until the target 1-sigma, at most %d' % self.max_cycles,
+                      self.scans_per_cycle, self.params.poses, '' if self.params.poses == 1 else 's',
+                      self.reference_file, self.mountings_file)
+
+    def check_silence(self, _event):
+        waited = rospy.get_time() - self.started
+        silent = [topic for topic, seen in zip(self.topics, self.seen) if seen == 0]
+        if waited >= self.scan_timeout and silent and not self.done.is_set():
+            self.finish('no scan received on %s for %.0f s: is the scanner connected and its driver running (or '
+                        'its topic in ~scanners right)?' % (' and '.join(silent), waited))
+
+    def on_scan(self, scan, k):
+        """A scan of scanner `k`; a cycle runs once every scanner has ~scans_per_cycle scans in."""
+        problem = check_scan(scan)
+        if problem:
+            self.warn(rospy.logwarn, (k, problem), 'laser_calibration: dropping a scan from %s, it cannot be '
+                      'used: %s' % (self.topics[k], problem))
+            return
+        if scan.header.frame_id and scan.header.frame_id.lstrip('/') != self.scanners[k]['frame']:
+            self.warn(rospy.logwarn, (k, 'frame'), 'laser_calibration: %s comes in frame %s, ~scanners says %s: '
+                      'is the list\'s entry for %s right?' % (self.topics[k], scan.header.frame_id,
+                                                               self.scanners[k]['frame'], self.names[k]))
+        with self.lock:
+            self.seen[k] += 1
+            if self.done.is_set():
+                return
+            self.batches[k].append(scan)
+            if min(len(b) for b in self.batches) < self.scans_per_cycle:
+                return
+            batches, self.batches = self.batches, [[] for _ in self.scanners]
+        run_guarded(self, batches)
+
+    def run_cycle(self, batches):
+        if self.done.is_set():
+            return
+        if self.calibrator.add_scans(*batches, drop_moved=True):
+            rospy.logwarn('laser_calibration: the scene changed (robot moved?): %s', 'pose %d of %d starts with '
+                          'the next batch' % (len(self.calibrator.average.all_poses()), self.params.poses)
+                          if self.params.poses > 1 else 'averaging starts again')
+            return
+        result = self.calibrator.cycle()
+        (rospy.loginfo if result.accepted else rospy.logwarn)('laser_calibration: %s', result.describe())
+        if result.reference is not None:
+            self.pub_combined.publish(cloud.points_to_cloud(
+                result.reference, Header(stamp=rospy.Time.now(), frame_id=mounting.BASE_FRAME)))
+        history = self.calibrator.history
+        if self.cycles:
+            if result.accepted:
+                self.save(result)
+            if len(history) >= self.cycles:
+                self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
+            return
+        end_by_default_length(self, result)
+
+    def save(self, result):
+        # Reference first: mountings without their matching reference are worse than the old pair.
+        icp.write_pcd(self.reference_file, result.reference)
+        self.calibrator.save(result, self.mountings_file)
+        self.saved = True
+        rospy.loginfo('laser_calibration: calibration saved: %s (%d reference points) and %s', self.reference_file,
+                      len(result.reference), self.mountings_file)
+
+    def finish(self, error):
+        if self.done.is_set():
+            return
+        self.done.set()
+        if error:
+            rospy.logerr('laser_calibration: %s%s', error,
+                         '' if not self.saved else ' (an earlier accepted cycle was saved)')
+        rospy.signal_shutdown('calibration finished')
+
+
+def make_node():
+    """The joint calibration when ~scanners lists scanners, else the two-scanner one (the default)."""
+    values = read_params(pipeline.CALIBRATION)
+    return JointCalibrationNode(values) if values['scanners'] else CalibrationNode(values)
+
+
 def transform_stamped(child, matrix):
     """geometry_msgs/TransformStamped of `child` mounted in base_footprint at the 4x4 `matrix`."""
     from geometry_msgs.msg import TransformStamped
@@ -311,7 +454,7 @@ def transform_stamped(child, matrix):
 
 
 def main():
-    node = run_node('laser_calibration', CalibrationNode)
+    node = run_node('laser_calibration', make_node)
     rospy.spin()
     # The contract: 0 when a calibration was saved, non-zero (with the reason logged) otherwise.
     sys.exit(0 if node.saved else 1)

@@ -42,7 +42,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from laser_node import files, geometry, lines
-from laser_node.calibration.averaging import ScanSetAverage
+from laser_node.calibration.averaging import BeamAverager, ScanSetAverage
 from laser_node.calibration.calibrator import Calibrator
 from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCENE_ADVICE, ResultEvidence,
                                            SceneEvidence, first_refusal)
@@ -394,6 +394,40 @@ class JointCycle:
     overlap: Dict[str, int] = field(default_factory=dict)  # name -> its pairs within ~overlap_distance
     poses: int = 1
     pose_scans: tuple = ()
+    reference: Optional[np.ndarray] = None  # (N, 2) in base_footprint, every scanner at the first pose (accepted)
+
+    # What the stopping rule reads of a cycle (laser_node.calibration.stopping), over every scanner: the least
+    # certain one decides.
+    @property
+    def scans(self):
+        """Scans averaged per scanner, all poses (the fewest of any scanner at each pose)."""
+        return int(sum(self.pose_scans))
+
+    @property
+    def sigma(self):
+        """[m, m, rad] the largest 1-sigma of any scanner's x, y and yaw (NaN without an alignment)."""
+        if not self.covariances:
+            return np.full(3, math.nan)
+        return np.max([np.sqrt(np.maximum(np.diag(c), 0.0)) for c in self.covariances.values()], axis=0)
+
+    @property
+    def weak_direction(self):
+        """(1-sigma m, direction deg in base_footprint) of the least constrained translation of any scanner."""
+        if not self.covariances:
+            return None
+        worst = (-1.0, 0.0)
+        for c in self.covariances.values():
+            values, vectors = np.linalg.eigh(c[:2, :2])
+            if values[-1] > worst[0]:
+                worst = (float(values[-1]), math.degrees(math.atan2(vectors[1, -1], vectors[0, -1])))
+        return math.sqrt(max(worst[0], 0.0)), (worst[1] + 90.0) % 180.0 - 90.0
+
+    @property
+    def covariance(self):
+        """The 3x3 of the scanner whose translation is least constrained (None without an alignment)."""
+        if not self.covariances:
+            return None
+        return max(self.covariances.values(), key=lambda c: np.linalg.eigvalsh(c[:2, :2])[-1])
 
     def describe(self):
         rows = ', '.join('%s [%.4f, %.4f, %.3f deg]' % (name, x, y, math.degrees(yaw))
@@ -493,12 +527,31 @@ class JointCalibrator:
         self.last: Optional[JointFit] = None
         self.history: List[JointCycle] = []
 
-    def add_scans(self, *batches):
-        """Feed one batch of each scanner's scans, in the order of `scanners`; True if the robot moved."""
+    def add_scans(self, *batches, drop_moved=False):
+        """Feed one batch of each scanner's scans, in the order of `scanners`; True if the robot moved.
+
+        `drop_moved` (live scans): the batch in which the robot moved is left
+        out, as it holds scans from before and after the move; the new pose's
+        average starts with the next batch (cycle() needs one first).
+        """
         moved = self.average.add(*batches)
         if moved and self.params.poses <= 1:
             self.last = None
+        if moved and drop_moved:
+            self.average.current = tuple(BeamAverager() for _ in self.average.current)
         return moved
+
+    def reference(self, mountings, pose=0):
+        """(N, 2) [m] every scanner's points at `pose` (0: the goal) in base_footprint by `mountings`, within
+        ~reference_radius and beyond ~self_filter_radius: the reference Teach and docking align to."""
+        p = self.params
+        out = []
+        for k, averager in enumerate(self.average.all_poses()[pose]):
+            to_base = geometry.se2_to_matrix(*mountings[k])
+            points = averager.points()
+            out.append(geometry.transform_points(to_base, points[near_robot(points, to_base, p.reference_radius,
+                                                                            p.self_filter_radius)]))
+        return np.vstack(out)
 
     def _reach(self, points, scanner):
         """The points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
@@ -646,6 +699,7 @@ class JointCalibrator:
             # and its checks stand, the ring cannot be measured.
             result.loop_note = 'loop closure not measured: %s' % error
             result.accepted, result.reason = True, 'ok'
+            result.reference = self.reference(best.mountings)
             return result
         result.loop_closure, result.loop_sigma = closure, sigma
         closure_xy = math.hypot(closure[0], closure[1])
@@ -659,6 +713,7 @@ class JointCalibrator:
                           % (closure_xy * 1e3, math.degrees(abs(closure[2])), self.loop_sigmas, limit_xy * 1e3,
                              math.degrees(limit_yaw)) + WEAK_SCENE_ADVICE, 'loop_closes')
         result.accepted, result.reason = True, 'ok'
+        result.reference = self.reference(best.mountings)
         return result
 
     def save(self, result, path):

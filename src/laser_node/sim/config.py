@@ -121,25 +121,6 @@ CONTACTS = [
 ]
 
 
-class ScannerListParam(Param):
-    """The ~scanners row: a list of mappings, one per scanner, checked key by key (see SCANNER_KEYS)."""
-
-    def range_text(self):
-        return 'a list of {%s}' % ', '.join(key if required else key + '?' for key, (required, _) in
-                                           SCANNER_KEYS.items())
-
-    def check(self, value, error=params.ParameterError):
-        if not isinstance(value, (list, tuple)):
-            raise error('~%s must be %s, got %r' % (self.name, self.range_text(), value))
-        out = [_scanner_entry(self.name, k, entry, error) for k, entry in enumerate(value)]
-        names = [entry['name'] for entry in out]
-        twice = sorted({n for n in names if names.count(n) > 1})
-        if twice:
-            raise error('~%s names %s more than once: each scanner needs its own name (its topic is '
-                        '/<name>/scan)' % (self.name, ', '.join(twice)))
-        return out
-
-
 # key: (required, Param row that checks its value)
 SCANNER_KEYS = {
     'name': (True, Param('name', '', '', 'topic <name>/scan, frame <name> unless frame is given')),
@@ -160,26 +141,10 @@ def _with_guesses(unknown, prefix=''):
                      for name, guess in unknown)
 
 
-def _scanner_entry(row_name, k, entry, error):
-    """One ~scanners entry with its values checked and the optional keys filled in."""
-    where = '~%s[%d]' % (row_name, k)
-    if not isinstance(entry, dict):
-        raise error('%s must be a mapping {%s}, got %r' % (where, ', '.join(SCANNER_KEYS), entry))
-    unknown = params.unknown_names(sorted(entry), SCANNER_KEYS)
-    if unknown:
-        raise error('%s has unknown keys: %s' % (where, _with_guesses(unknown)))
-    out = {}
-    for key, (required, row) in SCANNER_KEYS.items():
-        if key not in entry:
-            if required:
-                raise error('%s has no %s: %s' % (where, key, row.doc))
-            continue
-        try:
-            out[key] = row.check(entry[key], error)
-        except params.ParameterError as exc:
-            raise error('%s.%s' % (where, str(exc).lstrip('~')))
+def _scanner_entry(where, out, error):
+    """One checked ~scanners entry: name and model not empty, frame the name unless given."""
     if not out['name'] or not out['model']:
-        raise error('%s: name and model must not be empty, got %r' % (where, entry))
+        raise error('%s: name and model must not be empty, got %r' % (where, out))
     out.setdefault('frame', out['name'])
     return out
 
@@ -236,10 +201,11 @@ TIME = [
           'subscriber: less CPU; a subscriber that stops reading for seconds then stalls the simulator'),
 ]
 SCANNER_LIST = [
-    ScannerListParam('scanners', [], '', "the robot's scanners, any number: name (topic <name>/scan), model (a "
-                     'file of config/scanners/), pose [m, m, rad] as told, frame (default the name), phase [s] '
-                     '(default drawn), mounting_error [m, m, rad] (default drawn); [] is the TurtleBot: '
-                     'laser_left and laser_right with the laser_*/URG-04LX rows below'),
+    params.MappingListParam('scanners', [], '', "the robot's scanners, any number: name (topic <name>/scan), model "
+                            '(a file of config/scanners/), pose [m, m, rad] as told, frame (default the name), '
+                            'phase [s] (default drawn), mounting_error [m, m, rad] (default drawn); [] is the '
+                            'TurtleBot: laser_left and laser_right with the laser_*/URG-04LX rows below',
+                            SCANNER_KEYS, _scanner_entry, unique_why=' (its topic is /<name>/scan)'),
 ]
 # (heading, rows): the table in the order the node docstring and config/simulator.yaml give it.
 GROUPS = [('World and body', WORLD), ('Base (Kobuki; with base_type omni a mecanum base)', BASE),

@@ -315,17 +315,24 @@ class CalibrationNode:
         rospy.signal_shutdown('calibration finished')
 
 
+# [s] of scan stamps fed to the averages at a time. A turn between batches shows in the first chunk that
+# holds a scan after it (one scan of five moves the chunk's mean by a fifth of the turn, far beyond the noise),
+# and that chunk is left out: no pose's average holds scans from both sides of a move.
+CHUNK_PERIOD = 0.2
+
+
 class JointCalibrationNode:
     """laser_calibration with ~scanners: every listed scanner's mounting in base_footprint at once.
 
-    Each cycle takes ~scans_per_cycle scans of every scanner (static batches, no pairing by time: the
-    robot stands still), feeds them to laser_node.calibration.JointCalibrator and judges the joint
-    result by the same named checks, scanner by scanner, then the loop closure. An accepted cycle
-    writes the reference (every scanner at the first pose) and then mountings.yaml, each atomically;
-    a refused calibration writes nothing. ~cycles and the default length (~cycles 0,
-    laser_node.calibration.stopping) end it as they end the two-scanner calibration, with the same exit
-    statuses. With ~poses > 1 the robot is turned in place between batches: the batch in which it
-    turned is left out, each pose is averaged from the next one on.
+    The robot stands still: each scanner's scans are averaged beam by beam (no pairing by time), fed in
+    chunks of CHUNK_PERIOD of scan stamps, in stamp order, from a worker thread (a cycle takes seconds;
+    the callbacks only queue, at most ~scans_per_cycle scans per scanner, the newest). Every ~scans_per_cycle scans at the current pose a cycle runs
+    laser_node.calibration.JointCalibrator, which judges the joint result by the same named checks,
+    scanner by scanner, then the loop closure. An accepted cycle writes the reference (every scanner at
+    the first pose) and then mountings.yaml, each atomically; a refused calibration writes nothing.
+    ~cycles and the default length (~cycles 0, laser_node.calibration.stopping) end it as they end the
+    two-scanner calibration, with the same exit statuses. With ~poses > 1 the robot is turned in place
+    between batches: the chunk in which it turned is left out, the next pose averaged from the one after.
     """
 
     def __init__(self, values):
@@ -349,9 +356,11 @@ class JointCalibrationNode:
         self.calibrator = pipeline.make_joint_calibrator(values)
         self.params = self.calibrator.params
         self.names = [s['name'] for s in self.scanners]
-        self.lock = threading.Lock()
+        self.ready = threading.Condition()
         self.cycle_lock = threading.Lock()
-        self.batches = [[] for _ in self.scanners]
+        self.queues = [[] for _ in self.scanners]   # (stamp [s], LaserScan) per scanner, in stamp order
+        self.cut = None                             # [s] stamps before this go into the next chunk
+        self.averaged = 0                           # scans averaged at the current pose since the last cycle
         self.seen = [0] * len(self.scanners)
         self.saved = False
         self.done = threading.Event()
@@ -361,6 +370,7 @@ class JointCalibrationNode:
                        for k, s in enumerate(self.scanners)]
         self.started = rospy.get_time()
         rospy.Timer(rospy.Duration(1.0), self.check_silence)
+        threading.Thread(target=self.work, name='joint_calibration', daemon=True).start()
         rospy.loginfo('laser_calibration: joint calibration of %d scanners (%s; %s held as measured), %s cycles '
                       'of %d scans each, %d pose%s; writing %s and %s', len(self.names), ', '.join(self.topics),
                       self.names[0], self.cycles or 'until the target 1-sigma, at most %d' % self.max_cycles,
@@ -375,7 +385,7 @@ class JointCalibrationNode:
                         'its topic in ~scanners right)?' % (' and '.join(silent), waited))
 
     def on_scan(self, scan, k):
-        """A scan of scanner `k`; a cycle runs once every scanner has ~scans_per_cycle scans in."""
+        """A scan of scanner `k`, queued for the worker (laser_node.scan.check_scan refuses a broken one)."""
         problem = check_scan(scan)
         if problem:
             self.warn(rospy.logwarn, (k, problem), 'laser_calibration: dropping a scan from %s, it cannot be '
@@ -385,24 +395,60 @@ class JointCalibrationNode:
             self.warn(rospy.logwarn, (k, 'frame'), 'laser_calibration: %s comes in frame %s, ~scanners says %s: '
                       'is the list\'s entry for %s right?' % (self.topics[k], scan.header.frame_id,
                                                                self.scanners[k]['frame'], self.names[k]))
-        with self.lock:
+        with self.ready:
             self.seen[k] += 1
-            if self.done.is_set():
-                return
-            self.batches[k].append(scan)
-            if min(len(b) for b in self.batches) < self.scans_per_cycle:
-                return
-            batches, self.batches = self.batches, [[] for _ in self.scanners]
-        run_guarded(self, batches)
+            stamp = scan.header.stamp.to_sec()
+            if self.queues[k] and stamp <= self.queues[k][-1][0]:
+                return  # out of order or repeated: the averages take each scanner's scans in time order
+            self.queues[k].append((stamp, scan))
+            if len(self.queues[k]) > self.scans_per_cycle:
+                # A cycle takes longer than a batch lasts: the oldest scans go, as the pair's topic queue drops
+                # them, so each cycle averages scans of now and a turn is seen in the chunk it happened in.
+                del self.queues[k][0]
+            self.ready.notify()
 
-    def run_cycle(self, batches):
+    def take_chunk(self):
+        """Every scanner's queued scans stamped before the next cut, once every scanner is past it; or None."""
+        if not all(self.queues):
+            return None
+        if self.cut is None:
+            self.cut = max(q[0][0] for q in self.queues) + CHUNK_PERIOD
+        while all(q[-1][0] >= self.cut for q in self.queues):
+            if all(q[0][0] < self.cut for q in self.queues):
+                chunk = []
+                for k, q in enumerate(self.queues):
+                    n = next(i for i, (stamp, _) in enumerate(q) if stamp >= self.cut)
+                    chunk.append([scan for _, scan in q[:n]])
+                    self.queues[k] = q[n:]
+                self.cut += CHUNK_PERIOD
+                return chunk
+            self.cut += CHUNK_PERIOD  # a scanner has nothing in this stretch: it joins the next one
+        return None
+
+    def work(self):
+        while not self.done.is_set() and not rospy.is_shutdown():
+            with self.ready:
+                chunk = self.take_chunk()
+                if chunk is None:
+                    self.ready.wait(0.5)
+                    continue
+            run_guarded(self, chunk)
+
+    def run_cycle(self, chunk):
+        """A chunk of every scanner's scans into the averages; a cycle once ~scans_per_cycle are in."""
         if self.done.is_set():
             return
-        if self.calibrator.add_scans(*batches, drop_moved=True):
-            rospy.logwarn('laser_calibration: the scene changed (robot moved?): %s', 'pose %d of %d starts with '
-                          'the next batch' % (len(self.calibrator.average.all_poses()), self.params.poses)
+        if self.calibrator.add_scans(*chunk, drop_moved=True):
+            self.averaged = 0
+            rospy.logwarn('laser_calibration: the scene changed (robot moved?): %s', 'pose %d of %d is averaged '
+                          'from the next scans' % (min(len(self.calibrator.average.all_poses()), self.params.poses),
+                                                   self.params.poses)
                           if self.params.poses > 1 else 'averaging starts again')
             return
+        self.averaged += min(len(scans) for scans in chunk)
+        if self.averaged < self.scans_per_cycle:
+            return
+        self.averaged = 0
         result = self.calibrator.cycle()
         (rospy.loginfo if result.accepted else rospy.logwarn)('laser_calibration: %s', result.describe())
         if result.reference is not None:

@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""rostest node: the joint calibration of the industrial robot's four scanners (rosrun laser_node calibration
+with ~scanners) against the simulator, judged against the simulator's true mountings (~true/<scanner>_pose).
+
+Started by test/calibration_industrial.test. The robot stands at the hall's goal; one pose there leaves
+laser_front_right free along x, so the accepted case turns the robot in place (the simulator's set_pose)
+after each of the node's first cycles, as an operator turns it between static batches (~poses 3). The
+refusals themselves (a guess 90 deg off, an overlap blocked) are proven in-process
+(test/test_joint_calibration.py); the case here shows the node's side of one: exit status 1, the reason,
+the files the user had left as they were.
+"""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import unittest
+
+import numpy as np
+import rospkg
+import rospy
+import rostest
+from geometry_msgs.msg import Pose2D
+from rosgraph_msgs.msg import Log
+
+from laser_node import files, geometry, icp, pipeline
+from laser_node.sim import load_world
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rostest_util import run_captured  # noqa: E402
+
+CONFIG = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config')
+GOAL = load_world(os.path.join(CONFIG, 'worlds', 'industrial_hall.yaml')).goal
+NAMES = [s['name'] for s in pipeline.read_config('calibration_industrial.yaml')['scanners']]
+TURNS = (20.0, -20.0)  # [deg] the robot turned about its goal after the node's first and second cycle
+USER_FILE = 'made by the user\n'
+
+
+def calibration(args, scanners=None, timeout=120):
+    """rosrun laser_node calibration with calibration.yaml and calibration_industrial.yaml loaded (and
+    ~scanners replaced by `scanners`); (exit status, output)."""
+    for name in ('calibration.yaml', 'calibration_industrial.yaml'):
+        subprocess.check_call(['rosparam', 'load', os.path.join(CONFIG, name), '/laser_calibration'])
+    if scanners is not None:
+        rospy.set_param('/laser_calibration/scanners', scanners)
+    return run_captured(['rosrun', 'laser_node', 'calibration'] + list(args), timeout)
+
+
+def user_files(folder):
+    """A mountings file and a reference the user made before, in `folder`: a refusal must leave them."""
+    os.makedirs(folder)
+    paths = (os.path.join(folder, 'mountings.yaml'), os.path.join(folder, 'reference.pcd'))
+    for path in paths:
+        with open(path, 'w') as f:
+            f.write(USER_FILE)
+    return paths
+
+
+class CalibrationIndustrialCheck(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('calibration_industrial_check')
+        cls.out = tempfile.mkdtemp(prefix='laser_node_calibration_industrial_')
+        cls.set_pose = rospy.Publisher('/simulator/set_pose', Pose2D, queue_size=1)
+        cls.cycles_seen = 0
+        cls.turn_on_cycles = False
+        cls.lock = threading.Lock()
+        rospy.Subscriber('/rosout', Log, cls.on_log, queue_size=50)
+        for name in NAMES:
+            rospy.wait_for_message('/%s/scan' % name, rospy.AnyMsg, timeout=60)
+
+    @classmethod
+    def on_log(cls, log):
+        """Turn the robot after the calibration's first and second cycle (while the accepted case runs)."""
+        if log.name != '/laser_calibration' or 'joint cycle' not in log.msg:
+            return
+        with cls.lock:
+            cls.cycles_seen += 1
+            if cls.turn_on_cycles and cls.cycles_seen <= len(TURNS):
+                cls.put_robot(TURNS[cls.cycles_seen - 1])
+
+    @classmethod
+    def put_robot(cls, turn_deg):
+        x, y, yaw = geometry.compose_se2(tuple(GOAL), (0.0, 0.0, math.radians(turn_deg)))
+        cls.set_pose.publish(Pose2D(x=x, y=y, theta=yaw))
+
+    def test_1_a_scanner_mounted_90_deg_off_its_measured_mounting_is_refused_saving_nothing(self):
+        self.put_robot(0.0)
+        mountings, reference = user_files(os.path.join(self.out, 'turned'))
+        scanners = pipeline.read_config('calibration_industrial.yaml')['scanners']
+        x, y, yaw = scanners[3]['pose']
+        scanners[3]['pose'] = [x, y, yaw + math.pi / 2]
+        status, output = calibration(['_cycles:=2', '_mountings_file:=' + mountings, '_reference_file:=' + reference],
+                                     scanners)
+        self.assertEqual(status, 1, output[-3000:])
+        self.assertIn('no cycle was accepted', output)
+        self.assertIn('laser_rear_left', output.split('no cycle was accepted', 1)[1], output[-3000:])
+        for path in (mountings, reference):
+            with open(path) as f:
+                self.assertEqual(f.read(), USER_FILE, path)
+
+    def test_2_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes(self):
+        self.put_robot(0.0)
+        folder = os.path.join(self.out, 'good')
+        mountings_file, reference_file = os.path.join(folder, 'mountings.yaml'), os.path.join(folder, 'reference.pcd')
+        with self.lock:
+            self.__class__.cycles_seen, self.__class__.turn_on_cycles = 0, True
+        try:
+            status, output = calibration(['_cycles:=4', '_mountings_file:=' + mountings_file,
+                                          '_reference_file:=' + reference_file])
+        finally:
+            self.__class__.turn_on_cycles = False
+        self.assertEqual(status, 0, output[-4000:])
+        self.assertIn('calibration saved', output)
+        print(output[-6000:])  # the node's cycles, in the result XML's system-out
+        # the robot was turned twice: the last cycle fitted the three poses
+        self.assertIn('joint cycle 4 (3 poses)', output, output[-4000:])
+        mountings, covariances = files.read_mountings(mountings_file)
+        self.assertEqual(list(mountings), NAMES)
+        for name in NAMES:
+            truth = rospy.get_param('/simulator/true/%s_pose' % name)
+            dx, dy, dyaw = np.subtract(mountings[name], truth)
+            self.assertLess(math.hypot(dx, dy), 0.002, (name, mountings[name], truth))
+            self.assertLess(abs(math.degrees(dyaw)), 0.05, (name, mountings[name], truth))
+            sigma = np.sqrt(np.diag(covariances[name]))
+            print('%s: error %.3f mm %.4f deg, 1-sigma %s' % (name, math.hypot(dx, dy) * 1e3, math.degrees(dyaw),
+                                                              sigma))
+            self.assertEqual(name == NAMES[0], not sigma.any(), (name, sigma))
+        # The neighbours' pairwise fits composed around the robot: the identity within 3 reported sigma and the
+        # limits within which two cycles agree (JointCalibrator.loop_sigmas, ~max_cycle_change_xy / _yaw).
+        import yaml
+        with open(mountings_file) as f:
+            loop = yaml.safe_load(f)['loop_closure']
+        (lx, ly, lyaw), (sigma_xy, sigma_yaw) = loop['xyz_yaw'], loop['sigma_xy_yaw']
+        self.assertLessEqual(math.hypot(lx, ly), 3.0 * sigma_xy + 0.003, loop)
+        self.assertLessEqual(abs(lyaw), 3.0 * sigma_yaw + 0.007, loop)
+        # The reference: every scanner's points at the goal in base_footprint, within the hall's 12 m
+        points = icp.read_pcd(reference_file)
+        r = np.hypot(points[:, 0], points[:, 1])
+        self.assertGreater(len(points), 1000)
+        self.assertLess(r.max(), 12.0)
+        self.assertGreater(r.min(), 1.15)
+
+
+if __name__ == '__main__':
+    rostest.rosrun('laser_node', 'calibration_industrial_check', CalibrationIndustrialCheck)

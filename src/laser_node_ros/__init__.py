@@ -10,7 +10,7 @@ Nodes (each with a main()):
   controller           drives the robot onto the goal; the docking server (Dock, Undock, Teach)
     regulation         its first part: the session it steps, cmd_vel, ~state, the obstacle check
     docking_server     its second part: the Dock, Undock and Teach actions, the dock database services
-  calibration          the unattended calibration of the two scanners and the reference (laser_calibration)
+  calibration          the unattended calibration of the scanners (two, or N with ~scanners) and the reference
   simulator            the simulated robot in place of the scanner and base drivers
   nav_standin          the simulator's stand-in for the navigation stack (a move_base action server)
   experiments          the thesis' docking experiments in the simulator

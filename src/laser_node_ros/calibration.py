@@ -326,8 +326,8 @@ class JointCalibrationNode:
 
     The robot stands still: each scanner's scans are averaged beam by beam (no pairing by time), fed in
     chunks of CHUNK_PERIOD of scan stamps, in stamp order, from a worker thread (a cycle takes seconds;
-    the callbacks only queue, at most ~scans_per_cycle scans per scanner, the newest). Every ~scans_per_cycle scans at the current pose a cycle runs
-    laser_node.calibration.JointCalibrator, which judges the joint result by the same named checks,
+    the callbacks only queue, at most ~scans_per_cycle scans per scanner, the newest). Every
+    ~scans_per_cycle scans at the current pose a cycle runs laser_node.calibration.JointCalibrator, which judges the joint result by the same named checks,
     scanner by scanner, then the loop closure. An accepted cycle writes the reference (every scanner at
     the first pose) and then mountings.yaml, each atomically; a refused calibration writes nothing.
     ~cycles and the default length (~cycles 0, laser_node.calibration.stopping) end it as they end the

@@ -17,7 +17,7 @@ import yaml
 from laser_node import files, geometry, lines
 from laser_node.calibration import CalibrationParams, JointCalibrator, joint_alignment
 from laser_node.calibration.correspondence import free_space_violations
-from laser_node.calibration.joint import ScannerCloud
+from laser_node.calibration.joint import ScannerCloud, point_noise
 from laser_node.sim import Simulation, load_world
 from laser_node.sim.messages import laser_scan
 
@@ -208,3 +208,39 @@ def test_the_industrial_profile_lists_the_simulated_robots_scanners_as_measured_
         pipeline.node_values('laser_calibration', {'scanners': [{'name': 'a', 'pose': [0, 0, 0]}, {'name': 'b'}]})
     with pytest.raises(ParameterError, match='names a more than once'):
         pipeline.node_values('laser_calibration', {'scanners': [{'name': 'a', 'pose': [0, 0, 0]}] * 2})
+
+
+@pytest.mark.unit
+def test_a_points_noise_across_its_surface_is_its_range_noise_times_the_cosine_of_incidence_squared():
+    # one wall 2 m ahead, seen head-on in the middle and at ~45 deg at its ends
+    y = np.linspace(-2.0, 2.0, 401)
+    points = np.column_stack((np.full_like(y, 2.0), y))
+    wall = ScannerCloud(points, lines.line_pieces(points, 0.05, 0.006, 8), math.radians(0.5),
+                        range_variances=np.full(len(y), 1e-6))
+    noise = point_noise(wall)
+    incidence = np.arctan2(np.abs(y), 2.0)
+    assert np.allclose(noise, 1e-6 * np.cos(incidence) ** 2, rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_joint_covariance_covers_the_error_of_noisy_scans_over_many_draws():
+    """The 1-sigma is the error's spread: over 8 draws of 1 mm range noise along every beam (each point's
+    variance known, as the averaged beams give it) the errors of the two free scanners' x, y and yaw,
+    each over its reported 1-sigma, have an RMS near 1 and fall outside 2 sigma about as often as a normal
+    variable does (5 %)."""
+    truth = np.array([[0.3, 0.2, 0.5], [0.3, -0.2, -0.6], [-0.3, 0.0, 3.0]])
+    rng = np.random.default_rng(1)
+    z = []
+    for _ in range(8):
+        clouds = []
+        for mounting in truth:
+            points = room_points(mounting)
+            r = np.hypot(points[:, 0], points[:, 1])
+            noisy = points * ((r + rng.normal(0.0, 0.001, len(r))) / r)[:, None]
+            clouds.append(ScannerCloud(noisy, lines.line_pieces(noisy, 0.05, 0.006, 8), math.radians(0.5),
+                                       range_variances=np.full(len(r), 0.001 ** 2)))
+        fit = joint_alignment([clouds], truth, 0, [0.04, 0.02, 0.01], 20)
+        z += [list((fit.mountings[k] - truth[k]) / fit.sigma(k)) for k in (1, 2)]
+    z = np.abs(np.array(z))
+    assert 0.7 <= math.sqrt(np.mean(z ** 2)) <= 1.4, z
+    assert np.mean(z > 2.0) <= 0.12 and z.max() < 4.0, z

@@ -32,7 +32,15 @@ each pose's pairs join the one problem, so a scanner one pose leaves weak
 Uncertainty (JointFit.covariance): the two-scanner fit's first-order
 propagation of every point's noise (fit._gradient_noise and its terms, see
 _covariance), on the 3 (N - 1) free parameters at once, so each scanner's
-3x3 block counts what its neighbours' noise does to it. No ROS: numpy,
+3x3 block counts what its neighbours' noise does to it. Each point counts its
+own noise (point_noise: its averaged beam's scatter, across its surface by
+the angle of incidence), as a hall's head-on and grazing walls differ by
+several times. Checked against the error: in the hall (four S300s, three
+poses, 100 scans each, 11 seeds, every cycle) error / 1-sigma has an RMS of
+~1.0 and 2-sigma covers ~96 % of the x, y and yaw errors; the largest seen is
+3.6 (seed 16, laser_rear_right's y), a draw of the noise (the same run without
+noise is within microns) that neither per-point noise nor the residuals'
+spread by line (a cluster-robust sandwich) explains. No ROS: numpy,
 scipy and laser_node.lines.
 """
 import math
@@ -64,10 +72,53 @@ class ScannerCloud:
     model: tuple              # lines.line_pieces of `points`: (points on their lines, normals, Pieces)
     angle_increment: float    # [rad] between the scanner's beams
     index: Optional[BearingIndex] = None
+    range_variances: Optional[np.ndarray] = None  # (N,) [m^2] of each point's averaged range (None: unknown)
 
     def __post_init__(self):
         if self.index is None:
             self.index = BearingIndex(self.model[0])
+
+
+def mean_range_variances(averager):
+    """[m^2] the variance of each averaged beam's mean range (its scatter over the scans / their count), in
+    the order of averager.points()."""
+    r = averager.mean_ranges()
+    ok = np.isfinite(r)
+    n = averager.count[ok]
+    scatter = np.maximum(averager.sumsq[ok] / n - r[ok] ** 2, 0.0) * n / np.maximum(n - 1.0, 1.0)
+    return scatter / n
+
+
+def point_noise(cloud):
+    """[m^2] (N,) each point's noise variance along its line's normal (along the beam where it is on no line).
+
+    A range error moves a point along its beam, which crosses its surface at
+    the angle of incidence: a wall seen head-on takes the range noise whole
+    across it, one seen at a grazing angle a fraction cos^2 of it. With the
+    averaged beams' own scatter (`range_variances`) each point counts its
+    own noise: one variance for all the points of a scanner (the robust spread
+    about its lines, which the many grazing walls of a hall hold down) makes
+    the head-on surfaces that fix a direction look several times quieter than
+    they are. Without it, that one variance (_line_noise) for every point.
+    """
+    if cloud.range_variances is None:
+        return np.full(len(cloud.points), _line_noise(cloud.points, cloud.model))
+    normals = cloud.model[1]
+    ranges = np.maximum(np.hypot(cloud.points[:, 0], cloud.points[:, 1]), 1e-9)
+    cosine = np.abs(np.sum(normals * cloud.points, axis=1)) / ranges
+    cosine[np.all(normals == 0.0, axis=1)] = 1.0
+    return cloud.range_variances * cosine ** 2
+
+
+def _line_means(values, pieces):
+    """Each point's line's mean of `values` (the point's own value where it is on no line)."""
+    out = np.array(values, dtype=float)
+    on = pieces.line >= 0
+    if on.any():
+        lines_count = np.bincount(pieces.line[on])
+        means = np.bincount(pieces.line[on], weights=values[on]) / np.maximum(lines_count, 1)
+        out[on] = means[pieces.line[on]]
+    return out
 
 
 def range_gaps(points, angle_increment, max_gap, beams):
@@ -308,7 +359,8 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
 
     fit._covariance's propagation on the stacked problem: the estimate solves
     sum w J^T r = 0 (w: the soft_l1 weights at the result); each point's
-    noise (its scanner's scatter about its lines at that pose, _line_noise)
+    noise (point_noise: its averaged beam's, or its scanner's scatter about
+    its lines at that pose, _line_noise)
     moves its own pairs as a source and, through its line, every pair landing
     on it as a target (_gradient_noise, one column per free parameter), so
     cov = H^-1 (sum_points sigma^2 g g^T) H^-1, H = J^T W J. Scaled up, never
@@ -333,7 +385,7 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
     weighted = jac * w[:, None]
     width = jac.shape[1]
     empty = (np.zeros(0), np.zeros((0, width)), np.zeros(0, dtype=int), np.zeros(0, dtype=int))
-    gradients, variances = {}, {}
+    gradients, variances, noise = {}, {}, {}
     observed = predicted = 0.0
     start = 0
     for block in blocks:
@@ -344,6 +396,7 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
             if key not in gradients:
                 gradients[key] = np.zeros((len(cloud.points), width))
                 variances[key] = _line_noise(cloud.points, cloud.model)
+                noise[key] = point_noise(cloud)
         yaw = mountings[block.source][2]
         own = source.model[1][block.source_index]
         own_rot = own @ np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
@@ -357,8 +410,10 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
         source_var, target_var = variances[(block.pose, block.source)], variances[(block.pose, block.target)]
         if math.isfinite(source_var) and math.isfinite(target_var):
             observed += float(r[rows] @ r[rows])
-            predicted += float(np.sum(_predicted_pair_variance(pairs, source_var, target_var, target.model[2],
-                                                               cosines)))
+            target_noise = _line_means(noise[(block.pose, block.target)], target.model[2])
+            predicted += float(np.sum(_predicted_pair_variance(
+                pairs, noise[(block.pose, block.source)][block.source_index], target_noise[block.target_index],
+                target.model[2], cosines)))
     middle = np.zeros((width, width))
     for (pose, scanner), g in gradients.items():
         if not math.isfinite(variances[(pose, scanner)]):
@@ -366,7 +421,7 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
         cloud = clouds[pose][scanner]
         factor = _noise_correlation(cloud.points, cloud.model, lags)
         inflation['correlation'] = max(inflation['correlation'], factor)
-        middle += factor * variances[(pose, scanner)] * g.T @ g
+        middle += factor * (g * noise[(pose, scanner)][:, None]).T @ g
     inflation['model_error'] = max(1.0, observed / predicted) if predicted > 0.0 else 1.0
     middle = inflation['model_error'] * middle + sigma ** 2 * np.diag(prior_weights ** 2)
     full = inverse @ middle @ inverse
@@ -553,20 +608,25 @@ class JointCalibrator:
                                                                             p.self_filter_radius)]))
         return np.vstack(out)
 
-    def _reach(self, points, scanner):
-        """The points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
+    def _in_reach(self, points, scanner):
+        """Mask of the points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
         p = self.params
-        return points[near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
-                                 p.self_filter_radius)]
+        return near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
+                          p.self_filter_radius)
+
+    def _reach(self, points, scanner):
+        return points[self._in_reach(points, scanner)]
 
     def _clouds(self, pose):
         p = self.params
         row = []
         for k, averager in enumerate(pose):
-            points = self._reach(averager.points(), k)
+            points = averager.points()
+            keep = self._in_reach(points, k)
+            points = points[keep]
             gaps = range_gaps(points, averager.geometry[1], p.line_max_gap, self.line_gap_beams)
             row.append(ScannerCloud(points, lines.line_pieces(points, gaps, p.line_tolerance, p.line_min_points),
-                                    averager.geometry[1]))
+                                    averager.geometry[1], range_variances=mean_range_variances(averager)[keep]))
         return row
 
     def _fit(self, clouds, start, windows=None):

@@ -5,9 +5,8 @@ with ~scanners) against the simulator, judged against the simulator's true mount
 Started by test/calibration_industrial.test. The robot stands at the hall's goal; one pose there leaves
 laser_front_right free along x, so the accepted case turns the robot in place (the simulator's set_pose)
 after each of the node's first cycles, as an operator turns it between static batches (~poses 3). The
-refusals themselves (a guess 90 deg off, an overlap blocked) are proven in-process
-(test/test_joint_calibration.py); the case here shows the node's side of one: exit status 1, the reason,
-the files the user had left as they were.
+refusals (a guess 90 deg off, an overlap blocked) are proven in-process (test/test_joint_calibration.py;
+the node exits 1 on a refusal as the two-scanner one does, test/calibration_check.py).
 """
 import math
 import os
@@ -21,6 +20,7 @@ import numpy as np
 import rospkg
 import rospy
 import rostest
+import yaml
 from geometry_msgs.msg import Pose2D
 from rosgraph_msgs.msg import Log
 
@@ -34,27 +34,14 @@ CONFIG = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config')
 GOAL = load_world(os.path.join(CONFIG, 'worlds', 'industrial_hall.yaml')).goal
 NAMES = [s['name'] for s in pipeline.read_config('calibration_industrial.yaml')['scanners']]
 TURNS = (20.0, -20.0)  # [deg] the robot turned about its goal after the node's first and second cycle
-USER_FILE = 'made by the user\n'
 
 
-def calibration(args, scanners=None, timeout=120):
-    """rosrun laser_node calibration with calibration.yaml and calibration_industrial.yaml loaded (and
-    ~scanners replaced by `scanners`); (exit status, output)."""
+def calibration(args, timeout=120):
+    """rosrun laser_node calibration with calibration.yaml and calibration_industrial.yaml loaded; (exit status,
+    output)."""
     for name in ('calibration.yaml', 'calibration_industrial.yaml'):
         subprocess.check_call(['rosparam', 'load', os.path.join(CONFIG, name), '/laser_calibration'])
-    if scanners is not None:
-        rospy.set_param('/laser_calibration/scanners', scanners)
     return run_captured(['rosrun', 'laser_node', 'calibration'] + list(args), timeout)
-
-
-def user_files(folder):
-    """A mountings file and a reference the user made before, in `folder`: a refusal must leave them."""
-    os.makedirs(folder)
-    paths = (os.path.join(folder, 'mountings.yaml'), os.path.join(folder, 'reference.pcd'))
-    for path in paths:
-        with open(path, 'w') as f:
-            f.write(USER_FILE)
-    return paths
 
 
 class CalibrationIndustrialCheck(unittest.TestCase):
@@ -85,22 +72,7 @@ class CalibrationIndustrialCheck(unittest.TestCase):
         x, y, yaw = geometry.compose_se2(tuple(GOAL), (0.0, 0.0, math.radians(turn_deg)))
         cls.set_pose.publish(Pose2D(x=x, y=y, theta=yaw))
 
-    def test_1_a_scanner_mounted_90_deg_off_its_measured_mounting_is_refused_saving_nothing(self):
-        self.put_robot(0.0)
-        mountings, reference = user_files(os.path.join(self.out, 'turned'))
-        scanners = pipeline.read_config('calibration_industrial.yaml')['scanners']
-        x, y, yaw = scanners[3]['pose']
-        scanners[3]['pose'] = [x, y, yaw + math.pi / 2]
-        status, output = calibration(['_cycles:=2', '_mountings_file:=' + mountings, '_reference_file:=' + reference],
-                                     scanners)
-        self.assertEqual(status, 1, output[-3000:])
-        self.assertIn('no cycle was accepted', output)
-        self.assertIn('laser_rear_left', output.split('no cycle was accepted', 1)[1], output[-3000:])
-        for path in (mountings, reference):
-            with open(path) as f:
-                self.assertEqual(f.read(), USER_FILE, path)
-
-    def test_2_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes(self):
+    def test_1_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes(self):
         self.put_robot(0.0)
         folder = os.path.join(self.out, 'good')
         mountings_file, reference_file = os.path.join(folder, 'mountings.yaml'), os.path.join(folder, 'reference.pcd')
@@ -118,6 +90,9 @@ class CalibrationIndustrialCheck(unittest.TestCase):
         self.assertIn('joint cycle 4 (3 poses)', output, output[-4000:])
         mountings, covariances = files.read_mountings(mountings_file)
         self.assertEqual(list(mountings), NAMES)
+        told = {s['name']: s['pose'] for s in pipeline.read_config('calibration_industrial.yaml')['scanners']}
+        self.assertGreater(max(math.hypot(*np.subtract(told[n], rospy.get_param('/simulator/true/%s_pose' % n))[:2])
+                               for n in NAMES), 0.002, 'the robot is as told: nothing to calibrate')
         for name in NAMES:
             truth = rospy.get_param('/simulator/true/%s_pose' % name)
             dx, dy, dyaw = np.subtract(mountings[name], truth)
@@ -129,7 +104,6 @@ class CalibrationIndustrialCheck(unittest.TestCase):
             self.assertEqual(name == NAMES[0], not sigma.any(), (name, sigma))
         # The neighbours' pairwise fits composed around the robot: the identity within 3 reported sigma and the
         # limits within which two cycles agree (JointCalibrator.loop_sigmas, ~max_cycle_change_xy / _yaw).
-        import yaml
         with open(mountings_file) as f:
             loop = yaml.safe_load(f)['loop_closure']
         (lx, ly, lyaw), (sigma_xy, sigma_yaw) = loop['xyz_yaw'], loop['sigma_xy_yaw']

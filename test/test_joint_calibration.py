@@ -5,7 +5,8 @@ S300-class scanners at the corners of a 2 x 1 m base) at its goal in the industr
 small synthetic scene for the solve itself. Errors are against the simulator's true mountings.
 The gauge, laser_front_left, is held at its measured mounting: the simulated robot's is exact, as
 laser_left's is taken as measured in the two-scanner calibration; the other three are drawn off
-their measured mountings by up to 5 mm / 1 deg (mounting_error_max).
+their measured mountings by up to 5 mm / 1 deg (mounting_error_max). The accepted calibration, to
+2 mm / 0.05 deg with the loop closed, is shown through the node: test/calibration_industrial.test.
 """
 import math
 from pathlib import Path
@@ -15,7 +16,7 @@ import pytest
 import yaml
 
 from laser_node import files, geometry, lines
-from laser_node.calibration import CalibrationParams, JointCalibrator, joint_alignment
+from laser_node.calibration import CalibrationParams, JointCalibrator, JointCycle, joint_alignment, stopping_decision
 from laser_node.calibration.correspondence import free_space_violations
 from laser_node.calibration.joint import ScannerCloud, point_noise
 from laser_node.sim import Simulation, load_world
@@ -71,36 +72,28 @@ def measured(sim):
     return [(s.name, s.told_mount) for s in sim.scanners]
 
 
-@pytest.mark.slow
-def test_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes(tmp_path):
-    sim = hall_robot(seed=3)
-    calibrator = calibrate(sim, measured(sim))
-    first, last = calibrator.history[0], calibrator.history[-1]
-    # One pose sees nothing across laser_front_right's x (the hall's side walls run along it): refused.
-    assert not first.accepted and first.scanner == 'laser_front_right', first.reason
-    assert last.accepted, last.reason
-    for scanner in sim.scanners:
-        error = np.subtract(last.mountings[scanner.name], scanner.mount)
-        assert math.hypot(error[0], error[1]) <= 0.002 and abs(math.degrees(error[2])) <= 0.05, scanner.name
-        # a 1-sigma per scanner, the gauge's zero (it is as measured)
-        sigma = np.sqrt(np.diag(last.covariances[scanner.name]))
-        assert (scanner.name == 'laser_front_left') == (not sigma.any()) and np.all(sigma < [0.001, 0.001, 0.0006])
-    told = {s.name: s.told_mount for s in sim.scanners}
-    assert max(math.hypot(*np.subtract(told[n], s.mount)[:2]) for n, s in
-               ((s.name, s) for s in sim.scanners)) > 0.002, 'the measured mountings were already right'
-    # the neighbours' pairwise fits composed around the robot: the identity within 3 sigma and 1 mm
-    dx, dy, dyaw = last.loop_closure
-    sigma_xy, sigma_yaw = last.loop_sigma
-    assert math.hypot(dx, dy) <= 3.0 * sigma_xy + 0.001 and abs(dyaw) <= 3.0 * sigma_yaw + 0.001 / 0.3
-    # mountings.yaml holds what was accepted, in the scanner list's order
-    mountings, covariances = files.read_mountings(calibrator.save(last, str(tmp_path / 'mountings.yaml')))
-    assert list(mountings) == [s.name for s in sim.scanners]
-    for name in mountings:
-        assert np.allclose(mountings[name], last.mountings[name], atol=1e-12, rtol=0.0)
-        assert np.allclose(covariances[name], last.covariances[name], atol=1e-18, rtol=1e-9)
+@pytest.mark.unit
+def test_a_refused_cycle_saves_nothing_and_the_stopping_rule_reads_the_least_certain_scanner(tmp_path):
+    calibrator = JointCalibrator(CalibrationParams(), [('a', (0.0, 0.0, 0.0)), ('b', (1.0, 0.0, 0.0)),
+                                                       ('c', (0.0, 1.0, 0.0))])
+    covariances = {'a': np.zeros((3, 3)), 'b': np.diag([1e-8, 3e-8, 1e-10]), 'c': np.diag([9e-8, 1e-8, 4e-10])}
+    mountings = {'a': (0.0, 0.0, 0.0), 'b': (1.0, 0.0, 0.0), 'c': (0.0, 1.0, 0.0)}
+    refused = JointCycle(1, False, 'first cycle: waiting for a second one that agrees', mountings=mountings,
+                         covariances=covariances, pose_scans=(100, 60))
     with pytest.raises(ValueError, match='refused, nothing saved'):
-        calibrator.save(first, str(tmp_path / 'refused.yaml'))
-    assert not (tmp_path / 'refused.yaml').exists()
+        calibrator.save(refused, str(tmp_path / 'mountings.yaml'))
+    assert not (tmp_path / 'mountings.yaml').exists()
+    # the default length (laser_node.calibration.stopping) judges the rig by its least certain scanner
+    assert refused.scans == 160
+    assert np.allclose(refused.sigma, [3e-4, math.sqrt(3e-8), 2e-5])
+    weakest, direction = refused.weak_direction
+    assert math.isclose(weakest, 3e-4) and abs(direction) < 1e-9
+    assert refused.covariance is covariances['c']
+    accepted = JointCycle(2, True, 'ok', mountings=mountings, covariances=covariances, pose_scans=(100, 100))
+    params = CalibrationParams()
+    assert stopping_decision([refused, accepted], 2, 10, 100, params)[0] == 'continue'  # 0.3 mm > 0.2 mm target
+    covariances['c'] = np.diag([1e-8, 1e-8, 4e-10])
+    assert stopping_decision([refused, accepted], 2, 10, 100, params) == ('save', 'ok')
 
 
 @pytest.mark.slow

@@ -361,7 +361,7 @@ class JointCalibrationNode:
         self.queues = [[] for _ in self.scanners]   # (stamp [s], LaserScan) per scanner, in stamp order
         self.cut = None                             # [s] stamps before this go into the next chunk
         self.averaged = 0                           # scans averaged at the current pose since the last cycle
-        self.seen = [0] * len(self.scanners)
+        self.last_scan = [None] * len(self.scanners)  # [s] ROS time of each scanner's last scan
         self.saved = False
         self.done = threading.Event()
         self.warn = ThrottledLog()
@@ -378,11 +378,16 @@ class JointCalibrationNode:
                       self.reference_file, self.mountings_file)
 
     def check_silence(self, _event):
-        waited = rospy.get_time() - self.started
-        silent = [topic for topic, seen in zip(self.topics, self.seen) if seen == 0]
-        if waited >= self.scan_timeout and silent and not self.done.is_set():
+        """A scanner silent for ~scan_timeout (from the start, or since its last scan) ends the calibration:
+        every cycle needs every scanner's scans."""
+        now = rospy.get_time()
+        if not self.started:  # simulated time had not begun at start
+            self.started = now
+        silent = [topic for topic, last in zip(self.topics, self.last_scan)
+                  if now - (self.started if last is None else last) >= self.scan_timeout]
+        if silent and not self.done.is_set():
             self.finish('no scan received on %s for %.0f s: is the scanner connected and its driver running (or '
-                        'its topic in ~scanners right)?' % (' and '.join(silent), waited))
+                        'its topic in ~scanners right)?' % (' and '.join(silent), self.scan_timeout))
 
     def on_scan(self, scan, k):
         """A scan of scanner `k`, queued for the worker (laser_node.scan.check_scan refuses a broken one)."""
@@ -396,7 +401,7 @@ class JointCalibrationNode:
                       'is the list\'s entry for %s right?' % (self.topics[k], scan.header.frame_id,
                                                                self.scanners[k]['frame'], self.names[k]))
         with self.ready:
-            self.seen[k] += 1
+            self.last_scan[k] = rospy.get_time()
             stamp = scan.header.stamp.to_sec()
             if self.queues[k] and stamp <= self.queues[k][-1][0]:
                 return  # out of order or repeated: the averages take each scanner's scans in time order

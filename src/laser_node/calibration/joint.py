@@ -37,10 +37,10 @@ own noise (point_noise: its averaged beam's scatter, across its surface by
 the angle of incidence), as a hall's head-on and grazing walls differ by
 several times. Checked against the error: in the hall (four S300s, three
 poses, 100 scans each, 11 seeds, every cycle) error / 1-sigma has an RMS of
-~1.0 and 2-sigma covers ~96 % of the x, y and yaw errors; the largest seen is
-3.6 (seed 16, laser_rear_right's y), a draw of the noise (the same run without
-noise is within microns) that neither per-point noise nor the residuals'
-spread by line (a cluster-robust sandwich) explains. No ROS: numpy,
+~1.0 and 2-sigma covers ~96 % of the x, y and yaw errors. The largest seen,
+3.6 (seed 16, laser_rear_right's y: 0.42 mm against 0.12 mm), is a tail draw
+of the noise: the same run without noise is within microns, and the same
+robot under five other draws of the noise is off by 0.03-0.16 mm in y. No ROS: numpy,
 scipy and laser_node.lines.
 """
 import math

@@ -68,14 +68,14 @@ def test_a_grouping_refuses_fewer_than_two_scanners_or_a_name_twice():
 
 # ---------------------------------------------------------------- the scanner list
 def test_the_scanner_list_gives_topics_frames_and_mountings_and_refuses_what_it_cannot_merge(tmp_path):
-    values = pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'mounting': [1.0, 0.5, 0.3]},
+    values = pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'pose': [1.0, 0.5, 0.3]},
                                                                  {'name': 'b', 'topic': 'x/scan'}],
                                                     'mountings_file': str(tmp_path / 'none.yaml')})
     assert [(s['topic'], s['frame']) for s in values['scanners']] == [('a/scan', 'a'), ('x/scan', 'b')]
     with pytest.raises(ParameterError, match='b has no mounting'):
         pipeline.make_combiner(values)
     with pytest.raises(ParameterError, match='lists one scanner'):
-        pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'mounting': [0.0, 0.0, 0.0]}]})
+        pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'pose': [0.0, 0.0, 0.0]}]})
     with pytest.raises(ParameterError, match=r'scanners\[0\] has unknown keys: mountng'):
         pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'mountng': [0.0, 0.0, 0.0]}, {'name': 'b'}]})
 
@@ -84,8 +84,8 @@ def test_a_mountings_file_overrides_the_guesses_of_the_scanners_it_names(tmp_pat
     from laser_node import files
     path = str(tmp_path / 'mountings.yaml')
     files.write_mountings(path, {'b': (0.2, -0.1, -1.0)}, {'b': np.eye(3) * 1e-6}, 'b')
-    values = pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'mounting': [1.0, 0.5, 0.3]},
-                                                                 {'name': 'b', 'mounting': [0.0, 0.0, 0.0]}],
+    values = pipeline.node_values('scan_combiner', {'scanners': [{'name': 'a', 'pose': [1.0, 0.5, 0.3]},
+                                                                 {'name': 'b', 'pose': [0.0, 0.0, 0.0]}],
                                                     'mountings_file': path})
     assert pipeline.scanner_mountings(values) == [(1.0, 0.5, 0.3), (0.2, -0.1, -1.0)]
 

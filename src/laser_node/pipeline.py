@@ -22,7 +22,7 @@ import yaml
 
 from laser_node import icp
 from laser_node.aligner import AlignerParams, DockAligner
-from laser_node.calibration import CalibrationParams, Calibrator
+from laser_node.calibration import CalibrationParams, Calibrator, JointCalibrator
 from laser_node.combiner import LEFT_TO_BASE, CombinerParams, MotionCompensation, ScanCombiner
 from laser_node.controller import BASES, REGULATORS
 from laser_node.docking import DockingParams
@@ -33,8 +33,7 @@ from laser_node import geometry
 from laser_node.health import AlignerHealthParams, ControllerHealthParams, ScanHealthParams
 from laser_node.icp import IcpParams
 from laser_node.pairing import ScanGrouping, ScanPairing
-from laser_node.params import Param, ParameterError, build, check_values, node_rows, table
-from laser_node.sim.config import ScannerListParam
+from laser_node.params import MappingListParam, Param, ParameterError, build, check_values, node_rows, table
 from laser_node.tuning import TUNABLE
 
 
@@ -55,29 +54,40 @@ TF_ROWS = [Param('use_tf', False, '', 'read ~left_to_base once at start from TF 
            Param('tf_timeout', 5.0, 's', 'with ~use_tf: how long to wait for that transform', low=0.0, low_open=True)]
 
 
-class CombinerScannerListParam(ScannerListParam):
-    """~scanners of the scan_combiner: name, topic, frame, mounting of each scanner."""
-    keys = {
-        'name': (True, Param('name', '', '', "the scanner; the cloud's scanner field is its index in the list")),
-        'topic': (False, Param('topic', '', '', 'its sensor_msgs/LaserScan topic; default <name>/scan')),
-        'frame': (False, Param('frame', '', '', 'frame_id of its scans; default the name')),
-        'mounting': (False, Param('mounting', (0.0, 0.0, 0.0), 'm, m, rad', 'its pose in base_footprint, a guess: '
-                                  '~mountings_file overrides it for the scanners it names')),
-    }
+# The scan_combiner's ~scanners: key -> (required, the row checking its value). The same key names as
+# laser_calibration's and the simulator's lists, so one robot's list reads alike in all three.
+COMBINER_SCANNER_KEYS = {
+    'name': (True, Param('name', '', '', "the scanner; the cloud's scanner field is its index in the list")),
+    'topic': (False, Param('topic', '', '', 'its sensor_msgs/LaserScan topic; default <name>/scan')),
+    'frame': (False, Param('frame', '', '', 'frame_id of its scans; default the name')),
+    'pose': (False, Param('pose', (0.0, 0.0, 0.0), 'm, m, rad', 'its mounting in base_footprint, a guess: '
+                          '~mountings_file overrides it for the scanners it names', lengths=(3,))),
+}
+
+
+def _combiner_scanner(where, entry, error):
+    """One checked ~scanners entry of the scan_combiner: a name, its topic filled in."""
+    if not entry['name']:
+        raise error('%s: the name must not be empty, got %r' % (where, entry))
+    entry['topic'] = entry.get('topic') or entry['name'] + '/scan'
+    return entry
+
+
+class CombinerScannerListParam(MappingListParam):
+    """~scanners of the scan_combiner: two or more, or none (the two-scanner contract)."""
 
     def check(self, value, error=ParameterError):
         out = super().check(value, error)
         if len(out) == 1:
             raise error('~%s lists one scanner: give two or more, or [] for laser_left and laser_right' % self.name)
-        for entry in out:
-            entry.setdefault('topic', entry['name'] + '/scan')
         return out
 
 
 SCAN_COMBINER = node_rows('scan_combiner', TF_ROWS, [
-    CombinerScannerListParam('scanners', [], '', "N scanners (name, topic, frame, mounting [m, m, rad]) merged "
+    CombinerScannerListParam('scanners', [], '', "N scanners (name, topic, frame, pose [m, m, rad]) merged "
                              "by their mountings in base_footprint; []: laser_left/scan and laser_right/scan with "
-                             '~transform_file and ~left_to_base'),
+                             '~transform_file and ~left_to_base', COMBINER_SCANNER_KEYS, _combiner_scanner,
+                             unique_why=' (the cloud names it by its index)'),
     Param('mountings_file', DEFAULT_MOUNTINGS_FILE, '', "with ~scanners: the joint calibration's mountings, used "
           'for every scanner it names when the file exists'),
     Param('motion_compensation', False, '', 'move every beam (its scan stamp + index * time_increment) with odom '
@@ -160,6 +170,34 @@ CONTROLLER_PROFILES = {'precise': 'controller.yaml', 'thesis': 'controller_thesi
 CALIBRATION_COARSE_ICP = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.05,
                           'coarse_distances': [0.2, 0.1], 'voxel_size': 0.0, 'normal_radius': 0.02}
+# laser_calibration's ~scanners (interface.md "Industrial robot"): key -> (required, the row checking its value)
+CALIBRATION_SCANNER_KEYS = {
+    'name': (True, Param('name', '', '', 'the scanner; its topic <name>/scan and frame <name> unless given')),
+    'pose': (True, Param('pose', (0.0, 0.0, 0.0), 'm, m, rad', 'its measured mounting in base_footprint (the '
+                         'guess; the first scanner is held at it)', lengths=(3,))),
+    'topic': (False, Param('topic', '', '', 'its LaserScan topic; default <name>/scan')),
+    'frame': (False, Param('frame', '', '', 'frame_id of its scans; default the name')),
+}
+
+
+def _calibration_scanner(where, entry, error):
+    """One checked ~scanners entry of laser_calibration: a name, topic and frame filled in."""
+    if not entry['name']:
+        raise error('%s: the name must not be empty, got %r' % (where, entry))
+    entry['topic'] = entry.get('topic') or entry['name'] + '/scan'
+    entry['frame'] = entry.get('frame') or entry['name']
+    return entry
+
+
+CALIBRATION_SCANNERS = [
+    MappingListParam('scanners', [], '', "N scanners calibrated together (laser_node.calibration.joint): name, "
+                     'pose [m, m, rad] measured, topic (default <name>/scan), frame (default the name); the '
+                     'first is the gauge, held at its pose; [] is the two-scanner calibration (laser_left, '
+                     'laser_right, transform.txt)', CALIBRATION_SCANNER_KEYS, _calibration_scanner,
+                     unique_why=' (its topic is <name>/scan)'),
+    Param('mountings_file', DEFAULT_MOUNTINGS_FILE, '', 'with ~scanners: every mounting in base_footprint and '
+          'its covariance, written for an accepted joint calibration'),
+]
 CALIBRATION = node_rows('laser_calibration', [
     # 1 cannot succeed: the first cycle is never accepted, it waits for a second one that agrees.
     Param('cycles', 0, '', 'exit after this many cycles (0: the default length, until the target 1-sigma); a '
@@ -178,7 +216,7 @@ CALIBRATION = node_rows('laser_calibration', [
           '(with ~save_transform false, <reference>_report.yaml)'),
     Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
           '-> laser_left unless ~use_tf); false where a URDF already publishes them'),
-], TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
+], CALIBRATION_SCANNERS, TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))
 
 # The YAML each node's launch loads (config/), the controller's by profile.
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
@@ -186,7 +224,8 @@ NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
 # Loaded over NODE_YAML under a profile (pipeline.launch profile:=thesis); the controller's are CONTROLLER_PROFILES.
 # The scan_combiner's and the aligner's 'industrial': the four-scanner robot (laser_node.sim: config/simulator_industrial.yaml).
 PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml', ('aligner', 'industrial'): 'aligner_industrial.yaml',
-                ('scan_combiner', 'industrial'): 'scan_combiner_industrial.yaml'}
+                ('scan_combiner', 'industrial'): 'scan_combiner_industrial.yaml',
+                ('laser_calibration', 'industrial'): 'calibration_industrial.yaml'}
 NODES = ('scan_combiner', 'aligner', 'controller', 'laser_calibration')
 
 
@@ -295,7 +334,7 @@ def scanner_mountings(values):
             raise ParameterError(str(exc))
     out = []
     for entry in values['scanners']:
-        mounting = calibrated.get(entry['name'], entry.get('mounting'))
+        mounting = calibrated.get(entry['name'], entry.get('pose'))
         if mounting is None:
             raise ParameterError('~scanners: %s has no mounting and %s does not name it: give its mounting '
                                  '[x, y, yaw] (m, m, rad) in base_footprint' % (entry['name'], path or
@@ -349,6 +388,11 @@ def make_docking_params(values=None):
 
 def make_calibrator(values):
     return Calibrator(build(CalibrationParams, values), icp.IcpAligner(**icp_settings(values, 'icp_coarse/')))
+
+
+def make_joint_calibrator(values):
+    """The JointCalibrator of laser_calibration's ~scanners (checked rows: _calibration_scanner's entries)."""
+    return JointCalibrator(build(CalibrationParams, values), [(s['name'], s['pose']) for s in values['scanners']])
 
 
 def make_teacher(values, right_to_left, combiner_values=None):

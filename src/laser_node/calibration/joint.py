@@ -32,7 +32,15 @@ each pose's pairs join the one problem, so a scanner one pose leaves weak
 Uncertainty (JointFit.covariance): the two-scanner fit's first-order
 propagation of every point's noise (fit._gradient_noise and its terms, see
 _covariance), on the 3 (N - 1) free parameters at once, so each scanner's
-3x3 block counts what its neighbours' noise does to it. No ROS: numpy,
+3x3 block counts what its neighbours' noise does to it. Each point counts its
+own noise (point_noise: its averaged beam's scatter, across its surface by
+the angle of incidence), as a hall's head-on and grazing walls differ by
+several times. Checked against the error: in the hall (four S300s, three
+poses, 100 scans each, 11 seeds, every cycle) error / 1-sigma has an RMS of
+~1.0 and 2-sigma covers ~96 % of the x, y and yaw errors. The largest seen,
+3.6 (seed 16, laser_rear_right's y: 0.42 mm against 0.12 mm), is a tail draw
+of the noise: the same run without noise is within microns, and the same
+robot under five other draws of the noise is off by 0.03-0.16 mm in y. No ROS: numpy,
 scipy and laser_node.lines.
 """
 import math
@@ -42,7 +50,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from laser_node import files, geometry, lines
-from laser_node.calibration.averaging import ScanSetAverage
+from laser_node.calibration.averaging import BeamAverager, ScanSetAverage
 from laser_node.calibration.calibrator import Calibrator
 from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCENE_ADVICE, ResultEvidence,
                                            SceneEvidence, first_refusal)
@@ -64,10 +72,53 @@ class ScannerCloud:
     model: tuple              # lines.line_pieces of `points`: (points on their lines, normals, Pieces)
     angle_increment: float    # [rad] between the scanner's beams
     index: Optional[BearingIndex] = None
+    range_variances: Optional[np.ndarray] = None  # (N,) [m^2] of each point's averaged range (None: unknown)
 
     def __post_init__(self):
         if self.index is None:
             self.index = BearingIndex(self.model[0])
+
+
+def mean_range_variances(averager):
+    """[m^2] the variance of each averaged beam's mean range (its scatter over the scans / their count), in
+    the order of averager.points()."""
+    r = averager.mean_ranges()
+    ok = np.isfinite(r)
+    n = averager.count[ok]
+    scatter = np.maximum(averager.sumsq[ok] / n - r[ok] ** 2, 0.0) * n / np.maximum(n - 1.0, 1.0)
+    return scatter / n
+
+
+def point_noise(cloud):
+    """[m^2] (N,) each point's noise variance along its line's normal (along the beam where it is on no line).
+
+    A range error moves a point along its beam, which crosses its surface at
+    the angle of incidence: a wall seen head-on takes the range noise whole
+    across it, one seen at a grazing angle a fraction cos^2 of it. With the
+    averaged beams' own scatter (`range_variances`) each point counts its
+    own noise: one variance for all the points of a scanner (the robust spread
+    about its lines, which the many grazing walls of a hall hold down) makes
+    the head-on surfaces that fix a direction look several times quieter than
+    they are. Without it, that one variance (_line_noise) for every point.
+    """
+    if cloud.range_variances is None:
+        return np.full(len(cloud.points), _line_noise(cloud.points, cloud.model))
+    normals = cloud.model[1]
+    ranges = np.maximum(np.hypot(cloud.points[:, 0], cloud.points[:, 1]), 1e-9)
+    cosine = np.abs(np.sum(normals * cloud.points, axis=1)) / ranges
+    cosine[np.all(normals == 0.0, axis=1)] = 1.0
+    return cloud.range_variances * cosine ** 2
+
+
+def _line_means(values, pieces):
+    """Each point's line's mean of `values` (the point's own value where it is on no line)."""
+    out = np.array(values, dtype=float)
+    on = pieces.line >= 0
+    if on.any():
+        lines_count = np.bincount(pieces.line[on])
+        means = np.bincount(pieces.line[on], weights=values[on]) / np.maximum(lines_count, 1)
+        out[on] = means[pieces.line[on]]
+    return out
 
 
 def range_gaps(points, angle_increment, max_gap, beams):
@@ -308,7 +359,8 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
 
     fit._covariance's propagation on the stacked problem: the estimate solves
     sum w J^T r = 0 (w: the soft_l1 weights at the result); each point's
-    noise (its scanner's scatter about its lines at that pose, _line_noise)
+    noise (point_noise: its averaged beam's, or its scanner's scatter about
+    its lines at that pose, _line_noise)
     moves its own pairs as a source and, through its line, every pair landing
     on it as a target (_gradient_noise, one column per free parameter), so
     cov = H^-1 (sum_points sigma^2 g g^T) H^-1, H = J^T W J. Scaled up, never
@@ -333,7 +385,7 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
     weighted = jac * w[:, None]
     width = jac.shape[1]
     empty = (np.zeros(0), np.zeros((0, width)), np.zeros(0, dtype=int), np.zeros(0, dtype=int))
-    gradients, variances = {}, {}
+    gradients, variances, noise = {}, {}, {}
     observed = predicted = 0.0
     start = 0
     for block in blocks:
@@ -344,6 +396,7 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
             if key not in gradients:
                 gradients[key] = np.zeros((len(cloud.points), width))
                 variances[key] = _line_noise(cloud.points, cloud.model)
+                noise[key] = point_noise(cloud)
         yaw = mountings[block.source][2]
         own = source.model[1][block.source_index]
         own_rot = own @ np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
@@ -357,8 +410,10 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
         source_var, target_var = variances[(block.pose, block.source)], variances[(block.pose, block.target)]
         if math.isfinite(source_var) and math.isfinite(target_var):
             observed += float(r[rows] @ r[rows])
-            predicted += float(np.sum(_predicted_pair_variance(pairs, source_var, target_var, target.model[2],
-                                                               cosines)))
+            target_noise = _line_means(noise[(block.pose, block.target)], target.model[2])
+            predicted += float(np.sum(_predicted_pair_variance(
+                pairs, noise[(block.pose, block.source)][block.source_index], target_noise[block.target_index],
+                target.model[2], cosines)))
     middle = np.zeros((width, width))
     for (pose, scanner), g in gradients.items():
         if not math.isfinite(variances[(pose, scanner)]):
@@ -366,7 +421,7 @@ def _covariance(stack, blocks, mountings, count, clouds, lags, prior_weights, si
         cloud = clouds[pose][scanner]
         factor = _noise_correlation(cloud.points, cloud.model, lags)
         inflation['correlation'] = max(inflation['correlation'], factor)
-        middle += factor * variances[(pose, scanner)] * g.T @ g
+        middle += factor * (g * noise[(pose, scanner)][:, None]).T @ g
     inflation['model_error'] = max(1.0, observed / predicted) if predicted > 0.0 else 1.0
     middle = inflation['model_error'] * middle + sigma ** 2 * np.diag(prior_weights ** 2)
     full = inverse @ middle @ inverse
@@ -394,6 +449,40 @@ class JointCycle:
     overlap: Dict[str, int] = field(default_factory=dict)  # name -> its pairs within ~overlap_distance
     poses: int = 1
     pose_scans: tuple = ()
+    reference: Optional[np.ndarray] = None  # (N, 2) in base_footprint, every scanner at the first pose (accepted)
+
+    # What the stopping rule reads of a cycle (laser_node.calibration.stopping), over every scanner: the least
+    # certain one decides.
+    @property
+    def scans(self):
+        """Scans averaged per scanner, all poses (the fewest of any scanner at each pose)."""
+        return int(sum(self.pose_scans))
+
+    @property
+    def sigma(self):
+        """[m, m, rad] the largest 1-sigma of any scanner's x, y and yaw (NaN without an alignment)."""
+        if not self.covariances:
+            return np.full(3, math.nan)
+        return np.max([np.sqrt(np.maximum(np.diag(c), 0.0)) for c in self.covariances.values()], axis=0)
+
+    @property
+    def weak_direction(self):
+        """(1-sigma m, direction deg in base_footprint) of the least constrained translation of any scanner."""
+        if not self.covariances:
+            return None
+        worst = (-1.0, 0.0)
+        for c in self.covariances.values():
+            values, vectors = np.linalg.eigh(c[:2, :2])
+            if values[-1] > worst[0]:
+                worst = (float(values[-1]), math.degrees(math.atan2(vectors[1, -1], vectors[0, -1])))
+        return math.sqrt(max(worst[0], 0.0)), (worst[1] + 90.0) % 180.0 - 90.0
+
+    @property
+    def covariance(self):
+        """The 3x3 of the scanner whose translation is least constrained (None without an alignment)."""
+        if not self.covariances:
+            return None
+        return max(self.covariances.values(), key=lambda c: np.linalg.eigvalsh(c[:2, :2])[-1])
 
     def describe(self):
         rows = ', '.join('%s [%.4f, %.4f, %.3f deg]' % (name, x, y, math.degrees(yaw))
@@ -493,27 +582,51 @@ class JointCalibrator:
         self.last: Optional[JointFit] = None
         self.history: List[JointCycle] = []
 
-    def add_scans(self, *batches):
-        """Feed one batch of each scanner's scans, in the order of `scanners`; True if the robot moved."""
+    def add_scans(self, *batches, drop_moved=False):
+        """Feed one batch of each scanner's scans, in the order of `scanners`; True if the robot moved.
+
+        `drop_moved` (live scans): the batch in which the robot moved is left
+        out, as it holds scans from before and after the move; the new pose's
+        average starts with the next batch (cycle() needs one first).
+        """
         moved = self.average.add(*batches)
         if moved and self.params.poses <= 1:
             self.last = None
+        if moved and drop_moved:
+            self.average.current = tuple(BeamAverager() for _ in self.average.current)
         return moved
 
-    def _reach(self, points, scanner):
-        """The points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
+    def reference(self, mountings, pose=0):
+        """(N, 2) [m] every scanner's points at `pose` (0: the goal) in base_footprint by `mountings`, within
+        ~reference_radius and beyond ~self_filter_radius: the reference Teach and docking align to."""
         p = self.params
-        return points[near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
-                                 p.self_filter_radius)]
+        out = []
+        for k, averager in enumerate(self.average.all_poses()[pose]):
+            to_base = geometry.se2_to_matrix(*mountings[k])
+            points = averager.points()
+            out.append(geometry.transform_points(to_base, points[near_robot(points, to_base, p.reference_radius,
+                                                                            p.self_filter_radius)]))
+        return np.vstack(out)
+
+    def _in_reach(self, points, scanner):
+        """Mask of the points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
+        p = self.params
+        return near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
+                          p.self_filter_radius)
+
+    def _reach(self, points, scanner):
+        return points[self._in_reach(points, scanner)]
 
     def _clouds(self, pose):
         p = self.params
         row = []
         for k, averager in enumerate(pose):
-            points = self._reach(averager.points(), k)
+            points = averager.points()
+            keep = self._in_reach(points, k)
+            points = points[keep]
             gaps = range_gaps(points, averager.geometry[1], p.line_max_gap, self.line_gap_beams)
             row.append(ScannerCloud(points, lines.line_pieces(points, gaps, p.line_tolerance, p.line_min_points),
-                                    averager.geometry[1]))
+                                    averager.geometry[1], range_variances=mean_range_variances(averager)[keep]))
         return row
 
     def _fit(self, clouds, start, windows=None):
@@ -646,6 +759,7 @@ class JointCalibrator:
             # and its checks stand, the ring cannot be measured.
             result.loop_note = 'loop closure not measured: %s' % error
             result.accepted, result.reason = True, 'ok'
+            result.reference = self.reference(best.mountings)
             return result
         result.loop_closure, result.loop_sigma = closure, sigma
         closure_xy = math.hypot(closure[0], closure[1])
@@ -659,6 +773,7 @@ class JointCalibrator:
                           % (closure_xy * 1e3, math.degrees(abs(closure[2])), self.loop_sigmas, limit_xy * 1e3,
                              math.degrees(limit_yaw)) + WEAK_SCENE_ADVICE, 'loop_closes')
         result.accepted, result.reason = True, 'ok'
+        result.reference = self.reference(best.mountings)
         return result
 
     def save(self, result, path):

@@ -88,7 +88,7 @@ def combiner_values(sim, overrides=None):
     `overrides`."""
     if len(sim.scanners) <= 2:
         return pipeline.node_values('scan_combiner', overrides)
-    told = {'scanners': [{'name': s.name, 'frame': s.frame_id, 'mounting': list(s.told_mount)} for s in sim.scanners],
+    told = {'scanners': [{'name': s.name, 'frame': s.frame_id, 'pose': list(s.told_mount)} for s in sim.scanners],
             'mountings_file': ''}
     told.update(overrides or {})
     return pipeline.node_values('scan_combiner', told, profile='industrial')

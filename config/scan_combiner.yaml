@@ -1,8 +1,8 @@
 # scan_combiner (rosrun laser_node scan_combiner). Units: metres, radians, seconds.
 # (In parentheses: the range; a value outside it refuses the node at start, naming it.)
-scanners: []              # (a list of {name, topic?, frame?, mounting?}) [] is the TurtleBot's two, laser_left/scan
+scanners: []              # (a list of {name, topic?, frame?, pose?}) [] is the TurtleBot's two, laser_left/scan
                           # and laser_right/scan, merged with transform_file and left_to_base; two or more of
-                          # {name, topic (default <name>/scan), frame (default the name), mounting [m, m, rad] in
+                          # {name, topic (default <name>/scan), frame (default the name), pose [m, m, rad] in
                           # base_footprint} merge N scanners by their mountings (scan_combiner_industrial.yaml: four)
 mountings_file: ~/.ros/laser_node/mountings.yaml  # with scanners: the joint calibration's mountings, when the file
                           # exists, for every scanner it names (the list's mounting is then only a guess)

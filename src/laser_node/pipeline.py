@@ -66,10 +66,11 @@ COMBINER_SCANNER_KEYS = {
 
 
 def _combiner_scanner(where, entry, error):
-    """One checked ~scanners entry of the scan_combiner: a name, its topic filled in."""
+    """One checked ~scanners entry of the scan_combiner: a name, its topic and frame filled in."""
     if not entry['name']:
         raise error('%s: the name must not be empty, got %r' % (where, entry))
     entry['topic'] = entry.get('topic') or entry['name'] + '/scan'
+    entry['frame'] = entry.get('frame') or entry['name']
     return entry
 
 

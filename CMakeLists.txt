@@ -21,7 +21,7 @@ find_package(catkin REQUIRED COMPONENTS
 # Must come before generate_messages() (catkin's rule).
 catkin_python_setup()
 
-add_message_files(FILES Target.msg)
+add_message_files(FILES Target.msg CalibrationProgress.msg)
 add_service_files(FILES ListDocks.srv RemoveDock.srv SetReference.srv PutBox.srv RemoveBox.srv)
 add_action_files(FILES Dock.action Undock.action Teach.action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)

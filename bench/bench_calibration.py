@@ -36,12 +36,14 @@ PACKAGE = HERE.parent
 from laser_node import geometry, icp, pipeline
 from laser_node.pipeline import read_config as config
 from laser_node.sim.scenarios import true_right_to_left
-from laser_node.calibration import DefaultLength
+from laser_node.calibration import CalibrationParams, DefaultLength, target_sigma
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world
 
 LENGTHS = (1, 3, 10, 30, 60)   # cycles of 100 scan pairs
+# The precision of a mounting kept for good (ten in a row agree): ~mode survey, the long default length.
+PRECISION_MODE = 'survey'
 # The peers' PCL settings: the calibration's former fine stage (short pairs, no filter).
 PEER_FINE = {'metric': 'point_to_line', 'max_iterations': 100, 'transformation_epsilon': 1e-12,
              'euclidean_fitness_epsilon': 1e-14, 'max_correspondence_distance': 0.01,
@@ -74,7 +76,7 @@ def one_calibration(seed, lengths, default=True):
     truth = true_right_to_left(sim)
 
     def calibrator():
-        return pipeline.make_calibrator(pipeline.node_values('laser_calibration'))
+        return pipeline.make_calibrator(pipeline.node_values('laser_calibration', {'mode': PRECISION_MODE}))
     judged = calibrator()
     length = DefaultLength(calibrator(), cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True) \
         if default else None
@@ -170,13 +172,14 @@ def write_results(args, seeds, lengths, both, started):
         'and falls as 1 / sqrt(time).']
     if defaults:
         cal = config('calibration.yaml')
+        target_xy, target_yaw = target_sigma(CalibrationParams(mode=PRECISION_MODE))
         saved = [d for d in defaults if d[3] is not None]
         e = np.array([d[3] for d in saved]) if saved else np.zeros((0, 3))
         lines += ['', '## At the default length', '',
-                  'The node\'s ~cycles 0: averaging until an accepted cycle\'s 1-sigma is at the target (%.2f mm, '
-                  '%.4f deg; config/calibration.yaml), at most %d cycles; same seeds, calibrated again '
-                  '(laser_node.calibration.DefaultLength).' % (
-                      cal['target_sigma_xy'] * 1e3, math.degrees(cal['target_sigma_yaw']), cal['max_cycles']), '',
+                  'The node\'s ~cycles 0 in %s mode: averaging until an accepted cycle\'s 1-sigma is at the target '
+                  '(%.2f mm, %.4f deg; laser_node.calibration.MODES), at most %d cycles; same seeds, calibrated '
+                  'again (laser_node.calibration.DefaultLength).' % (
+                      PRECISION_MODE, target_xy * 1e3, math.degrees(target_yaw), cal['max_cycles']), '',
                   '- saved: %d of %d; cycles run: %s' % (len(saved), len(defaults),
                                                        ', '.join(str(d[2]) for d in defaults))]
         if saved:

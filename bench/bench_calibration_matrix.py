@@ -55,7 +55,7 @@ PACKAGE = HERE.parent
 from laser_node import geometry, pipeline
 from laser_node.pipeline import read_config as config
 from laser_node.sim.scenarios import true_right_to_left
-from laser_node.calibration import DefaultLength
+from laser_node.calibration import CalibrationParams, DefaultLength, target_sigma
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world
@@ -74,6 +74,8 @@ NOISE = {
                     'laser_right_phase': 0.049},
 }
 MODES = {'single pose': 1, 'turns': 5}
+# The calibration's precision mode (~mode): survey, the long length whose refusals and accuracy this measures.
+PRECISION_MODE = 'survey'
 TURN_EVERY = 4                         # cycles between turns in the 'turns' mode (40 s a pose) ...
 TURNS = (0.0, 3.0, -3.0, 6.0, 0.0)    # [deg] robot yaw at each pose, relative to the goal; back at the goal last
 
@@ -93,7 +95,8 @@ def calibrations(dock, noise, mode, seed, mountings, cycles=0, judged=2):
     runs = []
     for mounting in mountings:
         calibrator = pipeline.make_calibrator(pipeline.node_values(
-            'laser_calibration', {'left_to_base': MOUNTINGS[mounting][2], 'poses': MODES[mode]}))
+            'laser_calibration', {'left_to_base': MOUNTINGS[mounting][2], 'poses': MODES[mode],
+                                  'mode': PRECISION_MODE}))
         runs.append({'mounting': mounting, 'calibrator': calibrator, 'cpu': 0.0,
                      'length': DefaultLength(calibrator, cal['max_cycles'], cal['scans_per_cycle'],
                                              skip_forecast=True)})
@@ -286,15 +289,16 @@ def write_results(args, runs, started, planned, resumed, final=False):
         if value.split(',') != list(default):
             command += " %s '%s'" % (flag, value)
     cal = config('calibration.yaml')
+    target_xy, target_yaw = target_sigma(CalibrationParams(mode=PRECISION_MODE))
     if args.cycles:
         length = '%d cycles of 100 scan pairs, the last %d judged' % (args.cycles, args.judged)
     else:
         used = [r['cycles'] for r in runs]
-        length = ('the default length: cycles of %d scan pairs until an accepted cycle\'s 1-sigma is at the '
-                  'target (%.2f mm, %.4f deg), refused after %d or when out of reach; cycles run: median %.0f, '
+        length = ('the default length in %s mode: cycles of %d scan pairs until an accepted cycle\'s 1-sigma is '
+                  'at the target (%.2f mm, %.4f deg), refused after %d or when out of reach; cycles run: median %.0f, '
                   'max %d; the cycles the outlook puts above the target are not judged (Calibrator.cycle: '
                   'they are refused as uncertain), %.0f judged on average' % (
-                      cal['scans_per_cycle'], cal['target_sigma_xy'] * 1e3, math.degrees(cal['target_sigma_yaw']),
+                      PRECISION_MODE, cal['scans_per_cycle'], target_xy * 1e3, math.degrees(target_yaw),
                       cal['max_cycles'], float(np.median(used)), max(used),
                       float(np.mean([r['judged'] for r in runs]))))
     lines = ['# Calibration over docks, mountings, clutter and noise', '',

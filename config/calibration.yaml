@@ -3,12 +3,13 @@
 cycles: 0                 # (0, or >= 2) exit after this many cycles, saving every accepted one. 1 is refused:
                           # a cycle is accepted only when it agrees with the one before it.
                           # 0 = the default length: average until an accepted cycle's 1-sigma is at the target
-                          # (target_sigma_xy / target_sigma_yaw below), save that one and exit; refuse (exit 1,
+                          # (~mode's, or target_sigma_xy / target_sigma_yaw below), save that one and exit; refuse (exit 1,
                           # nothing written) after max_cycles, or as soon as the 1-sigma, falling as
                           # 1/sqrt(time), cannot reach the target within 1.5 x max_cycles, or when target_patience
                           # cycles at the target were all refused. (With save_transform false: until shutdown.)
-max_cycles: 120           # (>= 2) the default length's limit: 120 cycles of 100 pairs = 20 min still. The
-                          # thesis' dock needs ~80 cycles (13 min) to the target, an 80 deg dock ~100 (17 min)
+max_cycles: 120           # (>= 2) the default length's limit: 120 cycles of 100 pairs = 20 min still. To the
+                          # target (~mode below) the thesis' dock needs 2 cycles (20 s) in docking mode; in survey
+                          # mode ~80 cycles (13 min), an 80 deg dock ~100 (17 min)
 scans_per_cycle: 100      # (>= 1) scan pairs per cycle (10 s at 10 Hz). All scans since the robot last moved
                           # are averaged beam by beam: range noise falls with sqrt(n), nothing blurs.
                           # With URG-04LX noise (10 mm) and the thesis' mounting at the thesis' dock the
@@ -57,19 +58,24 @@ line_min_points: 8        # (>= 2)
 fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] (numbers, each > 0.0) three windows, widest first: the coarse result can
                           # be 1-2 cm off at a corner that is not square; a 1 cm window alone has wrong minima ~8 mm apart
 fine_max_iterations: 30   # (>= 1) Gauss-Newton steps per window at most (each finds the pairs again)
-# Right or refused: the result's covariance (x, y, yaw) from the pairs' geometry and residuals.
-# These are refusal limits for any cycle (a fixed ~cycles saves every cycle within them): 3 sigma at the required
-# never-exceed 3 mm / 0.1 deg. At one pose of the thesis' dock the yaw's 1-sigma is ~0.03 deg after 1000 scan
-# pairs (10 cycles) and falls as 1/sqrt(time): shorter calibrations are refused.
-max_sigma_xy: 0.001       # [m] (> 0.0) refuse when the 1-sigma along the least constrained translation is above this
-max_sigma_yaw: 0.000582   # [rad] (> 0.0) (0.0333 deg) refuse when the yaw's 1-sigma is above this
-# The default length (cycles 0) averages on until the 1-sigma is at these targets. Why these: the requirement is
-# every saved transform within 2 mm / 0.05 deg and ten calibrations in a row to agree within 1 mm / 0.05 deg.
-# The spread of ten normal draws is < 4.5 sigma 95 % of the time, so 0.05 deg / 4.5 = 0.011 deg: 0.0002 rad
-# (0.0115 deg) puts 0.05 deg at 4.4 sigma, and the 2 mm at 10 sigma for x, y (0.2 mm: 1 mm / 5).
-# 3 sigma (0.034 deg) would make the first target hold but not the second: ten draws spread over ~3 sigma.
-target_sigma_xy: 0.0002   # [m] (> 0.0) along the least constrained translation
-target_sigma_yaw: 0.0002  # [rad] (> 0.0) (0.0115 deg)
+# How precise: ~mode names a set of 1-sigma targets and limits (laser_node.calibration.params.MODES, the why there):
+#   docking (the default): what docking needs. The reference and the live cloud are built with the one transform,
+#     so its error cancels at the goal: told 5 mm / 1 deg wrong, the robot still docks within the accuracy
+#     (bench/results_calibration_need.md). Targets 0.5 mm / 0.1 deg (that error at 10 sigma, 4 sigma = 2 mm /
+#     0.4 deg), limits 1.5 mm / 0.33 deg (3 sigma at it): at the thesis' dock 2 cycles (20 s of scanning).
+#   survey: a mounting kept for good (the URDF, other sensors), every saved transform within 2 mm / 0.05 deg and
+#     ten in a row agreeing within 1 mm / 0.05 deg: targets 0.2 mm / 0.0115 deg (the spread of ten draws is
+#     < 4.5 sigma 95 % of the time: 0.05 deg is 4.4 sigma), limits 1 mm / 0.0333 deg (3 sigma at the
+#     never-exceed 3 mm / 0.1 deg): ~60-100 cycles (10-17 min) at the thesis' dock.
+# The yaw's 1-sigma falls as 1/sqrt(time): ~0.1 deg after 100 scan pairs at one pose of the thesis' dock.
+mode: docking             # (one of 'docking', 'survey')
+# Each of these four at 0 is the mode's; another value takes its place.
+max_sigma_xy: 0.0         # [m] (0.0, or > 0.0) refuse any cycle whose 1-sigma along the least constrained
+                          # translation is above this (a fixed ~cycles saves every cycle within the limits)
+max_sigma_yaw: 0.0        # [rad] (0.0, or > 0.0) refuse any cycle whose yaw 1-sigma is above this
+# The default length (cycles 0) averages on until the 1-sigma is at these targets (never above the limits).
+target_sigma_xy: 0.0      # [m] (0.0, or > 0.0) along the least constrained translation
+target_sigma_yaw: 0.0     # [rad] (0.0, or > 0.0)
 target_patience: 3        # (>= 1) cycles at the target 1-sigma refused all the same (ambiguous, free space...)
                           # that end the default length: averaging longer does not change the scene's geometry
 # The covariance counts each point's noise as independent; what does not average away is counted too:

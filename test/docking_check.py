@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rostest node: the docking pipeline against the simulator, closed loop.
 
-Calibrates at the goal with the real calibration node, then runs
+Calibrates at the goal with the real calibration node at its default (docking mode), then runs
 pipeline.launch from several starts and checks the robot on the ground truth.
 """
 import json
@@ -9,6 +9,8 @@ import math
 import os
 import tempfile
 import unittest
+
+import yaml
 
 import rospy
 import rostest
@@ -50,10 +52,12 @@ class CalibratedAtTheGoal(unittest.TestCase):
             with open(goal_file) as f:
                 cls.goal = tuple(json.load(f)['goal'])
             return
-        # 6 short cycles (50 pairs, 5 s each; the experiments calibrate as briefly): their yaw 1-sigma is above
-        # the default gate (a calibration kept for good), but docking shares the transform with its reference
-        # and does not need it: the looser gate.
-        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 6, ['_max_sigma_yaw:=0.005', '_scans_per_cycle:=50'])
+        # The calibration as an integrator runs it: the node's default (docking mode, until its target 1-sigma).
+        started = cls.h.now()
+        cls.goal = cls.h.calibrate(cls.transform, cls.reference, 0)
+        cls.calibration_seconds = cls.h.now() - started
+        with open(os.path.join(folder, 'calibration_report.yaml')) as f:
+            cls.calibration_report = yaml.safe_load(f)
         if shared:
             with open(goal_file + '.tmp', 'w') as f:
                 json.dump({'goal': list(cls.goal), 'calibrated_by': cls.node_name}, f)
@@ -72,6 +76,20 @@ class DockingCheck(CalibratedAtTheGoal):
         cls.commands = []   # (ROS time of receipt, linear.x [m/s]): when the controller said stop
         rospy.Subscriber('/mobile_base/commands/velocity', Twist,
                          lambda m: cls.commands.append((rospy.get_time(), m.linear.x)), queue_size=50)
+
+    def test_0_the_default_calibration_ends_within_two_minutes_saved(self):
+        """The default calibration at the thesis dock: saved, at its mode's target, in under 2 min of ROS time
+        (node start and scanning); the dockings after it (the tests below) meet the accuracy."""
+        report = getattr(self, 'calibration_report', None)
+        if report is None:
+            self.skipTest('docking on the calibration another suite made (~calibration_dir)')
+        self.assertEqual(report['result'], 'saved', report['reason'])
+        self.assertEqual(report['mode']['precision'], 'docking', report['mode'])
+        self.assertLess(self.calibration_seconds, 120.0, report['cycles'])
+        targets, weakest = report['uncertainty']['targets'], report['uncertainty']['weakest_translation']
+        self.assertLessEqual(weakest['sigma_m'], targets['sigma_xy_m'])
+        self.assertLessEqual(report['uncertainty']['sigma_yaw_rad'], targets['sigma_yaw_rad'])
+        self.assertTrue(os.path.exists(self.transform) and os.path.exists(self.reference))
 
     def start_at(self, start_in_goal):
         start = compose_se2(self.goal, start_in_goal)

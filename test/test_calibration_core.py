@@ -12,10 +12,11 @@ import pytest
 import yaml
 
 from laser_node import geometry, lines, pipeline
-from laser_node.calibration import (CalibrationParams, CycleResult, calibrate_to_target, report, report_text,
-                                    stopping_decision)
+from laser_node.calibration import (MODES, CalibrationParams, CycleResult, calibrate_to_target, progress, report,
+                                    report_text, stopping_decision)
 from laser_node.calibration.checks import RESULT_CHECKS, SCENE_CHECKS, ResultEvidence, SceneEvidence, first_refusal
 from laser_node.calibration.fit import _noise_correlation
+from laser_node.params import ParameterError
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world
@@ -76,9 +77,9 @@ def test_100deg_dock_with_asymmetric_mountings_stays_in_the_right_minimum(seed):
 
 
 @pytest.mark.slow
-def test_default_gate_refuses_a_short_calibration_and_names_the_yaw():
-    """200 scan pairs: the yaw's 1-sigma (~0.07 deg) is above ~max_sigma_yaw: refused, saying what to do."""
-    calibrator, truth = run('dock_100deg.yaml', 5, cycles=2)
+def test_survey_gate_refuses_a_short_calibration_and_names_the_yaw():
+    """200 scan pairs: the yaw's 1-sigma (~0.07 deg) is above survey's ~max_sigma_yaw: refused, saying what to do."""
+    calibrator, truth = run('dock_100deg.yaml', 5, cycles=2, mode='survey')
     last = calibrator.history[-1]
     assert not any(c.accepted for c in calibrator.history)
     assert last.reason.startswith('uncertain: the yaw'), last.reason
@@ -202,7 +203,7 @@ def cycle_at(sigma_xy, sigma_yaw, scans, accepted=True, reason='ok', number=1):
 
 
 def test_the_default_length_saves_at_the_target_and_refuses_what_it_cannot_reach():
-    p = CalibrationParams()   # targets 0.2 mm / 0.0002 rad
+    p = CalibrationParams(mode='survey')   # targets 0.2 mm / 0.0002 rad
     # At the target and accepted: saved.
     assert stopping_decision([cycle_at(0.0001, 0.00019, 6000)], 60, 120, 100, p) == ('save', 'ok')
     # Accepted but short of the target, reachable: go on (0.0004 rad after 1000 pairs -> 4000 pairs).
@@ -225,13 +226,51 @@ def test_the_default_length_saves_at_the_target_and_refuses_what_it_cannot_reach
     assert report(stuck, p, 0.0, 1.0, refusal=reason)['reason'] == reason
 
 
-def calibrate_thesis_dock_at_the_default_length(seed):
+def test_the_modes_set_the_targets_and_an_explicit_value_takes_their_place():
+    """docking (the default) and survey: each its targets and limits; a parameter other than 0 overrides the mode's,
+    the targets never above the limits, and an unknown mode is refused by the table."""
+    docking, survey = CalibrationParams(), CalibrationParams(mode='survey')
+    assert docking.mode == 'docking' and docking.target_sigma_yaw == MODES['docking']['target_sigma_yaw']
+    assert survey.max_sigma_yaw == MODES['survey']['max_sigma_yaw'] == 0.000582
+    for mode in MODES.values():
+        assert mode['target_sigma_xy'] <= mode['max_sigma_xy'] and mode['target_sigma_yaw'] <= mode['max_sigma_yaw']
+    assert CalibrationParams(mode='survey', target_sigma_yaw=0.001).target_sigma_yaw == 0.001
+    # 0.07 deg after 200 pairs (the thesis dock's second cycle): at docking's target, far from survey's.
+    second = cycle_at(0.0002, 0.0012, 200, number=2)
+    assert stopping_decision([second], 2, 120, 100, docking) == ('save', 'ok')
+    assert stopping_decision([second], 2, 120, 100, survey)[0] == 'continue'
+    row = next(r for r in pipeline.node_table('laser_calibration') if r.name == 'mode')
+    with pytest.raises(ParameterError, match='~mode'):
+        row.check('fast')
+
+
+def test_the_progress_says_where_the_sigma_stands_and_the_time_left():
+    """After each cycle: the 1-sigma against the target and the forecast from the 1/sqrt(time) outlook."""
+    p = CalibrationParams(mode='survey')   # 0.2 mm / 0.0002 rad
+    # 0.0004 rad after 1000 pairs (10 cycles in 100 s): 4x the pairs, 30 more cycles at 10 s each.
+    state = progress(cycle_at(0.0001, 0.0004, 1000), 10, 100, 100.0, p)
+    assert state.state == 'averaging' and state.mode == 'survey' and state.cycle == 10
+    assert state.sigma_yaw == 0.0004 and state.target_yaw == 0.0002 and state.target_xy == 0.0002
+    assert state.seconds_left == pytest.approx(300.0)
+    line = state.describe()
+    assert 'cycle 10' in line and '0.0229 deg' in line and '~300 s left' in line and 'survey' in line, line
+    # Done: nothing left; unknown before a cycle measured a 1-sigma; a fixed count: the cycles left.
+    assert progress(cycle_at(0.0001, 0.00019, 6000), 60, 100, 600.0, p, 'save').seconds_left == 0.0
+    unmeasured = CycleResult(1, np.eye(4), 0.0, 0.0, 0, 0.0, 100, None, None, False, 'first cycle')
+    assert math.isnan(progress(unmeasured, 1, 100, 10.0, p).seconds_left)
+    assert 'time left unknown' in progress(unmeasured, 1, 100, 10.0, p).describe()
+    assert progress(cycle_at(0.0001, 0.0004, 300), 3, 100, 30.0, p, cycles=8).seconds_left == pytest.approx(50.0)
+    # At the target but not yet accepted (the first cycle waits for a second one): one more cycle.
+    assert progress(cycle_at(0.0001, 0.0001, 100, False, 'first cycle'), 1, 100, 10.0, p).seconds_left == 10.0
+
+
+def calibrate_thesis_dock_at_the_default_length(seed, mode='survey'):
     """(decision, reason, cycles run, (dx [mm], dy [mm], dyaw [deg]) of the saved result or None) of one
-    calibration of the thesis' dock and mounting with noise seed `seed`, at the default length."""
+    calibration of the thesis' dock and mounting with noise seed `seed`, at the default length in `mode`."""
     cal = config('calibration.yaml')
     w = load_world(str(CONFIG / 'worlds' / 'thesis_dock.yaml'))
     sim = Simulation(w, {'initial_pose': list(w.goal), 'seed': seed})
-    calibrator = make_calibrator()
+    calibrator = make_calibrator(mode=mode)
     decision, reason, run_cycles, saved = calibrate_to_target(
         calibrator, lambda _: loop.scans_of(sim.advance_to(sim.time + cal['scans_per_cycle'] * 0.1 + 0.05)),
         cal['max_cycles'], cal['scans_per_cycle'], skip_forecast=True)
@@ -242,10 +281,10 @@ def calibrate_thesis_dock_at_the_default_length(seed):
 
 
 @pytest.mark.slow
-def test_ten_calibrations_in_a_row_at_the_default_length_agree():
-    """The requirement: ten calibrations in a row agree within 1 mm and 0.05 deg, each within 2 mm / 0.05 deg of the
-    true mounting, at the default length (the stopping rule: until the 1-sigma is at the target). The thesis'
-    dock and mounting, ten noise seeds, calibrated on the machine's cores at once (each seed is its own
+def test_ten_survey_calibrations_in_a_row_agree():
+    """The requirement of a mounting kept for good: ten calibrations in a row agree within 1 mm and 0.05 deg, each
+    within 2 mm / 0.05 deg of the true mounting, at the default length in survey mode (the stopping rule: until the
+    1-sigma is at survey's target). The thesis' dock and mounting, ten noise seeds, calibrated on the machine's cores at once (each seed is its own
     simulation: the results are those of one after the other)."""
     errors, cycles = [], []
     for decision, reason, run_cycles, error in on_every_core(calibrate_thesis_dock_at_the_default_length,

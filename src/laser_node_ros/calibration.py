@@ -34,9 +34,16 @@ Published topics (latched)
   calibration/combined_cloud (sensor_msgs/PointCloud2, base_footprint)  the reference
   /tf_static (tf2_msgs/TFMessage)  with ~publish_tf: base_footprint -> laser_right (and -> laser_left
       unless ~use_tf), from the saved calibration
+  laser_calibration/progress (laser_node/CalibrationProgress, the node's own)  after every cycle: cycle, scan pairs, the 1-sigma (xy [m], yaw
+      [rad]) against the target, seconds elapsed and the forecast left (NaN: unknown), mode, state
+      (averaging, saved, refused); the same as one log line
 
-With ~cycles 0 (the default length) it averages until an accepted cycle's 1-sigma is at
-~target_sigma_xy / ~target_sigma_yaw, saves it once and exits; it refuses (exit 1, saving nothing)
+With ~cycles 0 (the default length) it averages until an accepted cycle's 1-sigma is at the
+target of ~mode (laser_node.calibration.MODES) or ~target_sigma_xy / ~target_sigma_yaw, saves it
+once and exits. ~mode docking (the default) is what docking needs: the reference and the live cloud
+share the transform, so its error cancels at the goal (bench/results_calibration_need.md); 20 s
+of scanning at the thesis' dock, longer where the dock's geometry is weaker. ~mode survey is for
+a mounting kept for good (ten calibrations in a row within 1 mm / 0.05 deg): 10-17 min there; it refuses (exit 1, saving nothing)
 after ~max_cycles, earlier when the 1/sqrt(time) outlook cannot get there, or when ~target_patience
 cycles at the target were refused (laser_node.calibration.stopping). With ~save_transform
 false, 0 runs until shutdown.
@@ -62,7 +69,8 @@ from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp, mounting, pipeline
-from laser_node.calibration import CycleResult, report, report_text, stopping_decision, target_sigma
+from laser_node.calibration import CycleResult, progress, report, report_text, stopping_decision, target_sigma
+from laser_node.msg import CalibrationProgress
 from laser_node_ros.common import ParameterError, ThrottledLog, left_mounting, path_value, read_params, run_node
 
 
@@ -113,6 +121,7 @@ class CalibrationNode:
         self.pub_left = rospy.Publisher('calibration/left_cloud', PointCloud2, **latched)
         self.pub_right = rospy.Publisher('calibration/right_cloud', PointCloud2, **latched)
         self.pub_combined = rospy.Publisher('calibration/combined_cloud', PointCloud2, **latched)
+        self.pub_progress = rospy.Publisher('~progress', CalibrationProgress, queue_size=10, latch=True)
 
         self.lock = threading.Lock()
         self.pairs = []
@@ -131,8 +140,10 @@ class CalibrationNode:
         rospy.Timer(rospy.Duration(1.0), self.check_silence)
         mode = 'reference only (transform kept from %s)' % self.transform_file if not self.save_transform \
             else 'transform and reference'
+        xy, yaw = target_sigma(self.params)
         rospy.loginfo('laser_calibration: %s; %s cycles of %d scan pairs; writing %s',
-                      mode, self.cycles or ('until the target 1-sigma, at most %d' % self.max_cycles
+                      mode, self.cycles or ('until the target 1-sigma (%s mode: %.2f mm / %.4f deg), at most %d'
+                                            % (self.params.mode, xy * 1e3, math.degrees(yaw), self.max_cycles)
                                             if self.fixed_transform is None else 'unlimited'), self.scans_per_cycle,
                       ', '.join(outputs))
 
@@ -185,7 +196,9 @@ class CalibrationNode:
             # A fixed count (or a new reference only): every accepted cycle is saved, the last one stays.
             if result.accepted:
                 self.save(result)
-            if self.cycles and len(self.calibrator.history) >= self.cycles:
+            done = self.cycles and len(self.calibrator.history) >= self.cycles
+            self.report_progress(result, ('save' if self.saved else 'refuse') if done else 'continue')
+            if done:
                 self.finish(None if self.saved else 'no cycle was accepted; last: %s' % result.reason)
             return
         # The default length: until the uncertainty is good enough, then save once; or refuse, saying why.
@@ -194,13 +207,20 @@ class CalibrationNode:
                                              self.params)
         if decision == 'save':
             self.save(result)
-            self.finish(None)
-        elif decision == 'refuse':
-            self.finish(reason)
-        elif result.accepted:
-            xy, yaw = target_sigma(self.params)
-            rospy.loginfo('laser_calibration: accepted but not yet at the target 1-sigma (%.2f mm, %.4f deg): '
-                          'averaging on (~max_cycles %d)', xy * 1e3, math.degrees(yaw), self.max_cycles)
+        self.report_progress(result, decision)
+        if decision != 'continue':
+            self.finish(None if decision == 'save' else reason)
+
+    def report_progress(self, result, decision):
+        """The progress after a cycle (laser_node.calibration.progress): one log line and ~progress."""
+        now = rospy.get_time()
+        state = progress(result, len(self.calibrator.history), self.scans_per_cycle, now - self.started,
+                         self.params, decision, self.cycles)
+        rospy.loginfo('laser_calibration: %s', state.describe())
+        self.pub_progress.publish(CalibrationProgress(
+            stamp=rospy.Time.from_sec(now), mode=state.mode, state=state.state, cycle=state.cycle, scans=state.scans,
+            sigma_xy=state.sigma_xy, sigma_yaw=state.sigma_yaw, target_xy=state.target_xy,
+            target_yaw=state.target_yaw, seconds_elapsed=state.seconds_elapsed, seconds_left=state.seconds_left))
 
     def reference_only_cycle(self, left_points, right_points):
         moved = geometry.transform_points(self.fixed_transform, right_points)

@@ -14,7 +14,7 @@ module of its own:
   checks          the cycle's judgement: named checks in order, the first failing refuses
   calibrator      Calibrator: a cycle's candidates, winner, rival, evidence and verdict
   result          CycleResult: one judged cycle
-  stopping        the default length: when to save, when to refuse
+  stopping        the default length: when to save, when to refuse; the progress after each cycle
   reporting       the calibration report (YAML dict, operator text)
 
 Several poses (~poses > 1). The operator (or a command) turns the robot in
@@ -37,12 +37,12 @@ from laser_node.calibration.checks import RESULT_CHECKS, SCENE_CHECKS, Check
 from laser_node.calibration.correspondence import BearingIndex, free_space_violations, nearest, nearest_distances
 from laser_node.calibration.fit import FineResult, PoseClouds, fine_alignment
 from laser_node.calibration.joint import JointCalibrator, JointCycle, JointFit, joint_alignment
-from laser_node.calibration.params import CalibrationParams
+from laser_node.calibration.params import MODES, CalibrationParams
 from laser_node.calibration.reference import near_robot, reference_cloud
 from laser_node.calibration.reporting import report, report_text
 from laser_node.calibration.result import CycleResult
-from laser_node.calibration.stopping import (DefaultLength, at_target, calibrate_to_target, scans_to_target,
-                                             stopping_decision, target_sigma)
+from laser_node.calibration.stopping import (DefaultLength, Progress, at_target, calibrate_to_target, progress,
+                                             scans_to_target, stopping_decision, target_sigma)
 
 __all__ = ['BeamAverager', 'ScanPairAverage', 'ScanSetAverage', 'Calibrator', 'RESULT_CHECKS', 'SCENE_CHECKS',
            'Check',
@@ -50,4 +50,4 @@ __all__ = ['BeamAverager', 'ScanPairAverage', 'ScanSetAverage', 'Calibrator', 'R
            'fine_alignment', 'JointCalibrator', 'JointCycle', 'JointFit', 'joint_alignment', 'CalibrationParams',
            'near_robot', 'reference_cloud', 'report', 'report_text',
            'CycleResult', 'DefaultLength', 'at_target', 'calibrate_to_target', 'scans_to_target',
-           'stopping_decision', 'target_sigma']
+           'stopping_decision', 'target_sigma', 'MODES', 'Progress', 'progress']

@@ -35,7 +35,8 @@ def report(history, params, started, finished, transform_file=None, reference_fi
         'cycles': {'run': len(history), 'accepted': sum(c.accepted for c in history),
                    'reported_cycle': shown.cycle if shown else None,
                    'log': [c.describe() for c in history[-20:]]},
-        'mode': {'poses': int(params.poses), 'left_to_base': [float(v) for v in params.left_to_base]},
+        'mode': {'precision': params.mode, 'poses': int(params.poses),
+                 'left_to_base': [float(v) for v in params.left_to_base]},
     }
     if shown is None or shown.covariance is None:
         return out

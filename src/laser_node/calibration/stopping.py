@@ -1,20 +1,23 @@
 """The stopping rule (the default length, ~cycles 0): average until the result is precise enough.
 
 A fixed count of cycles saves whatever its last accepted cycle says, and
-after a short average the yaw's 1-sigma is a large part of the 0.05 deg a
-saved transform must be within: it would then be luck. stopping_decision
-instead goes on averaging until an accepted cycle's 1-sigma is at
-~target_sigma_xy / ~target_sigma_yaw (0.2 mm, 0.0115 deg: 0.05 deg is 4.4
-sigma, and ten draws spread less than that 95 % of the time), and refuses,
-saying why, when the 1-sigma's 1/sqrt(time) outlook cannot get there within
+after a short average the 1-sigma may be a large part of what the use
+allows: it would then be luck. stopping_decision instead goes on averaging
+until an accepted cycle's 1-sigma is at the target of ~mode
+(laser_node.calibration.params.MODES: docking, what docking needs, seconds
+at the thesis' dock; survey, a mounting kept for good, 0.2 mm / 0.0115 deg,
+minutes) or ~target_sigma_xy / ~target_sigma_yaw, and refuses, saying why,
+when the 1-sigma's 1/sqrt(time) outlook cannot get there within
 ~max_cycles, at ~max_cycles, or when cycles at the target stay refused (an
 ambiguous scene does not average away). DefaultLength runs it offline, the
-node from its callbacks.
+node from its callbacks. progress() says after every cycle where the
+1-sigma stands against the target and the time the outlook leaves.
 
 The rule reads only each cycle's verdict, 1-sigma and weakest direction, so
 it serves any number of scanners unchanged. No ROS.
 """
 import math
+from dataclasses import dataclass
 
 
 def target_sigma(params):
@@ -56,9 +59,8 @@ def stopping_decision(history, cycles_run, max_cycles, scans_per_cycle, params):
     """The default length after a cycle: ('save' | 'refuse' | 'continue', reason).
 
     Calibrate until the uncertainty is good enough: save the first accepted
-    cycle whose 1-sigma is at the target (~target_sigma_xy, ~target_sigma_yaw,
-    chosen so that 4 sigma is the required 0.05 deg and ten calibrations agree
-    within it); refuse after `max_cycles`, or as soon as the 1-sigma's
+    cycle whose 1-sigma is at the target (target_sigma: ~mode's, or
+    ~target_sigma_xy, ~target_sigma_yaw); refuse after `max_cycles`, or as soon as the 1-sigma's
     1/sqrt(time) outlook cannot reach the target within them, or when
     ~target_patience cycles at the target were all refused (ambiguous,
     free space, ...: more scans do not change the scene). `history`: the
@@ -99,6 +101,60 @@ def stopping_decision(history, cycles_run, max_cycles, scans_per_cycle, params):
                               'or overlap less than the target allows; %s'
                               % (short_of_target(result), result.scans, cycles_needed, max_cycles, advice))
     return 'continue', ''
+
+
+@dataclass
+class Progress:
+    """Where a calibration stands after a cycle (the node's log line and ~progress topic)."""
+    mode: str
+    state: str              # 'averaging' (goes on), 'saved', 'refused'
+    cycle: int              # cycles run
+    scans: int              # scan pairs averaged at the current pose
+    sigma_xy: float         # [m] the cycle's 1-sigma along the weakest translation (NaN: not measured)
+    sigma_yaw: float        # [rad] (NaN: not measured)
+    target_xy: float        # [m]
+    target_yaw: float       # [rad]
+    seconds_elapsed: float  # [s]
+    seconds_left: float     # [s] forecast (NaN: unknown), 0 once done
+
+    def describe(self):
+        """One log line: cycle, 1-sigma against the target, the time left, mode."""
+        def sigma(value, scale, digits):
+            return ('%.*f' % (digits, value * scale)) if math.isfinite(value) else '?'
+        left = ('done' if self.state != 'averaging' else
+                ('~%.0f s left' % self.seconds_left) if math.isfinite(self.seconds_left) else 'time left unknown')
+        return ('cycle %d (%d scan pairs): 1-sigma %s mm / %s deg against the target %.2f mm / %.4f deg; %s after '
+                '%.0f s (%s mode, %s)' % (self.cycle, self.scans, sigma(self.sigma_xy, 1e3, 2),
+                                          sigma(self.sigma_yaw, math.degrees(1.0), 4), self.target_xy * 1e3,
+                                          math.degrees(self.target_yaw), left, self.seconds_elapsed, self.mode,
+                                          self.state))
+
+
+def progress(result, cycles_run, scans_per_cycle, seconds_elapsed, params, decision='continue', cycles=0):
+    """Progress after the cycle `result` (the Calibrator's last CycleResult), `cycles_run` cycles in
+    `seconds_elapsed` [s].
+
+    `decision`: stopping_decision's ('save', 'refuse', 'continue'); `cycles`: a fixed count (~cycles), 0 for
+    the default length. Time left: at the default length the cycles the 1-sigma's 1/sqrt(time) outlook still
+    needs (scans_to_target; at least one more while none is accepted), at the cycles' pace so far; with a
+    fixed count, the cycles left. Unknown (NaN) before a cycle measured a 1-sigma.
+    """
+    xy, yaw = target_sigma(params)
+    measured = result.covariance is not None and result.weak_direction is not None
+    sigma_xy = float(result.weak_direction[0]) if measured else math.nan
+    sigma_yaw = float(result.sigma[2]) if measured else math.nan
+    state = {'save': 'saved', 'refuse': 'refused'}.get(decision, 'averaging')
+    per_cycle = seconds_elapsed / cycles_run if cycles_run else math.nan
+    if state != 'averaging':
+        left = 0.0
+    elif cycles:
+        left = max(cycles - cycles_run, 0) * per_cycle
+    else:
+        needed = scans_to_target(result, params) if measured else math.inf
+        more = (needed - result.scans) / float(scans_per_cycle) if math.isfinite(needed) else math.nan
+        left = max(more, 1.0) * per_cycle if math.isfinite(more) else math.nan
+    return Progress(params.mode, state, int(cycles_run), int(result.scans), sigma_xy, sigma_yaw, float(xy),
+                    float(yaw), float(seconds_elapsed), float(left))
 
 
 class DefaultLength:

@@ -149,8 +149,7 @@ def run_ros(plan, seed, port, out_dir, max_wall):
         reference = os.path.join(out_dir, 'reference.pcd')
         print('bench_service: calibrating at the goal...', flush=True)
         goal = h.calibrate(transform, reference, experiments['calibration_cycles'],
-                           ['_scans_per_cycle:=%d' % experiments['calibration_scans_per_cycle'],
-                            '_max_sigma_yaw:=%r' % float(experiments['calibration_max_sigma_yaw'])])
+                           ['_scans_per_cycle:=%d' % experiments['calibration_scans_per_cycle']])
         h.start_pipeline(transform, reference, autostart=False,
                          extra=['docks_dir:=' + os.path.join(out_dir, 'docks'), 'output:=log'])
         clients = {}

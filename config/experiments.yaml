@@ -26,7 +26,5 @@ calibration_cycles: 6     # cycles of the unattended calibration at the goal (th
 calibration_scans_per_cycle: 30  # scan pairs per cycle: a short calibration is plenty for docking
                           # (reference and live cloud share the transform); the calibration's own
                           # precision is checked in test/test_calibration_core.py and measured in
-                          # bench/results_calibration.md
-calibration_max_sigma_yaw: 0.005  # [rad] (0.29 deg) the calibration's uncertainty gate for these short runs:
-                          # 180 scan pairs leave the yaw 1-sigma above the default ~max_sigma_yaw
-                          # (0.0333 deg, for a calibration kept for good); docking does not need more
+                          # bench/results_calibration.md. The default ~mode (docking) gates them as
+                          # docking needs (bench/results_calibration_need.md)

@@ -15,6 +15,7 @@ import rostest
 from std_msgs.msg import Bool
 
 from laser_node import geometry, icp
+from laser_node.msg import CalibrationProgress
 from laser_node_ros.harness import wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -32,12 +33,9 @@ def calibration(*params, timeout=120):
     """rosrun laser_node calibration with the package's YAML; (exit status, output)."""
     config = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config', 'calibration.yaml')
     subprocess.check_call(['rosparam', 'load', config, '/laser_calibration'])
-    # Short cycles: these cases check the contract (files, exit status, messages); the precision of
-    # long averages is measured in-process (test_docking_core.py).
-    # 10-pair cycles check the contract, not the precision (measured in-process): 80 scan pairs give a yaw
-    # 1-sigma of ~0.1 deg, so the uncertainty gate is opened for them.
-    return run_captured(['rosrun', 'laser_node', 'calibration', '_scans_per_cycle:=10', '_max_sigma_yaw:=0.01',
-                         '_max_sigma_xy:=0.005'] + list(params), timeout)
+    # 10-pair cycles check the contract (files, exit status, messages, progress), not the precision (measured
+    # in-process): from 20 scan pairs on the yaw's 1-sigma (~0.2 deg) is within the default (docking) mode's gate.
+    return run_captured(['rosrun', 'laser_node', 'calibration', '_scans_per_cycle:=10'] + list(params), timeout)
 
 
 class CalibrationCheck(unittest.TestCase):
@@ -49,6 +47,8 @@ class CalibrationCheck(unittest.TestCase):
         cls.right_scans_since_left = 0   # laser_right's scans since laser_left's last: is laser_left silent?
         rospy.Subscriber('/laser_left/scan', rospy.AnyMsg, cls.on_left_scan, queue_size=5)
         rospy.Subscriber('/laser_right/scan', rospy.AnyMsg, cls.on_right_scan, queue_size=5)
+        cls.progress = []   # the calibration node's ~progress messages, of every run
+        rospy.Subscriber('/laser_calibration/progress', CalibrationProgress, cls.progress.append, queue_size=50)
         rospy.wait_for_message('/laser_left/scan', rospy.AnyMsg, timeout=60)
 
     @classmethod
@@ -64,8 +64,18 @@ class CalibrationCheck(unittest.TestCase):
 
     def test_1_unattended_calibration_saves_both_files(self):
         transform, reference = self.files('good')
+        del self.progress[:]
         status, output = calibration('_cycles:=8', '_transform_file:=' + transform, '_reference_file:=' + reference)
         self.assertEqual(status, 0, output[-3000:])
+        # Progress after every cycle, on the topic and in the log: the 1-sigma against the mode's target, time left.
+        wait_for(lambda: self.progress and self.progress[-1].state != 'averaging', 5.0, 'the last ~progress')
+        self.assertEqual([m.cycle for m in self.progress], list(range(1, 9)), self.progress)
+        last = self.progress[-1]
+        self.assertEqual((last.state, last.mode, last.seconds_left), ('saved', 'docking', 0.0), last)
+        self.assertTrue(0.0 < last.sigma_yaw < last.target_yaw * 10 and last.target_xy > 0.0, last)
+        self.assertTrue(all(math.isfinite(m.seconds_left) and m.seconds_left > 0.0 for m in self.progress[1:-1]),
+                        self.progress)
+        self.assertIn('against the target', output)
         m = np.loadtxt(transform)
         dx, dy, dyaw = geometry.matrix_to_se2(geometry.invert(true_right_to_left()) @ m)
         self.assertLess(math.hypot(dx, dy), 0.003, output[-3000:])

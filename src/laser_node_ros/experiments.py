@@ -192,8 +192,7 @@ def run(args):
             print('experiments: calibrating at the goal (%d cycles of %d scan pairs)...'
                   % (cfg['calibration_cycles'], cfg['calibration_scans_per_cycle']))
             goal = harness.calibrate(transform_file, reference_file, cfg['calibration_cycles'],
-                                     ['_scans_per_cycle:=%d' % cfg['calibration_scans_per_cycle'],
-                                      '_max_sigma_yaw:=%r' % float(cfg['calibration_max_sigma_yaw'])])
+                                     ['_scans_per_cycle:=%d' % cfg['calibration_scans_per_cycle']])
             evaluation.atomic_write(goal_file, lambda tmp: open(tmp, 'w').write(
                 yaml.safe_dump({'goal': [float(v) for v in goal], 'world': world_file})))
             harness.save_calibration_clouds(os.path.join(out_dir, 'calibration_clouds.npz'))

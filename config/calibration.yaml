@@ -60,8 +60,8 @@ fine_correspondence_distances: [0.04, 0.02, 0.01]  # [m] (numbers, each > 0.0) t
 fine_max_iterations: 30   # (>= 1) Gauss-Newton steps per window at most (each finds the pairs again)
 # How precise: ~mode names a set of 1-sigma targets and limits (laser_node.calibration.params.MODES, the why there):
 #   docking (the default): what docking needs. The reference and the live cloud are built with the one transform,
-#     so its error cancels at the goal: told 5 mm / 1 deg wrong, the robot still docks within the accuracy
-#     (bench/results_calibration_need.md). Targets 0.5 mm / 0.1 deg (that error at 10 sigma, 4 sigma = 2 mm /
+#     so its error cancels at the goal: told 10 mm or 2 deg wrong (5 mm and 1 deg together), the robot still
+#     docks within the accuracy, at 5 deg not from 1 m (bench/results_calibration_need.md). Targets 0.5 mm / 0.1 deg (that error at 10 sigma, 4 sigma = 2 mm /
 #     0.4 deg), limits 1.5 mm / 0.33 deg (3 sigma at it): at the thesis' dock 2 cycles (20 s of scanning).
 #   survey: a mounting kept for good (the URDF, other sensors), every saved transform within 2 mm / 0.05 deg and
 #     ten in a row agreeing within 1 mm / 0.05 deg: targets 0.2 mm / 0.0115 deg (the spread of ten draws is

@@ -15,8 +15,9 @@ from laser_node.params import param_field
 MODES = {
     # What docking needs (bench/results_calibration_need.md): the reference and the live cloud are built with the
     # one transform, so its error cancels at the goal; the robot not as told, the mounting told wrong by up to
-    # 5 mm and 1 deg, still docks within the accuracy (mean <= 1 mm, max <= 2 mm, heading <= 0.3 deg). The
-    # target puts that 1 deg / 5 mm at 10 sigma, and 4 sigma at 0.4 deg / 2 mm: a wide margin. At the thesis'
+    # 10 mm or 2 deg (5 mm and 1 deg together), still docks within the accuracy (mean <= 1 mm, max <= 2 mm,
+    # heading <= 0.3 deg); at 5 deg the starts 1 m away fail. The target puts 5 mm / 1 deg at 10 sigma, and
+    # 4 sigma at 2 mm / 0.4 deg: a wide margin. At the thesis'
     # dock the second cycle (200 scan pairs, 20 s at 10 Hz) is at it; a dock with weaker geometry averages longer.
     # The limits: 3 sigma at the error measured harmless (5 mm, 1 deg).
     'docking': {'target_sigma_xy': 0.0005, 'target_sigma_yaw': 0.00175,

@@ -55,7 +55,7 @@ PACKAGE = HERE.parent
 from laser_node import geometry, pipeline
 from laser_node.pipeline import read_config as config
 from laser_node.sim.scenarios import true_right_to_left
-from laser_node.calibration import CalibrationParams, DefaultLength, target_sigma
+from laser_node.calibration import MODES as PRECISION_MODES, CalibrationParams, DefaultLength, target_sigma
 from laser_node.sim import loop
 from laser_node.sim.simulation import Simulation
 from laser_node.sim.world import load_world
@@ -74,15 +74,17 @@ NOISE = {
                     'laser_right_phase': 0.049},
 }
 MODES = {'single pose': 1, 'turns': 5}
-# The calibration's precision mode (~mode): survey, the long length whose refusals and accuracy this measures.
+# The calibration's precision mode (~mode) by default: survey, the long length whose refusals and accuracy the
+# committed results measure (--precision docking: the node's default).
 PRECISION_MODE = 'survey'
 TURN_EVERY = 4                         # cycles between turns in the 'turns' mode (40 s a pose) ...
 TURNS = (0.0, 3.0, -3.0, 6.0, 0.0)    # [deg] robot yaw at each pose, relative to the goal; back at the goal last
 
 
-def calibrations(dock, noise, mode, seed, mountings, cycles=0, judged=2):
+def calibrations(dock, noise, mode, seed, mountings, cycles=0, judged=2, precision=PRECISION_MODE):
     """Seeded calibrations of `mountings` (all with the same true mounting: one simulated run feeds them all,
-    cycle by cycle), at the default length (cycles 0: the stopping rule) or a fixed count."""
+    cycle by cycle), at the default length (cycles 0: the stopping rule) of the ~mode `precision` or a fixed
+    count."""
     true_left, true_right, _ = MOUNTINGS[mountings[0]]
     assert all(MOUNTINGS[m][:2] == (true_left, true_right) for m in mountings)
     world = load_world(os.path.join(pipeline.config_dir(), 'worlds', dock + '.yaml'))
@@ -96,7 +98,7 @@ def calibrations(dock, noise, mode, seed, mountings, cycles=0, judged=2):
     for mounting in mountings:
         calibrator = pipeline.make_calibrator(pipeline.node_values(
             'laser_calibration', {'left_to_base': MOUNTINGS[mounting][2], 'poses': MODES[mode],
-                                  'mode': PRECISION_MODE}))
+                                  'mode': precision}))
         runs.append({'mounting': mounting, 'calibrator': calibrator, 'cpu': 0.0,
                      'length': DefaultLength(calibrator, cal['max_cycles'], cal['scans_per_cycle'],
                                              skip_forecast=True)})
@@ -209,6 +211,8 @@ def main():
     parser.add_argument('--judged', type=int, default=2, help='with --cycles: last cycles run through '
                         'Calibrator.cycle (default 2)')
     parser.add_argument('--jobs', type=int, default=1, help='calibrations run at once (processes)')
+    parser.add_argument('--precision', default=PRECISION_MODE, choices=tuple(PRECISION_MODES),
+                        help="the calibration's ~mode (default %s)" % PRECISION_MODE)
     parser.add_argument('--docks', default=','.join(DOCKS))
     parser.add_argument('--mountings', default=','.join(MOUNTINGS))
     parser.add_argument('--noise', default=','.join(NOISE))
@@ -231,7 +235,7 @@ def main():
         else:
             groups.append([m])
     turn_docks = args.turn_docks.split(',') if args.turn_docks else args.docks.split(',')
-    jobs = [(d, n, mode, 2000 + s, g, args.cycles, args.judged)
+    jobs = [(d, n, mode, 2000 + s, g, args.cycles, args.judged, args.precision)
             for n in args.noise.split(',') for g in groups for d in args.docks.split(',')
             for mode in args.modes.split(',') if MODES[mode] == 1 or d in turn_docks for s in range(args.seeds)]
     if not args.cycles:
@@ -283,13 +287,15 @@ def write_results(args, runs, started, planned, resumed, final=False):
         command += ' --cycles %d --judged %d' % (args.cycles, args.judged)
     if args.jobs > 1:
         command += ' --jobs %d' % args.jobs
+    if args.precision != PRECISION_MODE:
+        command += ' --precision %s' % args.precision
     for flag, value, default in (('--docks', args.docks, DOCKS), ('--mountings', args.mountings, list(MOUNTINGS)),
                                  ('--noise', args.noise, list(NOISE)), ('--modes', args.modes, list(MODES)),
                                  ('--turn-docks', args.turn_docks or args.docks, args.docks.split(','))):
         if value.split(',') != list(default):
             command += " %s '%s'" % (flag, value)
     cal = config('calibration.yaml')
-    target_xy, target_yaw = target_sigma(CalibrationParams(mode=PRECISION_MODE))
+    target_xy, target_yaw = target_sigma(CalibrationParams(mode=args.precision))
     if args.cycles:
         length = '%d cycles of 100 scan pairs, the last %d judged' % (args.cycles, args.judged)
     else:
@@ -298,7 +304,7 @@ def write_results(args, runs, started, planned, resumed, final=False):
                   'at the target (%.2f mm, %.4f deg), refused after %d or when out of reach; cycles run: median %.0f, '
                   'max %d; the cycles the outlook puts above the target are not judged (Calibrator.cycle: '
                   'they are refused as uncertain), %.0f judged on average' % (
-                      PRECISION_MODE, cal['scans_per_cycle'], target_xy * 1e3, math.degrees(target_yaw),
+                      args.precision, cal['scans_per_cycle'], target_xy * 1e3, math.degrees(target_yaw),
                       cal['max_cycles'], float(np.median(used)), max(used),
                       float(np.mean([r['judged'] for r in runs]))))
     lines = ['# Calibration over docks, mountings, clutter and noise', '',

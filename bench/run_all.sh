@@ -8,6 +8,7 @@ cd "$(dirname "$0")"
 /usr/bin/python3 bench_calibration.py
 /usr/bin/python3 bench_calibration_matrix.py --seeds 2 --jobs 2 --turn-docks 'flat_notch,dock_100deg'
 /usr/bin/python3 bench_robot_errors.py
+/usr/bin/python3 bench_calibration_need.py
 /usr/bin/python3 bench_docking.py "$@"
 # issue 13: 100 Undock -> Dock cycles against the real nodes in real time (~40 min), the peers in-process
 /usr/bin/python3 bench_service.py --ros --cycles 100 --peer-cycles 8

@@ -136,8 +136,8 @@ def progress(result, cycles_run, scans_per_cycle, seconds_elapsed, params, decis
 
     `decision`: stopping_decision's ('save', 'refuse', 'continue'); `cycles`: a fixed count (~cycles), 0 for
     the default length. Time left: at the default length the cycles the 1-sigma's 1/sqrt(time) outlook still
-    needs (scans_to_target; at least one more while none is accepted), at the cycles' pace so far; with a
-    fixed count, the cycles left. Unknown (NaN) before a cycle measured a 1-sigma.
+    needs (scans_to_target; at least one, since the run goes on), at the cycles' pace so far; with a fixed
+    count, the cycles left. Unknown (NaN) while the last cycle measured no 1-sigma.
     """
     xy, yaw = target_sigma(params)
     measured = result.covariance is not None and result.weak_direction is not None

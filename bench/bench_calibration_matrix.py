@@ -316,7 +316,12 @@ def write_results(args, runs, started, planned, resumed, final=False):
                  float(np.median([r['cpu'] for r in runs])), length), '',
              'Errors against the simulator\'s actual scanner poses. "saved" = the last accepted cycle (what '
              'the node would have written). Targets: saved within 2 mm / 0.05 deg, never outside 3 mm / 0.1 deg '
-             '(a false accept), 2-sigma covers the error in >= 95 %.', '',
+             '(a false accept), 2-sigma covers the error in >= 95 %%.%s' % (
+                 '' if args.precision == 'survey' else
+                 ' Those are survey\'s (a mounting kept for good); %s mode calibrates for docking, which stays '
+                 'within its accuracy with the mounting told up to 10 mm or 2 deg wrong '
+                 '(bench/results_calibration_need.md): a saved transform farther off than that would be its false '
+                 'accept.' % args.precision), '',
              '## Totals', '',
              '- calibrations: %d, saved: %d, refused: %d' % (len(runs), len(acc), len(runs) - len(acc))]
     if acc:

@@ -1,5 +1,7 @@
 # laser_calibration (rosrun laser_node calibration). Units: metres, radians, seconds.
 # (In parentheses: the range; a value outside it refuses the node at start, naming it.)
+# After every cycle the node logs one progress line (cycle, the 1-sigma against the target, the time left from
+# the 1/sqrt(time) outlook, mode) and publishes it on ~progress (laser_node/CalibrationProgress).
 cycles: 0                 # (0, or >= 2) exit after this many cycles, saving every accepted one. 1 is refused:
                           # a cycle is accepted only when it agrees with the one before it.
                           # 0 = the default length: average until an accepted cycle's 1-sigma is at the target

@@ -90,8 +90,8 @@ def test_a_refused_cycle_saves_nothing_and_the_stopping_rule_reads_the_least_cer
     assert math.isclose(weakest, 3e-4) and abs(direction) < 1e-9
     assert refused.covariance is covariances['c']
     accepted = JointCycle(2, True, 'ok', mountings=mountings, covariances=covariances, pose_scans=(100, 100))
-    params = CalibrationParams()
-    assert stopping_decision([refused, accepted], 2, 10, 100, params)[0] == 'continue'  # 0.3 mm > 0.2 mm target
+    params = CalibrationParams(mode='survey')
+    assert stopping_decision([refused, accepted], 2, 10, 100, params)[0] == 'continue'  # 0.3 mm > survey's 0.2 mm
     covariances['c'] = np.diag([1e-8, 1e-8, 4e-10])
     assert stopping_decision([refused, accepted], 2, 10, 100, params) == ('save', 'ok')
 

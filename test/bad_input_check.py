@@ -22,7 +22,7 @@ from std_msgs.msg import Header, String
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from docking_fixtures import write_calibration  # noqa: E402
-from rostest_util import run_all_captured, run_captured as run  # noqa: E402
+from rostest_util import start_all_captured  # noqa: E402
 from laser_node import cloud, icp  # noqa: E402
 from laser_node.msg import Target  # noqa: E402
 from laser_node_ros.harness import Harness, Processes, wait_for, wait_until  # noqa: E402
@@ -61,6 +61,44 @@ def read(path):
         return f.read()
 
 
+def refusing_commands(out, transform, reference):
+    """{check: [(command, words its one FATAL line must hold or path its message must name)]}: nodes that
+    must refuse their parameters or files and end by themselves (the bad files are written into `out`)."""
+    corrupt = os.path.join(out, 'corrupt.pcd')
+    with open(corrupt, 'w') as f:
+        f.write('# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nthis is not a point cloud\n')
+    missing = os.path.join(out, 'nowhere', 'transform.txt')
+    mirrored = os.path.join(out, 'mirrored.txt')
+    with open(mirrored, 'w') as f:
+        f.write('1 0 0 0\n0 -1 0 0\n0 0 1 0\n0 0 0 1\n')
+    absurd = os.path.join(out, 'absurd.txt')
+    with open(absurd, 'w') as f:
+        f.write('1 0 0 1e300\n0 1 0 0\n0 0 1 0\n0 0 0 1\n')
+    parameters = [
+        (['controller', '_rate:=0'], '~rate'),
+        (['controller', '_rate:=-5'], '~rate'),
+        (['controller', '_profile:=fast'], '~profile'),
+        (['controller', '_profile:=thesis', '_base:=holonomic'], '~profile thesis cannot drive ~base holonomic'),
+        (['scan_combiner', '_crop_radius:=-1.0', '_transform_file:=' + transform], '~crop_radius'),
+        (['scan_combiner', '_self_filter_radius:=3.0', '_transform_file:=' + transform], '~self_filter_radius'),
+        (['aligner', '_min_inlier_fraction:=2', '_reference_file:=' + reference], '~min_inlier_fraction'),
+        (['aligner', '_lost_fitness:=-0.1', '_reference_file:=' + reference], '~lost_fitness'),
+        (['calibration', '_cycles:=-1'], '~cycles'),
+        (['calibration', '_cycles:=1'], '1 can never succeed'),
+        (['simulator', '_robot_radius:=0.0'], '~robot_radius must be > 0.0 and <= 5.0 [m], got 0.0'),
+        (['simulator', '_wheel_scale_errors:=[0.5, 0.0]'], '~wheel_scale_errors'),
+    ]
+    transforms = [(missing, 'does not exist'), (mirrored, 'mirror image'), (absurd, 'not a mounting')]
+    return {
+        'parameters': [(['rosrun', 'laser_node', args[0], '__name:=refused_%d' % i] + args[1:], words)
+                       for i, (args, words) in enumerate(parameters)],
+        'transforms': [(['rosrun', 'laser_node', 'scan_combiner', '__name:=combiner_transform_%d' % i,
+                         '_transform_file:=' + path], (path, words)) for i, (path, words) in enumerate(transforms)],
+        'corrupt reference': [(['rosrun', 'laser_node', 'aligner', '__name:=aligner_corrupt',
+                                '_reference_file:=' + corrupt], corrupt)],
+    }
+
+
 def odometry(stamp, x=0.0):
     o = Odometry()
     o.header.stamp, o.header.frame_id, o.child_frame_id = stamp, 'odom', 'base_footprint'
@@ -86,6 +124,17 @@ class BadInputCheck(unittest.TestCase):
         cls.clouds = []
         rospy.Subscriber('/combined_cloud', PointCloud2, lambda m: cls.clouds.append(m), queue_size=5,
                          buff_size=2 ** 22)
+        # The refusing nodes end by themselves and time nothing: they start now, in the background, while
+        # the checks that feed messages (with generous waits) run; each check below reads its own.
+        cases = [(check, command, expected) for check, commands in
+                 refusing_commands(cls.out, cls.transform, cls.reference).items() for command, expected in commands]
+        cls.refused = {}
+        for (check, command, expected), result in zip(cases, start_all_captured([c for _, c, _ in cases])):
+            cls.refused.setdefault(check, []).append((expected, result))
+
+    def refusals(self, check):
+        """[(what is expected, (exit status, output))] of `check`'s refusing commands (setUpClass started them)."""
+        return [(expected, result.result()) for expected, result in self.refused[check]]
 
     def setUp(self):
         self.processes = Processes(self.logs)
@@ -247,24 +296,7 @@ class BadInputCheck(unittest.TestCase):
 
     # ------------------------------------------------------------------ parameters refused at start
     def test_values_outside_their_range_refuse_the_node_in_one_line(self):
-        cases = [
-            (['controller', '_rate:=0'], '~rate'),
-            (['controller', '_rate:=-5'], '~rate'),
-            (['controller', '_profile:=fast'], '~profile'),
-            (['controller', '_profile:=thesis', '_base:=holonomic'], '~profile thesis cannot drive ~base holonomic'),
-            (['scan_combiner', '_crop_radius:=-1.0', '_transform_file:=' + self.transform], '~crop_radius'),
-            (['scan_combiner', '_self_filter_radius:=3.0', '_transform_file:=' + self.transform],
-             '~self_filter_radius'),
-            (['aligner', '_min_inlier_fraction:=2', '_reference_file:=' + self.reference], '~min_inlier_fraction'),
-            (['aligner', '_lost_fitness:=-0.1', '_reference_file:=' + self.reference], '~lost_fitness'),
-            (['calibration', '_cycles:=-1'], '~cycles'),
-            (['calibration', '_cycles:=1'], '1 can never succeed'),
-            (['simulator', '_robot_radius:=0.0'], '~robot_radius must be > 0.0 and <= 5.0 [m], got 0.0'),
-            (['simulator', '_wheel_scale_errors:=[0.5, 0.0]'], '~wheel_scale_errors'),
-        ]
-        results = run_all_captured([['rosrun', 'laser_node', args[0], '__name:=refused_%d' % i] + args[1:]
-                                    for i, (args, _) in enumerate(cases)])
-        for (_, words), (status, output) in zip(cases, results):
+        for words, (status, output) in self.refusals('parameters'):
             self.assertEqual(status, 1, output)
             self.assertNotIn('Traceback', output)
             lines = [l for l in output.splitlines() if words in l]
@@ -300,28 +332,14 @@ class BadInputCheck(unittest.TestCase):
 
     # ------------------------------------------------------------------ files
     def test_corrupt_reference_is_refused_clearly(self):
-        corrupt = os.path.join(self.out, 'corrupt.pcd')
-        with open(corrupt, 'w') as f:
-            f.write('# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nthis is not a point cloud\n')
-        status, output = run(['rosrun', 'laser_node', 'aligner', '__name:=aligner_corrupt',
-                              '_reference_file:=' + corrupt])
+        [(corrupt, (status, output))] = self.refusals('corrupt reference')
         self.assertEqual(status, 1, output)
         self.assertIn(corrupt, output)
         self.assertIn('calibration', output)
         self.assertNotIn('Traceback', output)
 
     def test_missing_mirrored_or_absurd_transform_is_refused_clearly(self):
-        missing = os.path.join(self.out, 'nowhere', 'transform.txt')
-        mirrored = os.path.join(self.out, 'mirrored.txt')
-        with open(mirrored, 'w') as f:
-            f.write('1 0 0 0\n0 -1 0 0\n0 0 1 0\n0 0 0 1\n')
-        absurd = os.path.join(self.out, 'absurd.txt')
-        with open(absurd, 'w') as f:
-            f.write('1 0 0 1e300\n0 1 0 0\n0 0 1 0\n0 0 0 1\n')
-        cases = [(missing, 'does not exist'), (mirrored, 'mirror image'), (absurd, 'not a mounting')]
-        results = run_all_captured([['rosrun', 'laser_node', 'scan_combiner', '__name:=combiner_transform_%d' % i,
-                                     '_transform_file:=' + path] for i, (path, _) in enumerate(cases)])
-        for (path, words), (status, output) in zip(cases, results):
+        for (path, words), (status, output) in self.refusals('transforms'):
             self.assertEqual(status, 1, output)
             self.assertIn(words, output)
             self.assertIn(path, output)

@@ -115,11 +115,21 @@ def run_captured(cmd, timeout=60):
     return proc.returncode, proc.stdout
 
 
+def start_all_captured(cmds, timeout=60):
+    """Futures of run_captured(cmd) for cmds, run in the background one command per core at a time.
+
+    For commands that end by themselves and time nothing (a node refusing its parameters): they may
+    run beside checks whose waits are generous, never beside one that measures a duration or a rate.
+    """
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0)))
+    futures = [pool.submit(run_captured, cmd, timeout) for cmd in cmds]
+    pool.shutdown(wait=False)   # the queued commands still run; the threads end with the last one
+    return futures
+
+
 def run_all_captured(cmds, timeout=60):
-    """[run_captured(cmd) for cmd in cmds], one command per core at a time: for commands that end by
-    themselves and time nothing (a node refusing its parameters), never beside a timed check."""
-    with concurrent.futures.ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0))) as pool:
-        return list(pool.map(lambda cmd: run_captured(cmd, timeout), cmds))
+    """[run_captured(cmd) for cmd in cmds], one command per core at a time (start_all_captured)."""
+    return [future.result() for future in start_all_captured(cmds, timeout)]
 
 
 # Runs in the ROS interpreter: each line read is a JSON string of Python code, run as `python3 -c`

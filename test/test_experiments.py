@@ -95,6 +95,17 @@ def experiments(args, env, timeout=RUN_TIMEOUT):
                           universal_newlines=True, timeout=timeout)
 
 
+def short_calibration_config(base):
+    """config/experiments.yaml with 3 calibration cycles, written into `base`: these runs check what a run
+    writes and that it docks, not the calibration's precision (test_calibration_core.py does)."""
+    with open(str(PACKAGE_ROOT / 'config' / 'experiments.yaml')) as f:
+        config = yaml.safe_load(f)
+    config['calibration_cycles'] = 3
+    path = base / 'experiments.yaml'
+    path.write_text(yaml.safe_dump(config))
+    return path
+
+
 def describe(proc):
     return 'exit %d\n--- stdout ---\n%s\n--- stderr ---\n%s' % (
         proc.returncode, proc.stdout[-4000:], proc.stderr[-4000:])
@@ -162,7 +173,8 @@ def recorded_run(tmp_path_factory):
 
         wait_for(lambda: recording() or recorder.poll() is not None, 30.0, 'rosbag record to subscribe', period=0.2)
         assert recording(), 'rosbag record did not subscribe: %s' % (base / 'rosbag.log').read_text()
-        proc = experiments(['--trials', 1, '--families', 'near,far', '--out', out, '--speed-factor', 2], env)
+        proc = experiments(['--trials', 1, '--families', 'near,far', '--out', out, '--speed-factor', 2,
+                            '--config', short_calibration_config(base)], env)
         stop_group(recorder)
         stop_group(roscore)
         leftovers = processes_of(uri)
@@ -318,8 +330,10 @@ def test_resume_adds_only_the_missing_family(recorded_run, tmp_path):
     assert not master_running(uri)
     try:
         # no master on this port: the runner starts its own and must stop everything it started
+        # at the recommended speed factor: the trial's outcome is checked here, not its timing (replay's)
         proc = experiments(['--resume', '--trials', 1, '--families', 'near,far,left', '--out', out,
-                            '--speed-factor', 2], env_for(tmp_path, uri))
+                            '--speed-factor', 3, '--config', short_calibration_config(tmp_path)],
+                           env_for(tmp_path, uri))
         leftovers = processes_of(uri)
     finally:
         kill_leftovers(uri)

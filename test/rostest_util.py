@@ -127,11 +127,6 @@ def start_all_captured(cmds, timeout=60):
     return futures
 
 
-def run_all_captured(cmds, timeout=60):
-    """[run_captured(cmd) for cmd in cmds], one command per core at a time (start_all_captured)."""
-    return [future.result() for future in start_all_captured(cmds, timeout)]
-
-
 # Runs in the ROS interpreter: each line read is a JSON string of Python code, run as `python3 -c`
 # would (fresh globals, sys.argv ['-c']); its last printed line is answered after REPLY.
 _SNIPPET_RUNNER = r'''

@@ -34,6 +34,7 @@ class Scanner(object):
         self.mount = tuple(float(v) for v in mount)
         self.told_mount = self.mount if told_mount is None else tuple(float(v) for v in told_mount)
         self.body = body
+        self._last_sweep = None  # (poses, segments, one_sided, ranges) of the last ray cast (true_ranges)
         self.cfg = cfg
         self.rng = rng
         self.enabled = True
@@ -71,7 +72,22 @@ class Scanner(object):
         return self.finish(self.true_ranges(poses, segments, one_sided))
 
     def true_ranges(self, poses, segments, one_sided=None):
-        """Exact distances [m] each beam would read (+inf: no return), before the driver's noise."""
+        """Exact distances [m] each beam would read (+inf: no return), before the driver's noise.
+
+        A robot standing still in an unchanged world sweeps the same rays again: the last sweep's
+        ranges are reused then (read-only), so a static calibration costs its noise draws, not its
+        ray casts. The result is the same array either way.
+        """
+        last = self._last_sweep
+        if (last is not None and last[1] is segments and last[2] is one_sided
+                and np.array_equal(last[0], poses)):
+            return last[3]
+        ranges = self._cast(poses, segments, one_sided)
+        ranges.flags.writeable = False
+        self._last_sweep = (np.array(poses, copy=True), segments, one_sided, ranges)
+        return ranges
+
+    def _cast(self, poses, segments, one_sided):
         cfg = self.cfg
         x, y, yaw = poses[:, 0], poses[:, 1], poses[:, 2]
         mx, my, myaw = self.mount

@@ -93,10 +93,11 @@ SCAN_COMBINER = node_rows('scan_combiner', TF_ROWS, [
 # Point-to-line from afar; tracking is warm-started and runs the final stage alone.
 ALIGNER_ICP = {'fitness_max_range': 0.03}
 # The point-to-point refinement after the point-to-line alignment (laser_node.aligner: line normals are
-# biased where the dock bends; point-to-point from so close is not).
+# biased where the dock bends; point-to-point from so close is not). No voxel filter: it runs on the beams
+# themselves (config/aligner.yaml says why).
 ALIGNER_REFINEMENT_ICP = {'metric': 'point_to_point', 'max_iterations': 30, 'transformation_epsilon': 1e-10,
                           'euclidean_fitness_epsilon': 1e-12, 'max_correspondence_distance': 0.03,
-                          'coarse_distances': [], 'voxel_size': 0.01, 'fitness_max_range': 0.03}
+                          'coarse_distances': [], 'voxel_size': 0.0, 'fitness_max_range': 0.03}
 ALIGNER = node_rows('aligner',
                     [Param('reference_file', DEFAULT_REFERENCE_FILE, '', 'the dock as seen from the goal (calibration)'),
                      Param('icp_refine/enabled', True, '', 'run the point-to-point refinement after ~icp')],

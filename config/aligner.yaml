@@ -52,12 +52,12 @@ icp_refine:
   euclidean_fitness_epsilon: 1.0e-12  # (>= 0.0)
   max_correspondence_distance: 0.03  # [m] (> 0.0)
   coarse_distances: []  # (numbers, each > 0.0)
-  voxel_size: 0.0   # [m] (>= 0.0) none: the beams themselves. A VoxelGrid's cells are fixed in the frame of
-                    # each cloud (the reference's in the goal's, the live one's in the robot's), so a robot a
-                    # few mm off the goal gets its cells' centroids cut elsewhere on the dock than the
-                    # reference's; where the position across comes from a few edges (a flat face's notch)
-                    # that pulled the estimate towards the goal: up to 3.6 mm across at bay_3 of the floor
-                    # world, 1.2 mm without the filter (the beams then hit nearly the spots they hit at Teach)
+  voxel_size: 0.0   # [m] (>= 0.0) none: the beams themselves. A VoxelGrid's cells are fixed in the cloud's
+                    # own frame: along a flat face the live cloud's centroids fall where the reference's
+                    # fell in the robot's frame wherever the robot stands along the face, and point-to-point
+                    # pairs them at no offset. Where the position across comes from a few edges (a flat
+                    # face's notch: bay_3 of the floor world) that held the estimate across at ~40 % of
+                    # the true offset from the goal (up to 3.6 mm off); without it within 0-20 %
   normal_radius: 0.04  # (> 0.0)
   fitness_max_range: 0.03  # [m] (> 0.0) as above: this stage's fitness is the one published
 # Health on /diagnostics (laser_node.health): the fit of the last frame and the latency.

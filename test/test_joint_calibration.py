@@ -20,7 +20,7 @@ from laser_node.calibration import CalibrationParams, JointCalibrator, JointCycl
 from laser_node.calibration.correspondence import free_space_violations
 from laser_node.calibration.joint import ScannerCloud, point_noise
 from laser_node.sim import Simulation, load_world
-from laser_node.sim.messages import laser_scan
+from laser_node.sim.loop import scan_batches
 
 PACKAGE = Path(__file__).resolve().parents[1]
 INDUSTRIAL = yaml.safe_load((PACKAGE / 'config' / 'simulator_industrial.yaml').read_text())
@@ -41,15 +41,6 @@ def hall_robot(seed):
     cfg['scanners'] = [dict(entry) for entry in INDUSTRIAL['scanners']]
     cfg['scanners'][0]['mounting_error'] = [0.0, 0.0, 0.0]
     return Simulation(HALL, cfg, scanners_dir=str(PACKAGE / 'config' / 'scanners'))
-
-
-def scan_batches(sim, seconds):
-    """Each scanner's LaserScans over the next `seconds`, in the simulator's scanner order."""
-    batches = {s.name: [] for s in sim.scanners}
-    for o in sim.advance_to(sim.time + seconds):
-        if o.kind == 'scan':
-            batches[o.name].append(laser_scan(o.scanner, None, o.ranges))
-    return [batches[s.name] for s in sim.scanners]
 
 
 def calibrate(sim, guesses, turns=TURNS, before_batch=None):

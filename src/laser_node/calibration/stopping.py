@@ -175,13 +175,14 @@ class DefaultLength:
         self.number = 0
         self.outcome = None   # (decision, reason, cycles run, saved CycleResult or None) once decided
 
-    def add(self, left_scans, right_scans):
-        """Feed one cycle's scans; returns self.outcome (None while the calibration goes on)."""
+    def add(self, *batches):
+        """Feed one cycle's scans, a batch per scanner (left, right; a joint calibration's in its ~scanners
+        order); returns self.outcome (None while the calibration goes on)."""
         if self.outcome is not None:
             return self.outcome
         self.number += 1
         calibrator, number = self.calibrator, self.number
-        calibrator.add_scans(left_scans, right_scans)
+        calibrator.add_scans(*batches)
         if number < self.judge_at and number < self.max_cycles:
             return None
         calibrator.cycle()

@@ -38,6 +38,16 @@ def scans_of(outputs):
     return left, right
 
 
+def scan_batches(sim, seconds):
+    """Each scanner's LaserScans (unstamped) over the next `seconds` [s] of `sim`, in the simulator's scanner
+    order: one batch per scanner, as a joint calibration (laser_node.calibration.joint) averages them."""
+    batches = {s.name: [] for s in sim.scanners}
+    for o in sim.advance_to(sim.time + seconds):
+        if isinstance(o, ScanOutput):
+            batches[o.name].append(laser_scan(o.scanner, None, o.ranges))
+    return [batches[s.name] for s in sim.scanners]
+
+
 class CloudStream:
     """The scan_combiner in process: the simulator's scans and odometry in, combined clouds out.
 

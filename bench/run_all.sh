@@ -9,6 +9,7 @@ cd "$(dirname "$0")"
 /usr/bin/python3 bench_simulator.py
 /usr/bin/python3 bench_calibration.py
 /usr/bin/python3 bench_calibration_matrix.py --seeds 2 --jobs 2 --turn-docks 'flat_notch,dock_100deg'
+/usr/bin/python3 bench_joint_matrix.py --seeds 2 --max-cycles 30
 /usr/bin/python3 bench_robot_errors.py
 /usr/bin/python3 bench_holonomic.py --seeds 4
 /usr/bin/python3 bench_calibration_need.py

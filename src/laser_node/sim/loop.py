@@ -38,6 +38,40 @@ def scans_of(outputs):
     return left, right
 
 
+def scans_by_scanner(outputs, names):
+    """LaserScan messages of the scan outputs, one list per scanner of `names` (a robot of N scanners)."""
+    out = {name: [] for name in names}
+    for o in outputs:
+        if isinstance(o, ScanOutput):
+            out[o.scanner.name].append(laser_scan(o.scanner, _stamp(o.stamp), o.ranges))
+    return [out[name] for name in names]
+
+
+def is_n_scanner(sim):
+    """Whether `sim`'s robot is one of more than two scanners (the industrial robot: its ~scanners list, its
+    YAMLs)."""
+    return len(sim.scanners) > 2
+
+
+# The industrial robot's controller rows (its body's size: the path check, Teach), over the profile's YAML.
+INDUSTRIAL_CONTROLLER = 'controller_industrial.yaml'
+
+
+def controller_values(sim, overrides=None, profile=None):
+    """The controller's values for `sim`'s robot under `profile`: its YAML, for more than two scanners
+    config/controller_industrial.yaml over it, then `overrides`."""
+    rows = pipeline.load_yaml(INDUSTRIAL_CONTROLLER) if is_n_scanner(sim) else {}
+    rows.update(pipeline.flatten(overrides or {}))
+    return pipeline.node_values('controller', rows, profile)
+
+
+def aligner_values(sim, overrides=None, profile=None):
+    """The aligner's values for `sim`'s robot: under `profile`, for more than two scanners under the
+    'industrial' one (config/aligner_industrial.yaml: every scanner, acquisition from any side), then
+    `overrides`."""
+    return pipeline.node_values('aligner', overrides, 'industrial' if is_n_scanner(sim) else profile)
+
+
 class CloudStream:
     """The scan_combiner in process: the simulator's scans and odometry in, combined clouds out.
 
@@ -86,7 +120,7 @@ def combiner_values(sim, overrides=None):
     """The scan_combiner's values for `sim`'s robot: its YAML, for more than two scanners the industrial
     one's with the simulated scanners as told (their names, told mountings; no mountings file), then
     `overrides`."""
-    if len(sim.scanners) <= 2:
+    if not is_n_scanner(sim):
         return pipeline.node_values('scan_combiner', overrides)
     told = {'scanners': [{'name': s.name, 'frame': s.frame_id, 'mounting': list(s.told_mount)} for s in sim.scanners],
             'mountings_file': ''}
@@ -105,14 +139,20 @@ def calibrate(sim, overrides=None, cycles=6):
     return calibrator
 
 
-def teach(sim, right_to_left, overrides=None):
+def teach(sim, right_to_left, overrides=None, combiner=None):
     """A reference taught with the robot where it stands, as the Teach goal teaches it (the controller's
     ~teach_scans scan pairs, 10 at a time; its YAML, then `overrides`): (reference, None) or (None,
-    (code, message))."""
-    values = pipeline.node_values('controller', overrides)
-    teacher = pipeline.make_teacher(values, right_to_left)
+    (code, message)). A robot of more than two scanners is taught from all of them at the scan_combiner's
+    mountings (`combiner`: its values, default `combiner_values(sim)`; `right_to_left` unused)."""
+    values = controller_values(sim, overrides)
+    if not is_n_scanner(sim):
+        teacher = pipeline.make_teacher(values, right_to_left)
+        while teacher.scans < values['teach_scans']:
+            teacher.add(*scans_of(sim.advance_to(sim.time + 1.0)))
+        return teacher.reference()
+    teacher = pipeline.make_teacher(values, None, combiner or combiner_values(sim))
     while teacher.scans < values['teach_scans']:
-        teacher.add(*scans_of(sim.advance_to(sim.time + 1.0)))
+        teacher.add(*scans_by_scanner(sim.advance_to(sim.time + 0.4), teacher.names))
     return teacher.reference()
 
 
@@ -138,7 +178,7 @@ def dock(sim, reference, right_to_left, config=None, profile=None, timeout=120.0
     events(t, sim), if given, runs every step (as for dock_goal).
     """
     config = config or {}
-    values = pipeline.node_values('controller', config.get('controller'), profile)
+    values = controller_values(sim, config.get('controller'), profile)
     session = autostart_session(values, config.get('docking'), sim.time)
     return run(sim, reference, right_to_left, session, config, profile, timeout, settle, events)
 
@@ -161,9 +201,9 @@ def dock_goal(sim, reference, right_to_left, config=None, profile=None, max_time
     """
     config = config or {}
     if session is None:
-        controller_values = pipeline.node_values('controller', config.get('controller'), profile)
+        values = controller_values(sim, config.get('controller'), profile)
         session = docking.DockingSession(pipeline.make_docking_params(config.get('docking')),
-                                         pipeline.make_regulator_params(controller_values), sim.time, max_time)
+                                         pipeline.make_regulator_params(values), sim.time, max_time)
     out = run(sim, reference, right_to_left, session, config, profile, timeout, 1.0, events, navigator)
     return out, session.result
 
@@ -171,9 +211,9 @@ def dock_goal(sim, reference, right_to_left, config=None, profile=None, max_time
 def undock(sim, reference, right_to_left, config=None, distance=0.0, timeout=60.0, charging=False):
     """An Undock goal (charging: with the contacts as its charging signal); returns (Run, Outcome)."""
     config = config or {}
-    controller_values = pipeline.node_values('controller', config.get('controller'))
+    values = controller_values(sim, config.get('controller'))
     session = docking.UndockSession(pipeline.make_docking_params(config.get('docking')), sim.time, distance,
-                                    controller_values['fitness_threshold'], charging)
+                                    values['fitness_threshold'], charging)
     return run(sim, reference, right_to_left, session, config, None, timeout, 0.5), session.result
 
 
@@ -201,14 +241,14 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
     navigator = navigator or navigate_in_process
     import time as wall
     config = config or {}
-    controller_values = pipeline.node_values('controller', config.get('controller'), profile)
+    rate = controller_values(sim, config.get('controller'), profile)['rate']
     stream = CloudStream(combiner_values(sim, config.get('scan_combiner')), right_to_left)
-    aligner_values = pipeline.node_values('aligner', config.get('aligner'), profile)
-    aligner = pipeline.make_aligner(aligner_values, reference)
+    aligner_rows = aligner_values(sim, config.get('aligner'), profile)
+    aligner = pipeline.make_aligner(aligner_rows, reference)
     start = sim.time
     run = Run('timeout', math.nan, sim.true_pose())
     state = None
-    dt = 1.0 / controller_values['rate']
+    dt = 1.0 / rate
     t = start
     end_at = None
     while t - start < timeout:
@@ -259,7 +299,7 @@ def run(sim, reference, right_to_left, session, config=None, profile=None, timeo
             # So is the aligner's track: the node's aligner sees every frame of the drive and loses a track
             # it cannot follow; here it saw none, and a track from before (a fit onto another dock's scene
             # during the view check) would warm-start the first frame at the staging pose.
-            aligner = pipeline.make_aligner(aligner_values, reference)
+            aligner = pipeline.make_aligner(aligner_rows, reference)
         if session.done and end_at is None:
             end_at = t
             run.result = DOCKED if session.result.success else FAILED

@@ -1,0 +1,11 @@
+# controller for the industrial robot (four corner scanners, config/scan_combiner_industrial.yaml; a 2.0 m x
+# 1.0 m mecanum base), loaded over the profile's YAML (config/controller_holonomic.yaml; the docking rows and
+# their ranges are config/controller.yaml's). Units: metres. Only the rows the body's size changes.
+# The docking service's path check (laser_node.docking.path_obstruction):
+path_half_width: 0.55     # [m] (> 0.0) half the 1.0 m width and a 5 cm margin: the band swept by a move
+turning_radius: 1.12      # [m] (>= 0.0) a turn in place sweeps the disc of the body's farthest corner
+                          # (hypot(1.0, 0.5) m); a move's band starts this far out along its direction
+# Teach: the reference is the surroundings the four scanners see all round (the station behind, the hall).
+teach:
+  reference_radius: 3.0   # [m] (> 0.0) the station 1.25 m behind the centre and the bollards beside it, inside
+  self_filter_radius: 1.15  # [m] (>= 0.0 and < ~teach/reference_radius) the body reaches 1.12 m

@@ -1,7 +1,13 @@
 <?xml version="1.0"?>
 <!-- Docking: the drivers (two scanners + the Kobuki base: drivers.launch), or the simulator
-     with sim:=true, or neither with drivers:=false; then pipeline.launch. -->
+     with sim:=true, or neither with drivers:=false; then pipeline.launch.
+     robot:=industrial: the four-scanner mecanum robot instead (launch/includes/industrial.launch.xml:
+     its simulator with sim:=true, the pipeline with its YAMLs and the holonomic profile); of the args
+     below it takes sim, drivers, rviz, reference_file, autostart and output, and industrial_world. -->
 <launch>
+  <arg name="robot" default="turtlebot"/>             <!-- turtlebot (two URG-04LX, Kobuki) or industrial -->
+  <arg name="checked_robot" value="$(eval robot if robot in ('turtlebot', 'industrial') else arg('robot:=' + robot + ' is not one of turtlebot, industrial'))"/>
+  <arg name="industrial_world" default="$(find laser_node)/config/worlds/industrial_hall.yaml"/>  <!-- robot:=industrial sim:=true -->
   <!-- The robot side (drivers.launch says more) -->
   <arg name="sim" default="false"/>                   <!-- true: the laser_node simulator instead of the robot -->
   <arg name="drivers" default="true"/>                <!-- false: no drivers, no simulator (bag, outside simulator) -->
@@ -22,6 +28,17 @@
   <arg name="autostart" default="false"/>                    <!-- true: dock at once (the thesis' experiment) -->
   <arg name="output" default="screen"/>                     <!-- the nodes' output: screen or log -->
 
+  <include if="$(eval checked_robot == 'industrial')" file="$(find laser_node)/launch/includes/industrial.launch.xml">
+    <arg name="sim" value="$(arg sim)"/>
+    <arg name="drivers" value="$(arg drivers)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="world" value="$(arg industrial_world)"/>
+    <arg name="reference_file" value="$(arg reference_file)"/>
+    <arg name="autostart" value="$(arg autostart)"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
+
+  <group if="$(eval checked_robot == 'turtlebot')">
   <include file="$(find laser_node)/launch/drivers.launch">
     <arg name="sim" value="$(arg sim)"/>
     <arg name="drivers" value="$(arg drivers)"/>
@@ -44,4 +61,5 @@
     <arg name="autostart" value="$(arg autostart)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
+  </group>
 </launch>

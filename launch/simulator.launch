@@ -11,8 +11,10 @@
 <launch>
   <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- path, or a name in config/worlds/ -->
   <arg name="config" default="$(find laser_node)/config/simulator.yaml"/>
+  <!-- a robot's config loaded over `config` (config/simulator_industrial.yaml); '': none -->
+  <arg name="robot_config" default=""/>
   <arg name="initial_pose" default=""/>          <!-- "[x, y, yaw]" in world [m, m, rad]; empty: the world's -->
-  <arg name="base_type" default="diff"/>         <!-- diff or omni -->
+  <arg name="base_type" default=""/>             <!-- diff or omni; '': the configs' (simulator.yaml: diff) -->
   <arg name="error_codes" default="false"/>      <!-- no return as raw codes < range_min instead of +inf -->
   <arg name="range_noise" default="true"/>
   <arg name="exact" default="false"/>            <!-- true: the ideal robot (mountings as told, exact wheels) -->
@@ -30,10 +32,10 @@
 
   <node pkg="laser_node" type="simulator" name="$(arg node_name)" output="$(arg output)" required="true">
     <rosparam command="load" file="$(arg config)"/>
+    <rosparam command="load" file="$(arg robot_config)" if="$(eval robot_config != '')"/>
     <!-- rosparam, not param: a node's <param> tags would win over the params arg below. -->
     <rosparam subst_value="true">
       world_file: $(arg world)
-      base_type: $(arg base_type)
       error_codes: $(arg error_codes)
       range_noise: $(arg range_noise)
       exact: $(arg exact)
@@ -41,6 +43,7 @@
       speed_factor: $(arg speed_factor)
       seed: $(arg seed)
     </rosparam>
+    <rosparam if="$(eval base_type != '')" subst_value="true">base_type: $(arg base_type)</rosparam>
     <rosparam if="$(eval initial_pose != '')" param="initial_pose" subst_value="true">$(arg initial_pose)</rosparam>
     <rosparam if="$(arg nav_standin)">map_frame: map</rosparam>
     <rosparam subst_value="true">$(arg params)</rosparam>

@@ -154,7 +154,8 @@ def test_each_driver_choice_starts_its_scanners_and_base_on_the_contract_names(n
 
 
 @pytest.mark.parametrize('arg, choices', [('scanner_driver:=urg', 'hokuyo_node, urg_node'),
-                                          ('base_driver:=kobuki', 'turtlebot_bringup, kobuki_node')])
+                                          ('base_driver:=kobuki', 'turtlebot_bringup, kobuki_node'),
+                                          ('robot:=agv', 'turtlebot, industrial')])
 def test_an_unknown_driver_stops_the_launch_naming_the_choices(arg, choices, driver_stand_ins):
     code = textwrap.dedent('''
         import json, roslaunch.config, roslaunch.core
@@ -219,16 +220,49 @@ def test_the_launch_defaults_start_every_node_with_its_table(name, args, profile
     params = launched_params(name, args)
     started = [n for n in pipeline.NODES if any(k.startswith('/%s/' % n) for k in params)]
     assert started, params
-    for node in started:
-        expected = pipeline.node_values(node, profile=profile)
+    assert_params_are(params, {node: pipeline.node_values(node, profile=profile) for node in started},
+                      '%s %s' % (name, ' '.join(args)))
+
+
+def test_docking_launch_industrial_starts_its_simulator_and_pipeline_with_their_yamls():
+    """robot:=industrial sim:=true: the simulator as the four-scanner mecanum robot (its config kept over
+    simulator.yaml's base_type), the nodes with the values laser_node.sim.loop runs them with."""
+    from laser_node import pipeline
+    out = nodes('docking.launch', ['robot:=industrial', 'sim:=true'])
+    assert sorted(n.split()[1] for n in out['nodes']) == ['aligner', 'controller', 'scan_combiner', 'simulator']
+    params = launched_params('docking.launch', ['robot:=industrial', 'sim:=true'])
+    assert params['/simulator/base_type'] == 'omni' and len(params['/simulator/scanners']) == 4
+    assert params['/simulator/world_file'].endswith('industrial_hall.yaml')
+    controller = pipeline.node_values('controller', pipeline.load_yaml('controller_industrial.yaml'), 'holonomic')
+    assert_params_are(params, {'scan_combiner': pipeline.node_values('scan_combiner', profile='industrial'),
+                               'aligner': pipeline.node_values('aligner', profile='industrial'),
+                               'controller': controller}, 'docking.launch robot:=industrial')
+    assert params['/controller/turning_radius'] == 1.12 and params['/aligner/min_scanners'] == 4
+    cfg = in_ros(textwrap.dedent('''
+        import json, roslaunch.config
+        cfg = roslaunch.config.load_config_default([(%r, ['robot:=industrial', 'sim:=true'])], 11311, verbose=False)
+        print(json.dumps([list(r) for n in cfg.nodes if n.name == 'controller' for r in n.remap_args]))
+        ''') % str(LAUNCH / 'docking.launch'))
+    assert ['cmd_vel', '/mobile_base/commands/velocity'] in cfg
+
+
+def assert_params_are(params, expected_by_node, label):
+    """Every launched parameter of each node in `expected_by_node` is its value there ({name: value})."""
+    import os
+    for node, expected in expected_by_node.items():
         for key, value in params.items():
             if not key.startswith('/%s/' % node):
                 continue
             param = key[len(node) + 2:]
             want = expected[param]
             if (param.endswith('_file') or param.endswith('_dir')) and want:
-                want = os.path.expanduser(want)
+                want, value = os.path.expanduser(want), os.path.expanduser(value)
             if isinstance(want, tuple):
                 want = list(want)
+            if isinstance(want, list) and want and isinstance(want[0], dict):
+                # A list of entries (~scanners): the rows the YAML writes, the others are the table's defaults.
+                want = [{k: list(w[k]) if isinstance(w[k], tuple) else w[k] for k in v} for v, w in zip(value, want)]
+                assert value == want, '%s: %s is %r, the table says %r' % (label, key, value, want)
+                continue
             assert value == (pytest.approx(want) if isinstance(want, (float, list)) and want else want), \
-                '%s %s: %s is %r, the table says %r' % (name, ' '.join(args), key, value, want)
+                '%s: %s is %r, the table says %r' % (label, key, value, want)

@@ -1,0 +1,56 @@
+<?xml version="1.0"?>
+<!-- The industrial robot (docking.launch robot:=industrial): four S300-class safety scanners at the corners
+     of a 2.0 m x 1.0 m mecanum base, docking from any side with the holonomic profile.
+     The robot side: with sim:=true the laser_node simulator as that robot (config/simulator_industrial.yaml
+     over simulator.yaml, its world and base kept); with sim:=false nothing is started here: the scanners'
+     driver (sick_scan-style) publishes /<name>/scan in the frame <name> for the four names of
+     config/scan_combiner_industrial.yaml, and the base obeys `cmd_vel` and publishes /odom.
+     The pipeline: scan_combiner over the four scanners (scan_combiner_industrial.yaml; their mountings from
+     `mountings_file` once the joint calibration wrote it, else as told there), the aligner with
+     aligner_industrial.yaml (every scanner, acquisition all round), the controller with the holonomic profile
+     and the industrial robot's body rows (controller_industrial.yaml: path check, Teach radii). -->
+<launch>
+  <arg name="sim" default="false"/>         <!-- true: the simulator as the industrial robot -->
+  <arg name="drivers" default="true"/>      <!-- false: no simulator (a bag or the real robot's drivers) -->
+  <arg name="rviz" default="false"/>
+  <arg name="world" default="$(find laser_node)/config/worlds/industrial_hall.yaml"/>  <!-- sim:=true -->
+  <arg name="seed" default="-1"/>           <!-- sim:=true: the robot's drawn errors (-1: the clock's) -->
+  <arg name="mountings_file" default="$(env HOME)/.ros/laser_node/mountings.yaml"/>  <!-- the joint calibration's -->
+  <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the default dock -->
+  <arg name="docks_dir" default="$(env HOME)/.ros/laser_node/docks"/>
+  <arg name="autostart" default="false"/>   <!-- true: dock onto the default dock at once -->
+  <arg name="cmd_vel" default="/mobile_base/commands/velocity"/>  <!-- what the base (or the simulator) obeys -->
+  <arg name="output" default="screen"/>
+
+  <group if="$(arg drivers)">
+    <include if="$(arg sim)" file="$(find laser_node)/launch/simulator.launch">
+      <arg name="robot_config" value="$(find laser_node)/config/simulator_industrial.yaml"/>
+      <arg name="world" value="$(arg world)"/>
+      <arg name="seed" value="$(arg seed)"/>
+      <arg name="rviz" value="$(arg rviz)"/>
+      <arg name="output" value="$(arg output)"/>
+    </include>
+  </group>
+
+  <!-- Named scan_combiner: the controller's Teach reads scan_combiner/scanners and scan_combiner/mountings_file. -->
+  <node pkg="laser_node" type="scan_combiner" name="scan_combiner" output="$(arg output)" required="true">
+    <rosparam file="$(find laser_node)/config/scan_combiner.yaml" command="load"/>
+    <rosparam file="$(find laser_node)/config/scan_combiner_industrial.yaml" command="load"/>
+    <param name="mountings_file" value="$(arg mountings_file)"/>
+  </node>
+
+  <node pkg="laser_node" type="aligner" name="aligner" output="$(arg output)" required="true">
+    <rosparam file="$(find laser_node)/config/aligner.yaml" command="load"/>
+    <rosparam file="$(find laser_node)/config/aligner_industrial.yaml" command="load"/>
+    <param name="reference_file" value="$(arg reference_file)"/>
+  </node>
+
+  <node pkg="laser_node" type="controller" name="controller" output="$(arg output)" required="true">
+    <rosparam file="$(find laser_node)/config/controller_holonomic.yaml" command="load"/>
+    <rosparam file="$(find laser_node)/config/controller_industrial.yaml" command="load"/>
+    <param name="autostart" value="$(arg autostart)"/>
+    <param name="reference_file" value="$(arg reference_file)"/>
+    <param name="docks_dir" value="$(arg docks_dir)"/>
+    <remap from="cmd_vel" to="$(arg cmd_vel)"/>
+  </node>
+</launch>

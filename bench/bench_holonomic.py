@@ -2,6 +2,7 @@
 """Holonomic against differential docking: the time from 1 m, the same starts, in process.
 
   ./run.sh shell /usr/bin/python3 bench/bench_holonomic.py [--seeds 5] [--first 1]
+  nice ./run.sh shell /usr/bin/python3 bench/bench_holonomic.py --robot industrial [--trials 40] [--first 1]
 
 Each seed is a robot not as told (config/simulator.yaml's drawn errors),
 built twice: the simulator's mecanum base (`base_type: omni`) docking with
@@ -14,10 +15,20 @@ turned 60 deg towards it), by the core objects the nodes use
 final error on the ground truth [mm], heading [deg], time [s]; and the
 median over the starts of holonomic / differential time (the issue's goal:
 at most 0.5). Writes bench/results_holonomic.md.
+
+`--robot industrial`: the four-scanner mecanum robot (config/simulator_industrial.yaml, robots not as
+told: wheels and turning centre drawn with the seed, the scanners at a calibration's mountings,
+laser_node.sim.scenarios.calibrated_scanners) in industrial_hall.yaml, a dock taught at its station
+with the four-scanner Teach path, then `--trials` holonomic dockings over the six families of
+scenarios.ALL_SIDES (six per robot, seeds from --first); the first robot's six starts docked again by
+the precise profile (`~base differential`: linear.y 0) for the time ratio. Reported: docked, error,
+heading, time, the retries as a histogram. Writes bench/results_holonomic_industrial.md.
 """
 import argparse
+import collections
 import math
 import platform
+import re
 import time
 from pathlib import Path
 
@@ -25,7 +36,8 @@ import numpy as np
 
 from laser_node import geometry
 from laser_node.pipeline import read_config as config
-from laser_node.sim.scenarios import calibrated_sim, dock_from, reference_of
+from laser_node.sim.scenarios import (ALL_SIDES, calibrated_scanners, calibrated_sim, dock_from, industrial_sim,
+                                      industrial_start, reference_of, taught_industrial_dock)
 
 HERE = Path(__file__).resolve().parent
 
@@ -59,6 +71,114 @@ def run_seed(seed, base_type):
     return rows
 
 
+# At the hall's station the front scanners see nothing within the combiner's 4 m crop: a cloud of the rear
+# two is trusted (config/aligner_industrial.yaml asks all four).
+INDUSTRIAL_ALIGNER = {'min_scanners': 2}
+INDUSTRIAL_TIMEOUT = 90.0   # [s] a docking not ended by then counts as a timeout
+RETRY = re.compile(r'retry (\d+) of')
+
+
+def retries(run):
+    """How many retries `run` made (its states' 'retry N of M')."""
+    return max([int(m.group(1)) for _, _, detail in run.states for m in [RETRY.search(detail or '')] if m],
+               default=0)
+
+
+def industrial_rows(trials, first, differential_starts):
+    """Rows of `trials` holonomic dockings of the industrial robot (six starts per seeded robot) and of
+    `differential_starts` of the first robot's starts docked by the precise profile."""
+    rows = []
+    seed = first
+    while len(rows) < trials:
+        sim = industrial_sim(seed=seed)
+        scanners = calibrated_scanners(sim)
+        reference, goal = taught_industrial_dock(sim, scanners)
+        rng = np.random.default_rng(seed)
+        starts = [(family, industrial_start(family, rng, mirrored=bool(seed % 2))) for family in ALL_SIDES]
+        bases = [('omni', 'holonomic', 'holonomic')]
+        if seed == first and differential_starts:
+            bases.append(('diff', 'precise', 'differential'))
+        for base_type, profile, base in bases:
+            for name, start in starts[:trials - len([r for r in rows if r['base'] == 'omni'])
+                                      if base_type == 'omni' else differential_starts]:
+                run = dock_from(sim, goal, start, reference, None, profile=profile, aligner=INDUSTRIAL_ALIGNER,
+                                scan_combiner=scanners, timeout=INDUSTRIAL_TIMEOUT, base=base)
+                dx, dy, dyaw = geometry.relative_se2(goal, run.final)
+                row = {'seed': seed, 'start': name, 'base': base_type, 'result': run.result,
+                       'error_mm': math.hypot(dx, dy) * 1e3, 'heading_deg': abs(math.degrees(dyaw)),
+                       'time_s': run.time, 'retries': retries(run), 'detail': run.states[-1][2],
+                       'distance_m': math.hypot(start[0], start[1])}
+                rows.append(row)
+                print('%s seed %2d %-6s %-7s %6.2f mm %6.3f deg %5.1f s  %d retries  %s' % (
+                    base_type, seed, name, row['result'], row['error_mm'], row['heading_deg'], row['time_s'],
+                    row['retries'], row['detail']), flush=True)
+        seed += 1
+        if len([r for r in rows if r['base'] == 'omni']) >= trials:
+            break
+    return rows
+
+
+def figure_from_behind(path, seed=3):
+    """doc/docking_from_behind.png: the industrial robot docking from behind (the station behind it, out of
+    view of its front scanners), its path on the ground truth and the final pose around the goal."""
+    from laser_node import figures
+    sim = industrial_sim(seed=seed)
+    scanners = calibrated_scanners(sim)
+    reference, goal = taught_industrial_dock(sim, scanners)
+    start = industrial_start('behind', np.random.default_rng(seed))
+    run = dock_from(sim, goal, start, reference, None, profile='holonomic', aligner=INDUSTRIAL_ALIGNER,
+                    scan_combiner=scanners, timeout=INDUSTRIAL_TIMEOUT)
+    dx, dy, _ = geometry.relative_se2(goal, run.final)
+    figures.trajectory(path, sim.world.segments, sim.world.labels, goal, run.trajectory, run.final,
+                       'Industrial robot docking from behind (%s in %.1f s, %.2f mm)' % (
+                           run.result, run.time, math.hypot(dx, dy) * 1e3),
+                       footprint=tuple(config('simulator_industrial.yaml')['footprint']), view_radius=2.5)
+    print('wrote', path)
+
+
+def industrial_report(rows, args, wall):
+    omni = [r for r in rows if r['base'] == 'omni']
+    diff = [r for r in rows if r['base'] == 'diff']
+    lines = ['# Holonomic docking of the industrial robot from any side', '',
+             'Command: `nice ./run.sh shell /usr/bin/python3 bench/bench_holonomic.py --robot industrial --trials %d '
+             '--first %d --differential %d`' % (args.trials, args.first, args.differential),
+             'on %s, %s, %.0f s wall. Robots not as told (wheels, turning centre drawn with the seed), scanners at a '
+             % (platform.node(), platform.processor() or platform.machine(), wall),
+             'calibration\'s mountings, a dock taught at industrial_hall\'s station; starts: the thesis\' near, far, '
+             'left and right families as seen from the station (facing it), beside it (turned a quarter round) and '
+             'behind (the station out of view of the front scanners). Timeout %.0f s.' % INDUSTRIAL_TIMEOUT, '',
+             '| base (profile) | docked | mean mm | max mm | max heading deg | median time s |',
+             '|---|---|---|---|---|---|']
+    for base_type, part in (('omni (holonomic)', omni), ('mecanum, linear.y 0 (precise)', diff)):
+        if part:
+            s = summary(part)
+            lines.append('| %s | %s | %.2f | %.2f | %.3f | %.1f |' % (
+                base_type, s['docked'], s['mean_mm'], s['max_mm'], s['max_heading_deg'], s['median_time_s']))
+    pairs = [(h, d) for h, d in zip(omni, diff) if h['result'] == d['result'] == 'docked']
+    ratios = [h['time_s'] / d['time_s'] for h, d in pairs]
+    lines += ['', 'Holonomic / precise time on the same starts, docked by both (%d of %d): median %s '
+              '(goal: median <= 0.5).' % (len(pairs), len(diff),
+                                          '%.2f' % float(np.median(ratios)) if ratios else 'n/a'), '',
+              '## Per family (holonomic)', '', '| family | docked | mean mm | max mm | median time s |',
+              '|---|---|---|---|---|']
+    for family in ALL_SIDES:
+        part = [r for r in omni if r['start'] == family]
+        if part:
+            s = summary(part)
+            lines.append('| %s | %s | %.2f | %.2f | %.1f |' % (family, s['docked'], s['mean_mm'], s['max_mm'],
+                                                               s['median_time_s']))
+    histogram = collections.Counter(r['retries'] for r in omni)
+    lines += ['', '## Retries (holonomic)', '', '| retries | dockings |', '|---|---|']
+    lines += ['| %d | %d |' % (k, histogram[k]) for k in sorted(histogram)]
+    lines += ['', '## Every run', '', '| base | seed | start | result | error mm | heading deg | time s | retries | '
+              'last state |', '|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        lines.append('| %s | %d | %s | %s | %.2f | %.3f | %.1f | %d | %s |' % (
+            r['base'], r['seed'], r['start'], r['result'], r['error_mm'], r['heading_deg'], r['time_s'],
+            r['retries'], r['detail']))
+    return lines
+
+
 def summary(rows):
     docked = [r for r in rows if r['result'] == 'docked']
     err = [r['error_mm'] for r in docked] or [math.nan]
@@ -71,9 +191,26 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--seeds', type=int, default=5)
     ap.add_argument('--first', type=int, default=1)
-    ap.add_argument('--out', default=str(HERE / 'results_holonomic.md'))
+    ap.add_argument('--robot', choices=('turtlebot', 'industrial'), default='turtlebot')
+    ap.add_argument('--trials', type=int, default=40, help='industrial: holonomic dockings (six families)')
+    ap.add_argument('--differential', type=int, default=6,
+                    help="industrial: the first robot's starts also docked by the precise profile")
+    ap.add_argument('--out', default=None)
+    ap.add_argument('--figure', default=None, help='industrial: only draw the docking from behind to this PNG')
     args = ap.parse_args()
     t0 = time.time()
+    if args.figure:
+        figure_from_behind(args.figure)
+        return
+    if args.robot == 'industrial':
+        rows = industrial_rows(args.trials, args.first, args.differential)
+        lines = industrial_report(rows, args, time.time() - t0)
+        out = args.out or str(HERE / 'results_holonomic_industrial.md')
+        Path(out).write_text('\n'.join(lines) + '\n')
+        print('\n'.join(lines[:20]))
+        print('wrote', out)
+        return
+    args.out = args.out or str(HERE / 'results_holonomic.md')
     rows = {base_type: [] for base_type in BASES}
     for seed in range(args.first, args.first + args.seeds):
         for base_type in BASES:

@@ -117,17 +117,34 @@ def alignment_snapshots(path, snapshots):
     plt.close(fig)
 
 
-def trajectory(path, segments, labels, goal, samples, final, title):
-    """One docking: the path on the ground truth, the dock, and a zoom on the final pose."""
+def _body(ax, pose, footprint, colour, **kw):
+    """The outline of a rectangular body (length along its x, width) [m] at `pose`."""
+    length, width = footprint
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    corners = [(length / 2, width / 2), (-length / 2, width / 2), (-length / 2, -width / 2), (length / 2, -width / 2)]
+    ax.add_patch(plt.Polygon([(pose[0] + c * x - s * y, pose[1] + s * x + c * y) for x, y in corners], fill=False,
+                             color=colour, **kw))
+
+
+def trajectory(path, segments, labels, goal, samples, final, title, footprint=None, view_radius=1.4):
+    """One docking: the path on the ground truth, the dock, and a zoom on the final pose.
+
+    footprint: (length, width) [m] of a rectangular body, drawn at the start and the end (None: the
+    TurtleBot's round body at the end); view_radius [m]: the half size of the view around the goal."""
     xy = np.asarray([(s[1], s[2]) for s in samples]) if samples else np.zeros((0, 2))
     fig, (ax, zoom) = plt.subplots(1, 2, figsize=(13, 6))
     _world(ax, segments, labels)
     if len(xy):
         ax.plot(xy[:, 0], xy[:, 1], color='tab:blue', label='robot centre (ground truth)')
-        _pose_arrow(ax, (xy[0, 0], xy[0, 1], samples[0][3]), 'tab:blue')
-    ax.add_patch(plt.Circle(final[:2], ROBOT_RADIUS, fill=False, color='tab:blue'))
-    _pose_arrow(ax, goal, 'k', label='goal')
-    _around(ax, goal, 1.4)
+        _pose_arrow(ax, (xy[0, 0], xy[0, 1], samples[0][3]), 'tab:blue', length=0.12 * view_radius / 1.4)
+        if footprint is not None:
+            _body(ax, samples[0][1:4], footprint, 'tab:blue', ls='--', label='body at the start')
+    if footprint is None:
+        ax.add_patch(plt.Circle(final[:2], ROBOT_RADIUS, fill=False, color='tab:blue'))
+    else:
+        _body(ax, final, footprint, 'tab:blue', label='body docked')
+    _pose_arrow(ax, goal, 'k', label='goal', length=0.12 * view_radius / 1.4)
+    _around(ax, goal, view_radius)
     ax.set_title(title)
     ax.legend(loc='upper left')
     dx, dy, dyaw = relative_se2(goal, final)

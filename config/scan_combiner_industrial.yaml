@@ -8,6 +8,8 @@ scanners:
   - {name: laser_rear_left, mounting: [-1.0, 0.5, 2.356194490]}
 motion_compensation: true   # four scanners 10 ms apart on a driving base: each beam moved to the cloud's stamp
 crop_radius: 4.0            # [m] the body alone reaches 1.12 m from its centre: the dock lies farther out
+self_filter_radius: 1.15     # [m] the body reaches 1.12 m: closer points are its own (the scanners see its
+                            # sides), which a turn's path check would take for an obstacle (Teach cuts the same)
 pair_slop: 0.04             # [s] the four scans of one 40 ms cycle lie within one period of the newest
 single_timeout: 0.1         # [s] a scanner silent this long (2.5 of its 40 ms periods: a loaded host delays
                             # scans by tens of ms) is overdue, its group goes without it

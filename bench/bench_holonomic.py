@@ -20,8 +20,8 @@ at most 0.5). Writes bench/results_holonomic.md.
 told: wheels and turning centre drawn with the seed, the scanners at a calibration's mountings,
 laser_node.sim.scenarios.calibrated_scanners) in industrial_hall.yaml, a dock taught at its station
 with the four-scanner Teach path, then `--trials` holonomic dockings over the six families of
-scenarios.ALL_SIDES (six per robot, seeds from --first); the first robot's six starts docked again by
-the precise profile (`~base differential`: linear.y 0) for the time ratio. Reported: docked, error,
+scenarios.ALL_SIDES (six per robot, seeds from --first); with --differential N the first robot's first N
+starts docked again by the precise profile (`~base differential`: linear.y 0) for the time ratio. Reported: docked, error,
 heading, time, the retries as a histogram. Writes bench/results_holonomic_industrial.md.
 """
 import argparse
@@ -193,8 +193,9 @@ def main():
     ap.add_argument('--first', type=int, default=1)
     ap.add_argument('--robot', choices=('turtlebot', 'industrial'), default='turtlebot')
     ap.add_argument('--trials', type=int, default=40, help='industrial: holonomic dockings (six families)')
-    ap.add_argument('--differential', type=int, default=6,
-                    help="industrial: the first robot's starts also docked by the precise profile")
+    ap.add_argument('--differential', type=int, default=0,
+                    help="industrial: this many of the first robot's starts also docked by the precise profile "
+                         "(slow: it does not dock this robot, see the README)")
     ap.add_argument('--out', default=None)
     ap.add_argument('--figure', default=None, help='industrial: only draw the docking from behind to this PNG')
     args = ap.parse_args()

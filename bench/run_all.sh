@@ -11,6 +11,7 @@ cd "$(dirname "$0")"
 /usr/bin/python3 bench_calibration_matrix.py --seeds 2 --jobs 2 --turn-docks 'flat_notch,dock_100deg'
 /usr/bin/python3 bench_robot_errors.py
 /usr/bin/python3 bench_holonomic.py --seeds 4
+/usr/bin/python3 bench_holonomic.py --robot industrial
 /usr/bin/python3 bench_docking.py "$@"
 /usr/bin/python3 bench_floor.py
 # issue 13: 100 Undock -> Dock cycles against the real nodes in real time (~40 min), the peers in-process

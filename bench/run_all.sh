@@ -12,11 +12,8 @@ cd "$(dirname "$0")"
 /usr/bin/python3 bench_joint_matrix.py --seeds 2 --max-cycles 30
 /usr/bin/python3 bench_robot_errors.py
 /usr/bin/python3 bench_holonomic.py --seeds 4
-<<<<<<< HEAD
 /usr/bin/python3 bench_calibration_need.py
-=======
 /usr/bin/python3 bench_holonomic.py --robot industrial
->>>>>>> side
 /usr/bin/python3 bench_docking.py "$@"
 /usr/bin/python3 bench_floor.py
 # issue 13: 100 Undock -> Dock cycles against the real nodes in real time (~40 min), the peers in-process

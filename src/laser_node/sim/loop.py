@@ -38,23 +38,20 @@ def scans_of(outputs):
     return left, right
 
 
-<<<<<<< HEAD
-def scan_batches(sim, seconds):
-    """Each scanner's LaserScans (unstamped) over the next `seconds` [s] of `sim`, in the simulator's scanner
-    order: one batch per scanner, as a joint calibration (laser_node.calibration.joint) averages them."""
-    batches = {s.name: [] for s in sim.scanners}
-    for o in sim.advance_to(sim.time + seconds):
-        if isinstance(o, ScanOutput):
-            batches[o.name].append(laser_scan(o.scanner, None, o.ranges))
-    return [batches[s.name] for s in sim.scanners]
-=======
-def scans_by_scanner(outputs, names):
-    """LaserScan messages of the scan outputs, one list per scanner of `names` (a robot of N scanners)."""
+def scans_by_scanner(outputs, names, stamped=True):
+    """LaserScan messages of the scan outputs, one list per scanner of `names` (a robot of N scanners);
+    unstamped when not `stamped` (a static batch that is averaged, not paired by time)."""
     out = {name: [] for name in names}
     for o in outputs:
         if isinstance(o, ScanOutput):
-            out[o.scanner.name].append(laser_scan(o.scanner, _stamp(o.stamp), o.ranges))
+            out[o.scanner.name].append(laser_scan(o.scanner, _stamp(o.stamp) if stamped else None, o.ranges))
     return [out[name] for name in names]
+
+
+def scan_batches(sim, seconds):
+    """Each scanner's LaserScans (unstamped) over the next `seconds` [s] of `sim`, in the simulator's scanner
+    order: one batch per scanner, as a joint calibration (laser_node.calibration.joint) averages them."""
+    return scans_by_scanner(sim.advance_to(sim.time + seconds), [s.name for s in sim.scanners], stamped=False)
 
 
 def is_n_scanner(sim):
@@ -80,7 +77,6 @@ def aligner_values(sim, overrides=None, profile=None):
     'industrial' one (config/aligner_industrial.yaml: every scanner, acquisition from any side), then
     `overrides`."""
     return pipeline.node_values('aligner', overrides, 'industrial' if is_n_scanner(sim) else profile)
->>>>>>> side
 
 
 class CloudStream:

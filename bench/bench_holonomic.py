@@ -71,9 +71,7 @@ def run_seed(seed, base_type):
     return rows
 
 
-# At the hall's station the front scanners see nothing within the combiner's 4 m crop: a cloud of the rear
-# two is trusted (config/aligner_industrial.yaml asks all four).
-INDUSTRIAL_ALIGNER = {'min_scanners': 2}
+INDUSTRIAL_ALIGNER = None  # config/aligner_industrial.yaml's own rows (a cloud of two scanners is trusted)
 INDUSTRIAL_TIMEOUT = 90.0   # [s] a docking not ended by then counts as a timeout
 RETRY = re.compile(r'retry (\d+) of')
 

@@ -1,7 +1,9 @@
 # aligner for the industrial robot (four scanners, config/scan_combiner_industrial.yaml), loaded over
 # aligner.yaml (laser_node.pipeline.node_values(..., profile='industrial') does the same in-process).
-min_scanners: 4           # (>= 1) every scanner of the list: the reference is the surroundings all four saw
-                          # at Teach, and a silent safety scanner is a fault whichever side the dock is on
+min_scanners: 2           # (>= 1) scanners a cloud must hold to be trusted. Not all four: at a station behind the
+                          # robot the front scanners see nothing within the combiner's crop_radius, and their
+                          # silence is the combiner's diagnostics' to report (a scanner gone quiet is named there);
+                          # two scanners' points are what a trusted cloud needs. 4 asks for every scanner.
 # Acquisition grid for docking from any side: with 360 deg coverage the goal may lie beside or behind the
 # robot and the robot may face any way. 5 x 5 x 6 = 150 alignments (0.1-0.4 s of CPU, in the search thread
 # beside the tracking); the coarse stages pull in ~0.5 m / 30 deg from each.

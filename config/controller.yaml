@@ -80,8 +80,11 @@ fine_timeout: 60.0        # [s] (> 0.0) the fine stage at most
 final_turn_timeout: 20.0  # [s] (> 0.0) the final turn at most
 backoff_timeout: 30.0     # [s] (> 0.0) a back-off to the staging pose at most
 max_docking_time: 240.0   # [s] (> 0.0) a Dock goal's deadline when it gives none (max_time 0)
-staging_distance: 0.5     # [m] (>= 0.05 and <= 1.5) retries, and a navigating goal, start this far behind the
-                          # goal, on the dock axis
+staging_distance: 0.5     # [m] (>= 0.05 and <= 1.5) retries, and a navigating goal, start this far out from the
+                          # goal, on the dock axis, on the side away from the dock (dock_side)
+dock_side: front          # (one of 'front', 'rear') the robot's side that meets the dock: front (the TurtleBot
+                          # drives onto it: staging and Undock lie behind the goal) or rear (it backs onto it:
+                          # they lie ahead of the goal; config/controller_industrial.yaml)
 undock_distance: 0.5      # [m] (>= 0.05 and <= 1.5) Undock drives this far out when the goal gives none
 retreat_speed: 0.1        # [m/s] (> 0.0 and <= 0.3) backing off and undocking (backwards: slow)
 retreat_turn_speed: 0.5   # [rad/s] (> 0.0 and <= 1.5) turns of a back-off

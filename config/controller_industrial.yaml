@@ -4,6 +4,8 @@
 # Its approach: a mecanum AGV drives 0.5-1 m/s near a station (config/simulator_industrial.yaml: 1.2 m/s top);
 # the profiles bound the approach at 0.3 m/s, the speed from which the robot stops within 0.5 s of a dead scanner.
 far_drive_speed: 0.3      # [m/s] (> 0.0 and <= 0.3) approach speed farther than slow_distance
+dock_side: rear            # (one of 'front', 'rear') it backs onto the station: staging, retries and Undock lie
+                          # ahead of the goal, on the free side, not behind it inside the station
 # The docking service's path check (laser_node.docking.path_obstruction):
 path_half_width: 0.55     # [m] (> 0.0) half the 1.0 m width and a 5 cm margin: the band swept by a move
 turning_radius: 1.12      # [m] (>= 0.0) a turn in place sweeps the disc of the body's farthest corner

@@ -17,9 +17,6 @@ from laser_node.sim.scenarios import (ALL_SIDES, calibrated_scanners, dock_from,
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
-# At this station the front scanners see nothing within the combiner's 4 m crop (the hall lies farther out):
-# their clouds hold the rear two, so a cloud of two scanners is trusted here (aligner_industrial.yaml asks 4).
-ALIGNER = {'min_scanners': 2}
 
 
 @pytest.fixture(scope='module')
@@ -31,7 +28,7 @@ def dockings():
     out = {}
     for i, family in enumerate(ALL_SIDES):
         start = industrial_start(family, rng, mirrored=bool(i % 2))
-        run = dock_from(sim, goal, start, reference, None, profile='holonomic', aligner=ALIGNER,
+        run = dock_from(sim, goal, start, reference, None, profile='holonomic', aligner=None,
                         scan_combiner=scanners)
         dx, dy, dyaw = geometry.relative_se2(goal, run.final)
         out[family] = (run, math.hypot(dx, dy), abs(dyaw))

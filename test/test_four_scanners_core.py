@@ -97,7 +97,7 @@ def test_the_aligner_finds_the_taught_goal_from_beside_and_farther_out(reference
 def test_a_cloud_without_one_of_the_four_scanners_is_tracked_but_not_trusted(reference):
     goal, points = reference
     sim = industrial_sim()
-    aligner = pipeline.make_aligner(pipeline.node_values('aligner', profile='industrial'), points)
+    aligner = pipeline.make_aligner(pipeline.node_values('aligner', {'min_scanners': 4}, profile='industrial'), points)
     clouds = live_clouds(sim)
     stamp, cloud, scanners = clouds[-1]
     assert aligner.update(cloud, stamp, set(scanners.tolist())).good

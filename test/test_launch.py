@@ -250,7 +250,7 @@ def test_docking_launch_industrial_starts_its_simulator_and_pipeline_with_their_
     assert_params_are(params, {'scan_combiner': pipeline.node_values('scan_combiner', profile='industrial'),
                                'aligner': pipeline.node_values('aligner', profile='industrial'),
                                'controller': controller}, 'docking.launch robot:=industrial')
-    assert params['/controller/turning_radius'] == 1.12 and params['/aligner/min_scanners'] == 4
+    assert params['/controller/turning_radius'] == 1.12 and params['/aligner/min_scanners'] == 2
     cfg = in_ros(textwrap.dedent('''
         import json, roslaunch.config
         cfg = roslaunch.config.load_config_default([(%r, ['robot:=industrial', 'sim:=true'])], 11311, verbose=False)

@@ -94,9 +94,12 @@ class DockingParams:
     backoff_timeout: float = param_field(30.0, 's', 'a back-off to the staging pose at most', low=0.0, low_open=True)
     max_docking_time: float = param_field(240.0, 's', "a Dock goal's deadline when it gives none (max_time 0)",
                                           low=0.0, low_open=True)
-    staging_distance: float = param_field(0.5, 'm', 'retries, and a navigating goal, start this far behind the '
-                                          'goal, on the dock axis',
+    staging_distance: float = param_field(0.5, 'm', 'retries, and a navigating goal, start this far out from the '
+                                          'goal, on the dock axis, on the side away from the dock (~dock_side)',
                                           low=0.05, high=1.5)
+    dock_side: str = param_field('front', '', "the robot's side that meets the dock: front (it drives forward "
+                                 'onto it: the staging pose and Undock lie behind the goal) or rear (it backs onto '
+                                 'it: they lie ahead of the goal)', choices=('front', 'rear'))
     undock_distance: float = param_field(0.5, 'm', "Undock drives this far out when the goal gives none",
                                          low=0.05, high=1.5)
     retreat_speed: float = param_field(0.1, 'm/s', 'backing off and undocking (backwards: slow)', low=0.0,
@@ -137,6 +140,13 @@ class DockingParams:
     charge_timeout: float = param_field(5.0, 's', 'with a charging signal: docked, it must say charging this soon '
                                         '(else back off and retry; FAILED_TO_CHARGE at the last); Undock waits '
                                         'this long for it to end', low=0.0, low_open=True)
+
+
+def away_from_dock(params, distance):
+    """`distance` [m] as motion.staging_pose takes it: positive behind the goal for a robot that drives onto its
+    dock front first, negative (ahead of the goal) for one that backs onto it (~dock_side rear), so that staging,
+    retries and Undock always lie on the free side, never inside the station."""
+    return distance if params.dock_side == 'front' else -distance
 
 
 def path_obstruction(live, reference_in_robot, travel_xy, half_width, distance, robot_radius=0.0, turning_radius=0.0):
@@ -285,7 +295,8 @@ class DockingSession(Session):
         super().__init__(params, now)
         self.charging_required = charging
         self.dock_on_map = dock_on_map
-        self.staging_goal = staging_pose(dock_on_map, params.staging_distance) if dock_on_map is not None else None
+        self.staging_goal = (staging_pose(dock_on_map, away_from_dock(params, params.staging_distance))
+                             if dock_on_map is not None else None)
         self.view_check_until = now + params.view_check_time if navigate else None
         self.robot_on_map = None       # the robot's pose in the map frame, while the view check runs (add_map_pose)
         self.in_view = False           # a trusted Target where the map says the dock is, during the view check
@@ -445,7 +456,8 @@ class DockingSession(Session):
                 self._new_attempt(now)
                 self.state = FB_RETRYING
                 return
-        self.retreat = OdomMoves(self.regulator.retreat_plan(robot, goal, self.p.staging_distance))
+        self.retreat = OdomMoves(self.regulator.retreat_plan(robot, goal,
+                                                             away_from_dock(self.p, self.p.staging_distance)))
         self.retreat_started = now
         self.state = FB_BACKING_OFF
 
@@ -630,7 +642,7 @@ class UndockSession(Session):
             # The dock's axis in odom: the goal seen from here, then straight back along its heading.
             goal = compose_se2(robot, (x, y, angle))
             self.start_pose = robot
-            self.retreat = OdomMoves([(MOVE, staging_pose(goal, self.distance_goal)[:2])])
+            self.retreat = OdomMoves([(MOVE, staging_pose(goal, away_from_dock(self.p, self.distance_goal))[:2])])
             self.deadline = now + self.p.backoff_timeout
             self.state, self.detail = 'undocking', 'backing out %.2f m' % self.distance_goal
         self.driven = math.hypot(robot[0] - self.start_pose[0], robot[1] - self.start_pose[1])

@@ -7,7 +7,7 @@ Published topic
   ~markers (visualization_msgs/MarkerArray)  at ~marker_rate, whether a goal runs or not:
       ns goal          ARROW in odom: the goal pose, the one a running goal steers to; between goals
                        where the last trusted Target put it
-      ns staging       ARROW in odom: the staging pose, ~staging_distance behind the goal on its axis
+      ns staging       ARROW in odom: the staging pose, ~staging_distance out from the goal on its axis (~dock_side)
       ns dock_outline  LINE_LIST in odom: the reference the aligner tracks, laid at the goal
       ns state         TEXT_VIEW_FACING above the robot (base_footprint, frame locked): the state, and
                        the distance to the goal
@@ -27,6 +27,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from laser_node import icp, markers
 from laser_node.controller import OdomHistory
+from laser_node.docking import away_from_dock
 from laser_node.geometry import compose_se2, quaternion_yaw
 from laser_node.msg import Target as TargetMsg
 from laser_node.sim.messages import pose_msg
@@ -104,7 +105,8 @@ class DockingMarkers:
             out.markers += [self.deleted(ns) for ns in ('goal', 'staging', 'dock_outline')]
         else:
             out.markers.append(self.arrow('goal', goal, markers.GOAL_COLOUR, stamp))
-            staging = markers.staging_pose(goal, self.regulation.docking_params.staging_distance)
+            params = self.regulation.docking_params
+            staging = markers.staging_pose(goal, away_from_dock(params, params.staging_distance))
             out.markers.append(self.arrow('staging', staging, markers.STAGING_COLOUR, stamp))
             reference = self.reference_points()
             if reference is None:

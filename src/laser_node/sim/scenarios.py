@@ -98,7 +98,7 @@ def calibrated_scanners(sim):
     """The scan_combiner's ~scanners of `sim`'s robot as a calibration that hit its mountings gives them (their
     true mountings; the joint calibration's acceptance is 2 mm / 0.05 deg of them): the overrides of a robot
     whose scanners are calibrated and whose base stays not as told (wheels, turning centre)."""
-    return {'scanners': [{'name': s.name, 'frame': s.frame_id, 'mounting': list(s.mount)} for s in sim.scanners]}
+    return {'scanners': [{'name': s.name, 'frame': s.frame_id, 'pose': list(s.mount)} for s in sim.scanners]}
 
 
 def taught_industrial_dock(sim, scan_combiner=None, controller=None):

@@ -65,8 +65,9 @@ COMBINER_SCANNER_KEYS = {
 }
 
 
-def _combiner_scanner(where, entry, error):
-    """One checked ~scanners entry of the scan_combiner: a name, its topic and frame filled in."""
+def scanner_entry(where, entry, error):
+    """One checked ~scanners entry of the scan_combiner or laser_calibration: a name, its topic (<name>/scan) and
+    frame (the name) filled in when not given."""
     if not entry['name']:
         raise error('%s: the name must not be empty, got %r' % (where, entry))
     entry['topic'] = entry.get('topic') or entry['name'] + '/scan'
@@ -87,7 +88,7 @@ class CombinerScannerListParam(MappingListParam):
 SCAN_COMBINER = node_rows('scan_combiner', TF_ROWS, [
     CombinerScannerListParam('scanners', [], '', "N scanners (name, topic, frame, pose [m, m, rad]) merged "
                              "by their mountings in base_footprint; []: laser_left/scan and laser_right/scan with "
-                             '~transform_file and ~left_to_base', COMBINER_SCANNER_KEYS, _combiner_scanner,
+                             '~transform_file and ~left_to_base', COMBINER_SCANNER_KEYS, scanner_entry,
                              unique_why=' (the cloud names it by its index)'),
     Param('mountings_file', DEFAULT_MOUNTINGS_FILE, '', "with ~scanners: the joint calibration's mountings, used "
           'for every scanner it names when the file exists'),
@@ -180,22 +181,11 @@ CALIBRATION_SCANNER_KEYS = {
     'topic': (False, Param('topic', '', '', 'its LaserScan topic; default <name>/scan')),
     'frame': (False, Param('frame', '', '', 'frame_id of its scans; default the name')),
 }
-
-
-def _calibration_scanner(where, entry, error):
-    """One checked ~scanners entry of laser_calibration: a name, topic and frame filled in."""
-    if not entry['name']:
-        raise error('%s: the name must not be empty, got %r' % (where, entry))
-    entry['topic'] = entry.get('topic') or entry['name'] + '/scan'
-    entry['frame'] = entry.get('frame') or entry['name']
-    return entry
-
-
 CALIBRATION_SCANNERS = [
     MappingListParam('scanners', [], '', "N scanners calibrated together (laser_node.calibration.joint): name, "
                      'pose [m, m, rad] measured, topic (default <name>/scan), frame (default the name); the '
                      'first is the gauge, held at its pose; [] is the two-scanner calibration (laser_left, '
-                     'laser_right, transform.txt)', CALIBRATION_SCANNER_KEYS, _calibration_scanner,
+                     'laser_right, transform.txt)', CALIBRATION_SCANNER_KEYS, scanner_entry,
                      unique_why=' (its topic is <name>/scan)'),
     Param('mountings_file', DEFAULT_MOUNTINGS_FILE, '', 'with ~scanners: every mounting in base_footprint and '
           'its covariance, written for an accepted joint calibration'),
@@ -393,7 +383,7 @@ def make_calibrator(values):
 
 
 def make_joint_calibrator(values):
-    """The JointCalibrator of laser_calibration's ~scanners (checked rows: _calibration_scanner's entries)."""
+    """The JointCalibrator of laser_calibration's ~scanners (checked rows: scanner_entry's entries)."""
     return JointCalibrator(build(CalibrationParams, values), [(s['name'], s['pose']) for s in values['scanners']])
 
 

@@ -29,13 +29,8 @@ def _stamp(t):
 
 
 def scans_of(outputs):
-    """LaserScan messages of the scan outputs, split by scanner: (left, right)."""
-    left, right = [], []
-    for o in outputs:
-        if isinstance(o, ScanOutput):
-            (left if o.scanner.name == 'laser_left' else right).append(
-                laser_scan(o.scanner, _stamp(o.stamp), o.ranges))
-    return left, right
+    """LaserScan messages of the scan outputs of the TurtleBot's two scanners: (left, right)."""
+    return tuple(scans_by_scanner(outputs, ('laser_left', 'laser_right')))
 
 
 def scans_by_scanner(outputs, names, stamped=True):
@@ -152,14 +147,14 @@ def teach(sim, right_to_left, overrides=None, combiner=None):
     (code, message)). A robot of more than two scanners is taught from all of them at the scan_combiner's
     mountings (`combiner`: its values, default `combiner_values(sim)`; `right_to_left` unused)."""
     values = controller_values(sim, overrides)
-    if not is_n_scanner(sim):
+    if is_n_scanner(sim):
+        teacher = pipeline.make_teacher(values, None, combiner or combiner_values(sim))
+        names, batch = teacher.names, 0.4      # [s] of scans per batch: 10 of each 25 Hz scanner
+    else:
         teacher = pipeline.make_teacher(values, right_to_left)
-        while teacher.scans < values['teach_scans']:
-            teacher.add(*scans_of(sim.advance_to(sim.time + 1.0)))
-        return teacher.reference()
-    teacher = pipeline.make_teacher(values, None, combiner or combiner_values(sim))
+        names, batch = ('laser_left', 'laser_right'), 1.0   # 10 pairs at 10 Hz
     while teacher.scans < values['teach_scans']:
-        teacher.add(*scans_by_scanner(sim.advance_to(sim.time + 0.4), teacher.names))
+        teacher.add(*scans_by_scanner(sim.advance_to(sim.time + batch), names))
     return teacher.reference()
 
 

@@ -47,6 +47,11 @@ class DockError(ValueError):
         self.code = code
 
 
+def mounting_rows(mountings):
+    """{name: [x m, y m, yaw rad]} as dock.yaml keeps them, of {name: pose} (any sequences of numbers)."""
+    return {str(name): [float(v) for v in pose] for name, pose in mountings.items()}
+
+
 class DockDatabase:
     """The taught docks in `folder`. `mountings`, for a robot of N scanners (the scan_combiner's ~scanners):
     {name: (x m, y m, yaw rad)} of each in base_footprint, the calibration a dock is taught with and checked
@@ -56,8 +61,7 @@ class DockDatabase:
         self.folder = os.path.abspath(os.path.expanduser(folder))
         self.default_reference = os.path.abspath(os.path.expanduser(default_reference))
         self.transform_file = os.path.abspath(os.path.expanduser(transform_file))
-        self.mountings = None if mountings is None else {
-            str(name): [float(v) for v in pose] for name, pose in mountings.items()}
+        self.mountings = None if mountings is None else mounting_rows(mountings)
 
     def ids(self):
         if not os.path.isdir(self.folder):
@@ -139,7 +143,7 @@ class DockDatabase:
             icp.write_pcd(os.path.join(fresh, 'reference.pcd'), reference)
             meta = {'dock_id': dock_id,
                     'taught': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-                    **({'mountings': {str(n): [float(v) for v in pose] for n, pose in right_to_left.items()}}
+                    **({'mountings': mounting_rows(right_to_left)}
                        if isinstance(right_to_left, dict) else
                        {'right_to_left': np.asarray(right_to_left, dtype=float).tolist()}),
                     'transform_file': self.transform_file, 'scans': int(scans), 'points': int(len(reference)),

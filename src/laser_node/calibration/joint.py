@@ -608,15 +608,14 @@ class JointCalibrator:
                                                                             p.self_filter_radius)]))
         return np.vstack(out)
 
-    def _in_reach(self, points, scanner, mounting=None):
-        """Mask of the points of one scanner (its frame) that take part: within ~calibration_radius of the robot,
-        placed by `mounting` (x, y, yaw in base_footprint; default its measured one)."""
+    def _in_reach(self, points, scanner):
+        """Mask of the points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
         p = self.params
-        mounting = self.guesses[scanner] if mounting is None else mounting
-        return near_robot(points, geometry.se2_to_matrix(*mounting), p.calibration_radius, p.self_filter_radius)
+        return near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
+                          p.self_filter_radius)
 
-    def _reach(self, points, scanner, mounting=None):
-        return points[self._in_reach(points, scanner, mounting)]
+    def _reach(self, points, scanner):
+        return points[self._in_reach(points, scanner)]
 
     def _clouds(self, pose):
         p = self.params
@@ -651,9 +650,7 @@ class JointCalibrator:
                     a_in_b = geometry.invert(geometry.se2_to_matrix(*fit.mountings[b])) @ geometry.se2_to_matrix(
                         *fit.mountings[a])
                     target = pose[b]
-                    # the points in reach placed by the solve being judged: a scanner told 2 cm / 5 deg wrong
-                    # would otherwise count points beyond the body's self filter that the solve puts inside it
-                    moved = geometry.transform_points(a_in_b, self._reach(pose[a].points(), a, fit.mountings[a]))
+                    moved = geometry.transform_points(a_in_b, self._reach(pose[a].points(), a))
                     share = free_space_violations(moved, target.mean_ranges(), target.geometry[0],
                                                   target.geometry[1], p.free_space_margin, 1)
                     if share > worst:

@@ -70,6 +70,7 @@
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <!-- test_packaging.py reads rosdep's Debian database -->
   <test_depend>python3-rosdep</test_depend>
   <!-- the rviz test: a real X server and a screenshot of it -->

@@ -61,7 +61,10 @@ cmd="${1:-test}"; shift || true
 case "$cmd" in
   build) install_deps; build ;;
   install) install_deps; build install ;;
-  test)  install_deps; build; in_env /usr/bin/python3 -m pytest -p no:cacheprovider -ra --durations=25 "$here/test" "$@" ;;
+  test)  install_deps; build
+         # Two workers (LASER_NODE_TEST_WORKERS=0: one process): the ROS suites in order on one, the rest beside.
+         in_env /usr/bin/python3 -m pytest -p no:cacheprovider -ra --durations=25 \
+           -n "${LASER_NODE_TEST_WORKERS:-2}" --dist loadgroup "$here/test" "$@" ;;
   demo)  install_deps; build
          # A master of its own (started by experiments), apart from any the user runs.
          export ROS_MASTER_URI="${LASER_NODE_DEMO_MASTER:-http://localhost:11411}"

@@ -9,6 +9,11 @@ The tiers, each a `-m` expression (`./run.sh test -m "..."`):
   "ros and not slow"   the ROS smoke tier, under 3 minutes: the launch files, the simulator node, the
                        calibration node and a pipeline that must not move without its dock
   (none)               everything, what CI runs
+
+`./run.sh test` runs two pytest-xdist workers (`-n`, `--dist loadgroup`): every ros test is in one
+xdist group, so the ROS suites run one after another on one worker, in file order (docking.test
+calibrates what health.test docks on, one master at a time, their simulated clocks paced against
+the wall as on a robot), while the unit tests, a module at a time, share out the other worker's time and the gaps.
 """
 import sys
 from pathlib import Path
@@ -29,6 +34,10 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if item.get_closest_marker('ros') is None:
             item.add_marker(pytest.mark.unit)
+            # A module's tests on one worker: its module-scoped fixtures (a calibrated simulator) are built once.
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split('::')[0]))
+        else:
+            item.add_marker(pytest.mark.xdist_group('ros'))
 
 
 @pytest.fixture(scope='session')

@@ -623,6 +623,12 @@ class PreciseRegulator(Regulator):
         if stage.best is None or distance < stage.best[0]:
             stage.best = (distance, robot)
         if stage.giving_up:
+            if distance <= p.fine_tolerance and abs(gangle) <= p.final_tolerance:
+                # The way back to the best pose ended within both tolerances: that is docked, whatever
+                # the rounds before it measured.
+                self.status, self.detail = DOCKED, 'docked: %.1f mm, %.2f deg from the goal (%s)' % (
+                    distance * 1e3, math.degrees(gangle), stage.giving_up)
+                return 0.0, 0.0
             if abs(gangle) <= p.final_tolerance:
                 self.status, self.detail = FAILED, '%s; stopped %.1f mm from the goal at its heading' % (
                     stage.giving_up, distance * 1e3)

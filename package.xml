@@ -65,6 +65,10 @@
        the README ("Packaging") says how a robot gets them otherwise. -->
   <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == hokuyo_node">hokuyo_node</exec_depend>
   <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == urg_node">urg_node</exec_depend>
+  <!-- the industrial robot's (docking.launch robot:=industrial scanner_driver:=...) -->
+  <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == cob_sick_s300">cob_sick_s300</exec_depend>
+  <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == sick_safetyscanners">sick_safetyscanners</exec_depend>
+  <exec_depend condition="$LASER_NODE_SCANNER_DRIVER == sick_scan_xd">sick_scan_xd</exec_depend>
   <exec_depend condition="$LASER_NODE_BASE_DRIVER == turtlebot_bringup">turtlebot_bringup</exec_depend>
   <exec_depend condition="$LASER_NODE_BASE_DRIVER == kobuki_node">kobuki_node</exec_depend>
 

@@ -2,12 +2,26 @@
 <!-- Docking: the drivers (two scanners + the Kobuki base: drivers.launch), or the simulator
      with sim:=true, or neither with drivers:=false; then pipeline.launch.
      robot:=industrial: the four-scanner mecanum robot instead (launch/includes/industrial.launch.xml:
-     its simulator with sim:=true, the pipeline with its YAMLs and the holonomic profile); of the args
-     below it takes sim, drivers, rviz, reference_file, autostart and output, and industrial_world. -->
+     its simulator with sim:=true or its drivers, the pipeline with its YAMLs and the holonomic profile); of
+     the args below it takes sim, drivers, rviz, reference_file, autostart, output and scanner_driver, and
+     the industrial ones. -->
 <launch>
   <arg name="robot" default="turtlebot"/>             <!-- turtlebot (two URG-04LX, Kobuki) or industrial -->
   <arg name="checked_robot" value="$(eval robot if robot in ('turtlebot', 'industrial') else arg('robot:=' + robot + ' is not one of turtlebot, industrial'))"/>
   <arg name="industrial_world" default="$(find laser_node)/config/worlds/industrial_hall.yaml"/>  <!-- robot:=industrial sim:=true -->
+  <!-- robot:=industrial sim:=false: its scanners' devices (launch/includes/industrial.launch.xml says more) -->
+  <arg name="front_left_port" default="/dev/ttyUSB0"/>   <!-- cob_sick_s300: each scanner's serial device -->
+  <arg name="front_right_port" default="/dev/ttyUSB1"/>
+  <arg name="rear_right_port" default="/dev/ttyUSB2"/>
+  <arg name="rear_left_port" default="/dev/ttyUSB3"/>
+  <arg name="front_left_ip" default="192.168.1.11"/>     <!-- the Ethernet drivers: each scanner's IPv4 address -->
+  <arg name="front_right_ip" default="192.168.1.12"/>
+  <arg name="rear_right_ip" default="192.168.1.13"/>
+  <arg name="rear_left_ip" default="192.168.1.14"/>
+  <arg name="host_ip" default="192.168.1.9"/>            <!-- sick_safetyscanners: this computer's address -->
+  <arg name="sick_scan_type" default="sick_tim_7xxS"/>   <!-- sick_scan_xd: its ~scanner_type -->
+  <arg name="scanner_params" default=""/>                <!-- a YAML of the driver's other settings; '': none -->
+  <arg name="base_launch" default=""/>                   <!-- the base driver's launch file; '': none -->
   <!-- The robot side (drivers.launch says more) -->
   <arg name="sim" default="false"/>                   <!-- true: the laser_node simulator instead of the robot -->
   <arg name="drivers" default="true"/>                <!-- false: no drivers, no simulator (bag, outside simulator) -->
@@ -15,7 +29,9 @@
   <arg name="world" default="$(find laser_node)/config/worlds/thesis_dock.yaml"/>  <!-- sim:=true: the world -->
   <arg name="left_port" default="/dev/ttyACM0"/>      <!-- laser_left's serial device -->
   <arg name="right_port" default="/dev/ttyACM1"/>     <!-- laser_right's serial device -->
-  <arg name="scanner_driver" default="hokuyo_node"/>  <!-- hokuyo_node or urg_node -->
+  <!-- turtlebot: hokuyo_node (default) or urg_node; industrial: cob_sick_s300 (default), sick_safetyscanners,
+       sick_scan_xd or urg_node -->
+  <arg name="scanner_driver" default="$(eval 'cob_sick_s300' if robot == 'industrial' else 'hokuyo_node')"/>
   <arg name="base_driver" default="turtlebot_bringup"/>  <!-- turtlebot_bringup or kobuki_node -->
   <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>  <!-- right -> left 4x4 -->
   <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the dock from the goal -->
@@ -36,6 +52,19 @@
     <arg name="reference_file" value="$(arg reference_file)"/>
     <arg name="autostart" value="$(arg autostart)"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="scanner_driver" value="$(arg scanner_driver)"/>
+    <arg name="front_left_port" value="$(arg front_left_port)"/>
+    <arg name="front_right_port" value="$(arg front_right_port)"/>
+    <arg name="rear_right_port" value="$(arg rear_right_port)"/>
+    <arg name="rear_left_port" value="$(arg rear_left_port)"/>
+    <arg name="front_left_ip" value="$(arg front_left_ip)"/>
+    <arg name="front_right_ip" value="$(arg front_right_ip)"/>
+    <arg name="rear_right_ip" value="$(arg rear_right_ip)"/>
+    <arg name="rear_left_ip" value="$(arg rear_left_ip)"/>
+    <arg name="host_ip" value="$(arg host_ip)"/>
+    <arg name="sick_scan_type" value="$(arg sick_scan_type)"/>
+    <arg name="scanner_params" value="$(arg scanner_params)"/>
+    <arg name="base_launch" value="$(arg base_launch)"/>
   </include>
 
   <group if="$(eval checked_robot == 'turtlebot')">

@@ -11,7 +11,8 @@ pytestmark = pytest.mark.ros  # conftest.py: the test tiers
 LAUNCH = PACKAGE_ROOT / 'launch'
 # Packages the robot branch names but Debian does not ship: {package: executable or None}.
 STAND_INS = {'hokuyo_node': 'hokuyo_node', 'urg_node': 'urg_node', 'turtlebot_bringup': None,
-             'kobuki_node': None, 'nodelet': 'nodelet'}
+             'kobuki_node': None, 'nodelet': 'nodelet', 'cob_sick_s300': 'cob_sick_s300',
+             'sick_safetyscanners': 'sick_safetyscanners_node', 'sick_scan_xd': 'sick_generic_caller'}
 # kobuki_node's launch/minimal.launch as upstream writes it (yujinrobot/kobuki, ROS 1): the nodes and the
 # remap drivers.launch relies on (the diagnostic aggregator left out).
 KOBUKI_MINIMAL = '''<launch>
@@ -153,20 +154,113 @@ def test_each_driver_choice_starts_its_scanners_and_base_on_the_contract_names(n
     assert not any('simulator' in n for n in nodes)
 
 
-@pytest.mark.parametrize('arg, choices', [('scanner_driver:=urg', 'hokuyo_node, urg_node'),
-                                          ('base_driver:=kobuki', 'turtlebot_bringup, kobuki_node'),
-                                          ('robot:=agv', 'turtlebot, industrial')])
-def test_an_unknown_driver_stops_the_launch_naming_the_choices(arg, choices, driver_stand_ins):
+@pytest.mark.parametrize('args, choices', [
+    (['scanner_driver:=urg'], 'hokuyo_node, urg_node'),
+    (['base_driver:=kobuki'], 'turtlebot_bringup, kobuki_node'),
+    (['robot:=agv'], 'turtlebot, industrial'),
+    (['robot:=industrial', 'scanner_driver:=hokuyo_node'], 'cob_sick_s300, sick_safetyscanners, sick_scan_xd, urg_node')])
+def test_an_unknown_driver_stops_the_launch_naming_the_choices(args, choices, driver_stand_ins):
     code = textwrap.dedent('''
         import json, roslaunch.config, roslaunch.core
         try:
-            roslaunch.config.load_config_default([(%r, [%r])], 11311, verbose=False)
+            roslaunch.config.load_config_default([(%r, %r)], 11311, verbose=False)
             print(json.dumps(None))
         except roslaunch.core.RLException as exc:
             print(json.dumps(str(exc)))
-        ''') % (str(LAUNCH / 'docking.launch'), arg)
+        ''') % (str(LAUNCH / 'docking.launch'), args)
     error = in_ros(code, driver_stand_ins)
-    assert error and arg in error and choices in error, error
+    assert error and args[-1] in error and choices in error, error
+
+
+INDUSTRIAL_DRIVERS = ('cob_sick_s300', 'sick_safetyscanners', 'sick_scan_xd', 'urg_node')
+
+
+@pytest.mark.parametrize('scanner', INDUSTRIAL_DRIVERS)
+def test_roslaunch_check_passes_for_every_industrial_driver(scanner, driver_stand_ins):
+    error = in_ros('import json, sys, roslaunch.rlutil as r; sys.argv[1:] = %r; '
+                   'print(json.dumps(r.check_roslaunch(%r)))'
+                   % (['robot:=industrial', 'scanner_driver:=' + scanner], str(LAUNCH / 'docking.launch')),
+                   driver_stand_ins)
+    assert error is None, error
+
+
+@pytest.fixture(scope='module')
+def industrial_extras(tmp_path_factory):
+    """A base driver's launch file (a node obeying cmd_vel) and a YAML of a driver's other settings."""
+    root = tmp_path_factory.mktemp('industrial')
+    (root / 'base.launch').write_text('<launch><node pkg="nodelet" type="nodelet" name="mecanum_base"/></launch>\n')
+    (root / 'scanner_params.yaml').write_text('scan_id: 8\ninverted: true\nframe_id: wrong_frame\n')
+    return root
+
+
+@pytest.mark.parametrize('scanner', INDUSTRIAL_DRIVERS)
+def test_docking_industrial_robot_starts_a_driver_per_scanner_on_the_combiners_topics(scanner, driver_stand_ins,
+                                                                                     industrial_extras):
+    """robot:=industrial sim:=false: for every scanner of the combiner's ~scanners (config/
+    scan_combiner_industrial.yaml) the chosen driver publishing the topic the combiner subscribes, in the
+    frame it expects, on that scanner's device; the base driver obeying the controller's cmd_vel; no simulator."""
+    from laser_node import pipeline
+    out = driver_nodes('docking.launch', ['robot:=industrial', 'scanner_driver:=' + scanner,
+                                          'front_right_port:=/dev/ttyS7', 'rear_left_ip:=192.168.1.44',
+                                          'scanner_params:=%s' % (industrial_extras / 'scanner_params.yaml'),
+                                          'base_launch:=%s' % (industrial_extras / 'base.launch')], driver_stand_ins)
+    nodes, params = out['nodes'], out['params']
+    assert not any('simulator' in n for n in nodes), nodes
+    combiner = {k[len('/scan_combiner/'):]: v for k, v in params.items() if k.startswith('/scan_combiner/')}
+    scanners = pipeline.check_values(pipeline.SCAN_COMBINER, combiner)['scanners']
+    assert [s['name'] for s in scanners] == ['laser_front_left', 'laser_front_right', 'laser_rear_right',
+                                             'laser_rear_left']
+    devices = {'laser_front_left': ('/dev/ttyUSB0', '192.168.1.11'), 'laser_front_right': ('/dev/ttyS7', '192.168.1.12'),
+               'laser_rear_right': ('/dev/ttyUSB2', '192.168.1.13'), 'laser_rear_left': ('/dev/ttyUSB3', '192.168.1.44')}
+    executable = {'cob_sick_s300': 'cob_sick_s300', 'sick_safetyscanners': 'sick_safetyscanners_node',
+                  'sick_scan_xd': 'sick_generic_caller', 'urg_node': 'urg_node'}[scanner]
+    for entry in scanners:
+        name = entry['name']
+        node = '/%s/%s' % (name, scanner)
+        assert nodes[node][0] == executable, nodes
+        port, ip = devices[name]
+        # Where each driver reads its settings and what it publishes (its source): cob_sick_s300 reads its
+        # namespace's parameters; the others their private ones.
+        where = '/%s/' % name if scanner == 'cob_sick_s300' else node + '/'
+        assert params[where + 'frame_id'] == entry['frame'] == name   # over scanner_params' frame_id
+        if scanner == 'cob_sick_s300':
+            assert (params[where + 'port'], params[where + 'scan_id']) == (port, 8)
+        elif scanner == 'sick_safetyscanners':
+            assert (params[where + 'sensor_ip'], params[where + 'host_ip']) == (ip, '192.168.1.9')
+        elif scanner == 'sick_scan_xd':
+            assert (params[where + 'hostname'], params[where + 'scanner_type']) == (ip, 'sick_tim_7xxS')
+            assert params[where + 'tf_publish_rate'] == 0.0
+        else:
+            assert params[where + 'ip_address'] == ip
+        # sick_scan_xd is told its whole topic; the others publish `scan` in their namespace.
+        published = params[where + 'laserscan_topic'] if scanner == 'sick_scan_xd' else '/%s/scan' % name
+        assert published == '/' + entry['topic'], (published, entry)
+    drivers = [n for n in nodes if n.count('/') == 2 and n.split('/')[2] in INDUSTRIAL_DRIVERS]
+    assert len(drivers) == 4, nodes
+    controller_topic = nodes['/controller'][2]['cmd_vel']
+    assert controller_topic == '/mobile_base/commands/velocity'
+    assert nodes['/mecanum_base'][2] == {'cmd_vel': controller_topic}
+
+
+def test_the_industrial_args_of_docking_launch_and_its_include_have_the_same_defaults():
+    """docking.launch passes the industrial robot's args on; a user of the include alone gets the same values."""
+    import re
+    from xml.etree import ElementTree
+
+    def defaults(path):
+        return {a.get('name'): a.get('default') for a in ElementTree.parse(str(path)).getroot().iter('arg')
+                if a.get('default') is not None}
+    docking, include = defaults(LAUNCH / 'docking.launch'), defaults(LAUNCH / 'includes' / 'industrial.launch.xml')
+    # {the include's arg: docking.launch's arg it is given}
+    passed = {a.get('name'): re.fullmatch(r'\$\(arg (\w+)\)', a.get('value')).group(1)
+              for i in ElementTree.parse(str(LAUNCH / 'docking.launch')).getroot().iter('include')
+              if i.get('file').endswith('industrial.launch.xml') for a in i.iter('arg')}
+    assert len(passed) > 15 and passed['world'] == 'industrial_world', passed
+    # scanner_driver's default in docking.launch is the robot's (hokuyo_node for the TurtleBot).
+    assert {n: docking[source] for n, source in passed.items() if n != 'scanner_driver'} == \
+        {n: include[n] for n in passed if n != 'scanner_driver'}
+    assert include['scanner_driver'] == 'cob_sick_s300'
+    assert "'cob_sick_s300' if robot == 'industrial' else 'hokuyo_node'" in docking['scanner_driver']
 
 
 def test_docking_sim_branch_starts_the_simulator_instead():

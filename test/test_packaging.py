@@ -40,6 +40,8 @@ NOT_A_KEY = {
 # The robot's drivers: optional (declared under conditions rosdep evaluates), as rosdep cannot resolve them on
 # Debian; the README says how a robot gets them.
 OPTIONAL_DRIVERS = ('hokuyo_node', 'urg_node', 'turtlebot_bringup', 'kobuki_node')
+# The industrial robot's scanner drivers (urg_node is one too); its base driver is the robot's own launch file.
+OPTIONAL_INDUSTRIAL_DRIVERS = ('cob_sick_s300', 'sick_safetyscanners', 'sick_scan_xd')
 # What rosdep evaluates package.xml's conditions with when no driver is chosen
 DEFAULT_CONDITIONS = {'ROS_VERSION': '1', 'ROS_PYTHON_VERSION': '3'}
 DEPENDENCY_TAGS = ('buildtool_depends', 'build_depends', 'build_export_depends', 'exec_depends', 'test_depends',
@@ -115,17 +117,20 @@ def test_every_package_of_apt_txt_stands_for_a_key_of_package_xml(rosdep_debian)
 
 
 def test_rosdep_installs_a_driver_only_when_the_robot_chooses_it():
-    assert not [d for d in OPTIONAL_DRIVERS if d in declared_keys()], \
+    assert not [d for d in OPTIONAL_DRIVERS + OPTIONAL_INDUSTRIAL_DRIVERS if d in declared_keys()], \
         'a driver is a dependency by default: rosdep install --from-paths would fail on Debian'
     for scanner, base in (('hokuyo_node', 'turtlebot_bringup'), ('urg_node', 'kobuki_node')):
         chosen = declared_keys(dict(DEFAULT_CONDITIONS, LASER_NODE_SCANNER_DRIVER=scanner,
                                     LASER_NODE_BASE_DRIVER=base))
         assert [d for d in OPTIONAL_DRIVERS if d in chosen] == [scanner, base]
         assert chosen[scanner] == chosen[base] == ['exec_depends']
+    for scanner in OPTIONAL_INDUSTRIAL_DRIVERS:
+        chosen = declared_keys(dict(DEFAULT_CONDITIONS, LASER_NODE_SCANNER_DRIVER=scanner))
+        assert [d for d in OPTIONAL_DRIVERS + OPTIONAL_INDUSTRIAL_DRIVERS if d in chosen] == [scanner]
     # roslaunch-check (test_launch.py) counts every exec_depend, whatever its condition: the launch files'
     # driver packages are all declared.
     package = parse_package(str(PACKAGE_ROOT / 'package.xml'))
-    assert set(OPTIONAL_DRIVERS) <= {d.name for d in package.exec_depends}
+    assert set(OPTIONAL_DRIVERS + OPTIONAL_INDUSTRIAL_DRIVERS) <= {d.name for d in package.exec_depends}
 
 
 @pytest.fixture(scope='module')

@@ -340,7 +340,7 @@ def test_docking_launch_industrial_starts_its_simulator_and_pipeline_with_their_
     params = launched_params('docking.launch', ['robot:=industrial', 'sim:=true'])
     assert params['/simulator/base_type'] == 'omni' and len(params['/simulator/scanners']) == 4
     assert params['/simulator/world_file'].endswith('industrial_hall.yaml')
-    controller = pipeline.node_values('controller', pipeline.load_yaml('controller_industrial.yaml'), 'holonomic')
+    controller = pipeline.node_values('controller', pipeline.robot_rows('industrial', 'controller'), 'holonomic')
     assert_params_are(params, {'scan_combiner': pipeline.node_values('scan_combiner', profile='industrial'),
                                'aligner': pipeline.node_values('aligner', profile='industrial'),
                                'controller': controller}, 'docking.launch robot:=industrial')
@@ -351,6 +351,29 @@ def test_docking_launch_industrial_starts_its_simulator_and_pipeline_with_their_
         print(json.dumps([list(r) for n in cfg.nodes if n.name == 'controller' for r in n.remap_args]))
         ''') % str(LAUNCH / 'docking.launch'))
     assert ['cmd_vel', '/mobile_base/commands/velocity'] in cfg
+
+
+def test_the_industrial_launch_files_load_the_yamls_of_the_pipelines_robot_table():
+    """docking.launch robot:=industrial (launch/includes/industrial.launch.xml) loads for each node its own YAML,
+    then the industrial robot's of pipeline.ROBOT_YAML, the rows laser_node.sim.loop runs in process;
+    calibration.launch robot:=industrial loads the calibration's."""
+    import os
+    from xml.etree import ElementTree
+    from laser_node import pipeline
+    industrial = pipeline.ROBOT_YAML['industrial']
+    root = ElementTree.parse(str(LAUNCH / 'includes' / 'industrial.launch.xml')).getroot()
+    loaded = {node.get('name'): [os.path.basename(r.get('file')) for r in node.iter('rosparam') if r.get('file')]
+              for node in root.iter('node')}
+    own = dict(pipeline.NODE_YAML, controller=pipeline.controller_yaml('holonomic'))
+    assert sorted(loaded) == ['aligner', 'controller', 'scan_combiner']
+    for node, files in loaded.items():
+        assert files == [own[node], industrial[node]], (node, files)
+    calibration = ElementTree.parse(str(LAUNCH / 'calibration.launch')).getroot()
+    conditions = {os.path.basename(r.get('file')): r.get('if') for r in calibration.iter('rosparam') if r.get('file')}
+    assert "robot == 'industrial'" in conditions[industrial['laser_calibration']], conditions
+    assert pipeline.robot_rows('turtlebot', 'controller') == {}
+    with pytest.raises(pipeline.ParameterError, match="no robot 'agv': the robots are turtlebot, industrial"):
+        pipeline.robot_rows('agv', 'controller')
 
 
 def assert_params_are(params, expected_by_node, label):

@@ -213,11 +213,18 @@ CALIBRATION = node_rows('laser_calibration', [
 # The YAML each node's launch loads (config/), the controller's by profile.
 NODE_YAML = {'scan_combiner': 'scan_combiner.yaml', 'aligner': 'aligner.yaml',
              'laser_calibration': 'calibration.yaml'}
+# Each robot's YAMLs, loaded over its nodes' own and their profile's: {robot: {node: YAML}}. docking.launch and
+# calibration.launch robot:=NAME load them (test/test_launch.py compares), laser_node.sim.loop runs a simulated
+# robot of more than two scanners (config/simulator_industrial.yaml) with the industrial robot's.
+ROBOT_YAML = {'turtlebot': {},
+              'industrial': {'scan_combiner': 'scan_combiner_industrial.yaml', 'aligner': 'aligner_industrial.yaml',
+                             'controller': 'controller_industrial.yaml',
+                             'laser_calibration': 'calibration_industrial.yaml'}}
 # Loaded over NODE_YAML under a profile (pipeline.launch profile:=thesis); the controller's are CONTROLLER_PROFILES.
-# The scan_combiner's and the aligner's 'industrial': the four-scanner robot (laser_node.sim: config/simulator_industrial.yaml).
-PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml', ('aligner', 'industrial'): 'aligner_industrial.yaml',
-                ('scan_combiner', 'industrial'): 'scan_combiner_industrial.yaml',
-                ('laser_calibration', 'industrial'): 'calibration_industrial.yaml'}
+# The nodes without profiles of their own take the industrial robot's YAML as their profile 'industrial'.
+PROFILE_YAML = {('aligner', 'thesis'): 'aligner_thesis.yaml'}
+PROFILE_YAML.update({(node, 'industrial'): name for node, name in ROBOT_YAML['industrial'].items()
+                     if node != 'controller'})
 NODES = ('scan_combiner', 'aligner', 'controller', 'laser_calibration')
 
 
@@ -243,6 +250,13 @@ def read_config(name):
 def load_yaml(name):
     """{name: value} of config/`name`, nested names joined with '/' as the parameter server shows them."""
     return flatten(read_config(name))
+
+
+def robot_rows(robot, node):
+    """{name: value} of `robot`'s YAML for `node` (ROBOT_YAML; {} where the robot has none)."""
+    if robot not in ROBOT_YAML:
+        raise ParameterError('no robot %r: the robots are %s' % (robot, ', '.join(ROBOT_YAML)))
+    return load_yaml(ROBOT_YAML[robot][node]) if node in ROBOT_YAML[robot] else {}
 
 
 def flatten(tree, prefix=''):

@@ -55,14 +55,11 @@ def is_n_scanner(sim):
     return len(sim.scanners) > 2
 
 
-# The industrial robot's controller rows (its body's size: the path check, Teach), over the profile's YAML.
-INDUSTRIAL_CONTROLLER = 'controller_industrial.yaml'
-
-
 def controller_values(sim, overrides=None, profile=None):
-    """The controller's values for `sim`'s robot under `profile`: its YAML, for more than two scanners
-    config/controller_industrial.yaml over it, then `overrides`."""
-    rows = pipeline.load_yaml(INDUSTRIAL_CONTROLLER) if is_n_scanner(sim) else {}
+    """The controller's values for `sim`'s robot under `profile`: its YAML, then its robot's rows over it
+    (pipeline.ROBOT_YAML; for more than two scanners the industrial robot's body: the path check, Teach), then
+    `overrides`."""
+    rows = pipeline.robot_rows('industrial' if is_n_scanner(sim) else 'turtlebot', 'controller')
     rows.update(pipeline.flatten(overrides or {}))
     return pipeline.node_values('controller', rows, profile)
 

@@ -175,12 +175,11 @@ def test_an_unknown_driver_stops_the_launch_naming_the_choices(args, choices, dr
 INDUSTRIAL_DRIVERS = ('cob_sick_s300', 'sick_safetyscanners', 'sick_scan_xd', 'urg_node')
 
 
-@pytest.mark.parametrize('scanner', INDUSTRIAL_DRIVERS)
-def test_roslaunch_check_passes_for_every_industrial_driver(scanner, driver_stand_ins):
+def test_roslaunch_check_passes_for_the_industrial_robot(driver_stand_ins):
+    """The default driver; package.xml declares every other (test_packaging.py), and each one's nodes load below."""
     error = in_ros('import json, sys, roslaunch.rlutil as r; sys.argv[1:] = %r; '
                    'print(json.dumps(r.check_roslaunch(%r)))'
-                   % (['robot:=industrial', 'scanner_driver:=' + scanner], str(LAUNCH / 'docking.launch')),
-                   driver_stand_ins)
+                   % (['robot:=industrial'], str(LAUNCH / 'docking.launch')), driver_stand_ins)
     assert error is None, error
 
 
@@ -243,7 +242,7 @@ def test_docking_industrial_robot_starts_a_driver_per_scanner_on_the_combiners_t
 
 
 def test_the_industrial_args_of_docking_launch_and_its_include_have_the_same_defaults():
-    """docking.launch passes the industrial robot's args on; a user of the include alone gets the same values."""
+    """docking.launch passes the industrial robot's args on; a user of the includes alone gets the same values."""
     import re
     from xml.etree import ElementTree
 
@@ -261,6 +260,9 @@ def test_the_industrial_args_of_docking_launch_and_its_include_have_the_same_def
         {n: include[n] for n in passed if n != 'scanner_driver'}
     assert include['scanner_driver'] == 'cob_sick_s300'
     assert "'cob_sick_s300' if robot == 'industrial' else 'hokuyo_node'" in docking['scanner_driver']
+    # industrial.launch.xml passes all its args to its drivers' include (pass_all_args).
+    drivers = defaults(LAUNCH / 'includes' / 'industrial_drivers.launch.xml')
+    assert len(drivers) == 14 and drivers == {n: include[n] for n in drivers}
 
 
 def test_docking_sim_branch_starts_the_simulator_instead():

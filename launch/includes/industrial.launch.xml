@@ -3,9 +3,8 @@
      of a 2.0 m x 1.0 m mecanum base, docking from any side with the holonomic profile.
      The robot side: with sim:=true the laser_node simulator as that robot (config/simulator_industrial.yaml
      over simulator.yaml, its world and base kept); with sim:=false a driver per scanner of
-     config/scan_combiner_industrial.yaml (industrial_scanner.launch.xml: scanner_driver's node in the
-     namespace <name>, publishing /<name>/scan in the frame <name>) and, with base_launch, the base's driver,
-     which obeys `cmd_vel` (remapped to the controller's, the cmd_vel arg) and publishes /odom.
+     config/scan_combiner_industrial.yaml and, with base_launch, the base's driver (industrial_drivers.launch.xml
+     says more; it gets every arg of this file).
      The pipeline: scan_combiner over the four scanners (scan_combiner_industrial.yaml; their mountings from
      `mountings_file` once the joint calibration wrote it, else as told there), the aligner with
      aligner_industrial.yaml (every scanner, acquisition all round), the controller with the holonomic profile
@@ -41,10 +40,6 @@
        publishes /odom; '': none started here (the robot's own bringup runs it) -->
   <arg name="base_launch" default=""/>
 
-  <!-- A typo (scanner_driver:=sick_s300) stops the launch naming the choices instead of starting no scanner:
-       roslaunch says "arg '<this text>' is not defined". -->
-  <arg name="checked_scanner_driver" value="$(eval scanner_driver if scanner_driver in ('cob_sick_s300', 'sick_safetyscanners', 'sick_scan_xd', 'urg_node') else arg('scanner_driver:=' + scanner_driver + ' is not one of cob_sick_s300, sick_safetyscanners, sick_scan_xd, urg_node'))"/>
-
   <group if="$(arg drivers)">
     <include if="$(arg sim)" file="$(find laser_node)/launch/simulator.launch">
       <arg name="robot_config" value="$(find laser_node)/config/simulator_industrial.yaml"/>
@@ -54,49 +49,8 @@
       <arg name="output" value="$(arg output)"/>
     </include>
 
-    <group unless="$(arg sim)">
-      <include file="$(find laser_node)/launch/includes/industrial_scanner.launch.xml">
-        <arg name="name" value="laser_front_left"/>
-        <arg name="port" value="$(arg front_left_port)"/>
-        <arg name="ip" value="$(arg front_left_ip)"/>
-        <arg name="driver" value="$(arg checked_scanner_driver)"/>
-        <arg name="host_ip" value="$(arg host_ip)"/>
-        <arg name="sick_scan_type" value="$(arg sick_scan_type)"/>
-        <arg name="scanner_params" value="$(arg scanner_params)"/>
-      </include>
-      <include file="$(find laser_node)/launch/includes/industrial_scanner.launch.xml">
-        <arg name="name" value="laser_front_right"/>
-        <arg name="port" value="$(arg front_right_port)"/>
-        <arg name="ip" value="$(arg front_right_ip)"/>
-        <arg name="driver" value="$(arg checked_scanner_driver)"/>
-        <arg name="host_ip" value="$(arg host_ip)"/>
-        <arg name="sick_scan_type" value="$(arg sick_scan_type)"/>
-        <arg name="scanner_params" value="$(arg scanner_params)"/>
-      </include>
-      <include file="$(find laser_node)/launch/includes/industrial_scanner.launch.xml">
-        <arg name="name" value="laser_rear_right"/>
-        <arg name="port" value="$(arg rear_right_port)"/>
-        <arg name="ip" value="$(arg rear_right_ip)"/>
-        <arg name="driver" value="$(arg checked_scanner_driver)"/>
-        <arg name="host_ip" value="$(arg host_ip)"/>
-        <arg name="sick_scan_type" value="$(arg sick_scan_type)"/>
-        <arg name="scanner_params" value="$(arg scanner_params)"/>
-      </include>
-      <include file="$(find laser_node)/launch/includes/industrial_scanner.launch.xml">
-        <arg name="name" value="laser_rear_left"/>
-        <arg name="port" value="$(arg rear_left_port)"/>
-        <arg name="ip" value="$(arg rear_left_ip)"/>
-        <arg name="driver" value="$(arg checked_scanner_driver)"/>
-        <arg name="host_ip" value="$(arg host_ip)"/>
-        <arg name="sick_scan_type" value="$(arg sick_scan_type)"/>
-        <arg name="scanner_params" value="$(arg scanner_params)"/>
-      </include>
-      <!-- The base obeys `cmd_vel` (interface.md "Industrial robot": remappable): here the controller's topic. -->
-      <group if="$(eval base_launch != '')">
-        <remap from="cmd_vel" to="$(arg cmd_vel)"/>
-        <include file="$(arg base_launch)"/>
-      </group>
-    </group>
+    <include unless="$(arg sim)" file="$(find laser_node)/launch/includes/industrial_drivers.launch.xml"
+             pass_all_args="true"/>
   </group>
 
   <!-- Named scan_combiner: the controller's Teach reads scan_combiner/scanners and scan_combiner/mountings_file. -->

@@ -308,6 +308,25 @@ def test_calibration_launch_robot_industrial_calibrates_the_four_scanners_togeth
     assert launched_params('calibration.launch', ['sim:=true'])['/laser_calibration/scanners'] == []
 
 
+def test_calibration_launch_robot_industrial_starts_the_industrial_robot_side(driver_stand_ins):
+    """robot:=industrial: sim:=true the simulator as the four-scanner robot in the hall, sim:=false a driver per
+    scanner on the calibration's topics; neither the TurtleBot's simulator nor its hokuyo_node drivers."""
+    sim = driver_nodes('calibration.launch', ['robot:=industrial', 'sim:=true'], driver_stand_ins)
+    assert sorted(sim['nodes']) == ['/laser_calibration', '/simulator'], sim['nodes']
+    assert len(sim['params']['/simulator/scanners']) == 4
+    assert sim['params']['/simulator/world_file'].endswith('industrial_hall.yaml')
+    robot = driver_nodes('calibration.launch', ['robot:=industrial', 'front_right_port:=/dev/ttyS7'], driver_stand_ins)
+    drivers = {name: node for name, node in robot['nodes'].items() if name != '/laser_calibration'}
+    assert sorted(drivers) == ['/laser_front_left/cob_sick_s300', '/laser_front_right/cob_sick_s300',
+                               '/laser_rear_left/cob_sick_s300', '/laser_rear_right/cob_sick_s300'], robot['nodes']
+    from laser_node import pipeline
+    node = {key[len('/laser_calibration/'):]: value for key, value in robot['params'].items()
+            if key.startswith('/laser_calibration/')}
+    topics = sorted(s['topic'] for s in pipeline.check_values(pipeline.CALIBRATION, node)['scanners'])
+    assert topics == sorted(name.split('/')[1] + '/scan' for name in drivers)
+    assert robot['params']['/laser_front_right/port'] == '/dev/ttyS7'
+
+
 def launched_params(name, args):
     """{param: value} as roslaunch resolves `name` with `args` (values as Python, not text)."""
     code = textwrap.dedent('''

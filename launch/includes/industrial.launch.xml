@@ -1,10 +1,9 @@
 <?xml version="1.0"?>
 <!-- The industrial robot (docking.launch robot:=industrial): four S300-class safety scanners at the corners
      of a 2.0 m x 1.0 m mecanum base, docking from any side with the holonomic profile.
-     The robot side: with sim:=true the laser_node simulator as that robot (config/simulator_industrial.yaml
-     over simulator.yaml, its world and base kept); with sim:=false a driver per scanner of
-     config/scan_combiner_industrial.yaml and, with base_launch, the base's driver (industrial_drivers.launch.xml
-     says more; it gets every arg of this file).
+     The robot side (industrial_robot.launch.xml, which gets every arg of this file): with sim:=true the
+     laser_node simulator as that robot; with sim:=false a driver per scanner of
+     config/scan_combiner_industrial.yaml and, with base_launch, the base's driver.
      The pipeline: scan_combiner over the four scanners (scan_combiner_industrial.yaml; their mountings from
      `mountings_file` once the joint calibration wrote it, else as told there), the aligner with
      aligner_industrial.yaml (every scanner, acquisition all round), the controller with the holonomic profile
@@ -40,18 +39,7 @@
        publishes /odom; '': none started here (the robot's own bringup runs it) -->
   <arg name="base_launch" default=""/>
 
-  <group if="$(arg drivers)">
-    <include if="$(arg sim)" file="$(find laser_node)/launch/simulator.launch">
-      <arg name="robot_config" value="$(find laser_node)/config/simulator_industrial.yaml"/>
-      <arg name="world" value="$(arg world)"/>
-      <arg name="seed" value="$(arg seed)"/>
-      <arg name="rviz" value="$(arg rviz)"/>
-      <arg name="output" value="$(arg output)"/>
-    </include>
-
-    <include unless="$(arg sim)" file="$(find laser_node)/launch/includes/industrial_drivers.launch.xml"
-             pass_all_args="true"/>
-  </group>
+  <include file="$(find laser_node)/launch/includes/industrial_robot.launch.xml" pass_all_args="true"/>
 
   <!-- Named scan_combiner: the controller's Teach reads scan_combiner/scanners and scan_combiner/mountings_file. -->
   <node pkg="laser_node" type="scan_combiner" name="scan_combiner" output="$(arg output)" required="true">

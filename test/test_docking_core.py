@@ -250,6 +250,18 @@ class TestControllerSafety:
         c.add_target(Target(1.0, 0.2, 0.0, math.inf, 0.38))
         assert c.step(0.40)[0] == STOP
 
+    def test_a_stage_that_gave_up_and_measured_its_way_back_within_both_tolerances_is_docked(self):
+        """After the rounds ran out the stage drives back to its best pose and turns to the goal heading; the
+        still measurement there decides: within fine_tolerance and final_tolerance it is docked, else failed."""
+        for off, status in ((0.0009, Status.DOCKED), (0.0011, Status.FAILED)):
+            c = self.make()
+            c.begin_fine(0.4)
+            c.stage.giving_up = 'still 1.1 mm from the goal after 8 corrections (22 deg turned)'
+            robot = (0.0, 0.0, 0.0)
+            assert c.plan_correction(0.4, robot, (off, 0.0, c.p.final_tolerance * 0.5)) == (0.0, 0.0)
+            assert c.status == status, c.detail
+            assert ('docked: %.1f mm' % (off * 1e3) if status == Status.DOCKED else 'at its heading') in c.detail
+
     def test_docked_stays_still(self):
         c = self.make()
         c.status = Status.DOCKED

@@ -164,6 +164,32 @@ def test_free_space_with_neighbouring_beams_spares_a_point_between_two_beams_of_
 
 
 @pytest.mark.unit
+def test_free_space_spares_a_beam_whose_scans_disagree_and_still_refuses_a_steady_one():
+    """A wall 10 m ahead on beam 1, averaged over 100 scans: one of them, a sweep under way while the robot was
+    turned, saw 20 m there, which moves the mean 10 cm beyond the wall. A point of another scanner on the wall
+    lies 10 cm in front of that mean: past the margin, within 3 sigma of the beam's own scatter."""
+    from laser_node.calibration import BeamAverager
+    from types import SimpleNamespace
+    scans = [SimpleNamespace(angle_min=0.0, angle_increment=0.01, range_min=0.1, range_max=29.0,
+                             ranges=[8.0, 10.0 + 0.001 * ((k % 3) - 1), 12.0]) for k in range(99)]
+    scans.append(SimpleNamespace(**dict(vars(scans[0]), ranges=[8.0, 20.0, 12.0])))
+    average = BeamAverager()
+    average.add(scans)
+    point = np.array([[10.0 * math.cos(0.01), 10.0 * math.sin(0.01)]])
+    ranges, variances = average.mean_ranges(), average.mean_variances()
+    assert ranges[1] == pytest.approx(10.1, abs=1e-3)
+    assert free_space_violations(point, ranges, 0.0, 0.01, 0.05) == 1.0
+    assert free_space_violations(point, ranges, 0.0, 0.01, 0.05, 0, np.zeros(1), variances) == 0.0
+    # a point 1 m in front of the wall: no scatter explains it
+    assert free_space_violations(point * 0.9, ranges, 0.0, 0.01, 0.05, 0, np.zeros(1), variances) == 1.0
+    # a steady beam (the 99 scans alone) keeps the margin as it was
+    steady = BeamAverager()
+    steady.add(scans[:99])
+    assert free_space_violations(point * 0.99, steady.mean_ranges(), 0.0, 0.01, 0.05, 0, np.zeros(1),
+                                 steady.mean_variances()) == 1.0
+
+
+@pytest.mark.unit
 def test_mountings_that_are_no_mountings_are_neither_written_nor_read(tmp_path):
     path = tmp_path / 'mountings.yaml'
     good = {'a': (1.0, 0.5, 0.78), 'b': (-1.0, -0.5, -2.35)}

@@ -32,6 +32,17 @@ class BeamAverager:
         out[keep] = self.sum[keep] / self.count[keep]
         return out
 
+    def mean_variances(self):
+        """Per-beam variance [m^2] of mean_ranges (the beam's scatter over its scans / their count), NaN where
+        the mean is."""
+        r = self.mean_ranges()
+        ok = np.isfinite(r)
+        n = self.count[ok]
+        out = np.full(len(r), np.nan)
+        scatter = np.maximum(self.sumsq[ok] / n - r[ok] ** 2, 0.0) * n / np.maximum(n - 1.0, 1.0)
+        out[ok] = scatter / n
+        return out
+
     def _ranges(self, scans):
         first = scans[0]
         shape = (first.angle_min, first.angle_increment, first.range_min, first.range_max, len(first.ranges))

@@ -14,7 +14,8 @@ them pair by pair. No ROS.
 import numpy as np
 
 
-def free_space_violations(points, ranges, angle_min, angle_increment, margin, neighbours=0):
+def free_space_violations(points, ranges, angle_min, angle_increment, margin, neighbours=0, point_variances=None,
+                          range_variances=None, sigmas=3.0):
     """Share of `points` (in a scanner's frame) lying where that scanner saw through.
 
     A point at range r on beam i violates free space when beam i returned
@@ -24,22 +25,34 @@ def free_space_violations(points, ranges, angle_min, angle_increment, margin, ne
     did (the nearest of them counts): far from the scanner a wall seen at a
     grazing angle changes its range by decimetres from one beam to the next,
     and a point of another scanner falls between two beams.
+    `point_variances` (len(points),) and `range_variances` (len(ranges),)
+    [m^2]: the variances of averaged ranges (BeamAverager.mean_variances), the
+    point's and the beam's (NaN: unknown, taken as 0). With them the scanner
+    must have looked past the point by the margin plus `sigmas` times their
+    combined 1-sigma: an average over scans that disagree (a sweep under way
+    while the robot was put down, an edge the beam flickers across) has no
+    surface at its mean, and its own scatter says how far off that mean may lie.
     """
     r = np.hypot(points[:, 0], points[:, 1])
     idx = np.round((np.arctan2(points[:, 1], points[:, 0]) - angle_min) / angle_increment).astype(int)
     inside = (idx >= 0) & (idx < len(ranges))
+    ranges = np.where(np.isfinite(ranges), ranges, np.inf)
+    spread = np.zeros(len(ranges)) if range_variances is None else np.nan_to_num(range_variances, nan=0.0)
     if neighbours > 0:
-        padded = np.concatenate((np.full(neighbours, np.inf), np.where(np.isfinite(ranges), ranges, np.inf),
-                                 np.full(neighbours, np.inf)))
-        ranges = np.min([padded[k:k + len(ranges)] for k in range(2 * neighbours + 1)], axis=0)
-        ranges[~np.isfinite(ranges)] = np.nan
+        padded = np.concatenate((np.full(neighbours, np.inf), ranges, np.full(neighbours, np.inf)))
+        spread = np.concatenate((np.zeros(neighbours), spread, np.zeros(neighbours)))
+        window = np.array([padded[k:k + len(ranges)] for k in range(2 * neighbours + 1)])
+        nearest_beam = window.argmin(axis=0) + np.arange(len(ranges))
+        ranges, spread = padded[nearest_beam], spread[nearest_beam]
+    ranges = np.where(np.isfinite(ranges), ranges, np.nan)
     beam = np.full(len(points), np.nan)
     beam[inside] = ranges[idx[inside]]
+    variance = np.zeros(len(points)) if point_variances is None else np.nan_to_num(point_variances, nan=0.0)
+    variance[inside] += spread[idx[inside]]
     seen = np.isfinite(beam)
     if not seen.any():
         return 0.0
-    return float(np.sum(seen & (beam > r + margin)) / seen.sum())
-
+    return float(np.sum(seen & (beam > r + margin + sigmas * np.sqrt(variance))) / seen.sum())
 
 
 def nearest(points, other):

@@ -82,11 +82,8 @@ class ScannerCloud:
 def mean_range_variances(averager):
     """[m^2] the variance of each averaged beam's mean range (its scatter over the scans / their count), in
     the order of averager.points()."""
-    r = averager.mean_ranges()
-    ok = np.isfinite(r)
-    n = averager.count[ok]
-    scatter = np.maximum(averager.sumsq[ok] / n - r[ok] ** 2, 0.0) * n / np.maximum(n - 1.0, 1.0)
-    return scatter / n
+    variances = averager.mean_variances()
+    return variances[np.isfinite(averager.mean_ranges())]
 
 
 def point_noise(cloud):
@@ -608,14 +605,12 @@ class JointCalibrator:
                                                                             p.self_filter_radius)]))
         return np.vstack(out)
 
-    def _in_reach(self, points, scanner):
-        """Mask of the points of one scanner (its frame) that take part: within ~calibration_radius of the robot."""
+    def _in_reach(self, points, scanner, mounting=None):
+        """Mask of the points of one scanner (its frame) that take part: within ~calibration_radius of the robot,
+        placed by `mounting` (x, y, yaw in base_footprint; default its measured one)."""
         p = self.params
-        return near_robot(points, geometry.se2_to_matrix(*self.guesses[scanner]), p.calibration_radius,
-                          p.self_filter_radius)
-
-    def _reach(self, points, scanner):
-        return points[self._in_reach(points, scanner)]
+        mounting = self.guesses[scanner] if mounting is None else mounting
+        return near_robot(points, geometry.se2_to_matrix(*mounting), p.calibration_radius, p.self_filter_radius)
 
     def _clouds(self, pose):
         p = self.params
@@ -639,7 +634,16 @@ class JointCalibrator:
 
     def _violations(self, fit, scanner, poses):
         """(share of points in free space, (whose points, whose free space)) of the worst of the scanner's
-        pairs both ways, over every pose."""
+        pairs both ways, over every pose.
+
+        What a scanner at the solved mountings could have seen: each scanner's
+        points in reach as `fit` places them (a mounting told 5 deg wrong puts
+        points 12 m away a metre off, in or out of the ring), and a point in
+        the other's free space only when its beam passed beyond it by
+        ~free_space_margin and 3 sigma of the two averaged ranges (an average
+        that holds a sweep under way while the robot was put down has no
+        surface at its mean).
+        """
         p = self.params
         worst, pair = 0.0, (self.names[scanner], self.names[scanner])
         for pose in poses:
@@ -647,12 +651,15 @@ class JointCalibrator:
                 if other == scanner:
                     continue
                 for a, b in ((scanner, other), (other, scanner)):
-                    a_in_b = geometry.invert(geometry.se2_to_matrix(*fit.mountings[b])) @ geometry.se2_to_matrix(
-                        *fit.mountings[a])
-                    target = pose[b]
-                    moved = geometry.transform_points(a_in_b, self._reach(pose[a].points(), a))
-                    share = free_space_violations(moved, target.mean_ranges(), target.geometry[0],
-                                                  target.geometry[1], p.free_space_margin, 1)
+                    a_to_base = geometry.se2_to_matrix(*fit.mountings[a])
+                    a_in_b = geometry.invert(geometry.se2_to_matrix(*fit.mountings[b])) @ a_to_base
+                    source, target = pose[a], pose[b]
+                    points = source.points()
+                    keep = self._in_reach(points, a, fit.mountings[a])
+                    share = free_space_violations(geometry.transform_points(a_in_b, points[keep]),
+                                                  target.mean_ranges(), target.geometry[0], target.geometry[1],
+                                                  p.free_space_margin, 1, mean_range_variances(source)[keep],
+                                                  target.mean_variances())
                     if share > worst:
                         worst, pair = share, (self.names[a], self.names[b])
         return worst, pair

@@ -96,7 +96,8 @@ ambiguity_distance: 0.001    # [m] (> 0.0) (yaw: this over a 0.3 m lever arm)
 # by hand); each batch is averaged alone and one transform is fitted to all. The reference is the first pose's.
 poses: 1                  # (>= 1) static poses fitted together (1: the thesis' single pose)
 min_pose_scans: 50        # (>= 1) a pose averaged over fewer scans than this is dropped when the robot moves on
-report_file: ''           # '' = calibration_report.yaml next to transform_file (the node's default)
+report_file: ''           # '' = calibration_report.yaml next to transform_file (the node's default; with scanners
+                          # mountings_report.yaml next to mountings_file)
 # N scanners calibrated together (laser_node.calibration.joint; config/calibration_industrial.yaml for the four-corner
 # robot): each {name, pose: [x m, y m, yaw rad] measured in base_footprint, topic (default <name>/scan), frame
 # (default the name)}; the first is the gauge, held at its pose. [] = the two-scanner calibration (transform.txt).

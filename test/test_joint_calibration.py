@@ -16,7 +16,8 @@ import pytest
 import yaml
 
 from laser_node import files, geometry, lines
-from laser_node.calibration import CalibrationParams, JointCalibrator, JointCycle, joint_alignment, stopping_decision
+from laser_node.calibration import (CalibrationParams, JointCalibrator, JointCycle, joint_alignment, joint_report,
+                                   report_text, stopping_decision, write_report)
 from laser_node.calibration.correspondence import free_space_violations
 from laser_node.calibration.joint import ScannerCloud, point_noise
 from laser_node.sim import Simulation, load_world
@@ -87,6 +88,47 @@ def test_a_refused_cycle_saves_nothing_and_the_stopping_rule_reads_the_least_cer
     assert stopping_decision([refused, accepted], 2, 10, 100, params) == ('save', 'ok')
 
 
+@pytest.mark.unit
+def test_the_joint_report_gives_each_scanners_mounting_uncertainty_and_checks_and_the_loop_closure(tmp_path):
+    params = CalibrationParams()
+    covariances = {'a': np.zeros((3, 3)), 'b': np.diag([4e-8, 1e-8, 1e-10]), 'c': np.diag([1e-8, 9e-8, 4e-10])}
+    mountings = {'a': (1.0, 0.5, 0.78), 'b': (1.0, -0.5, -0.78), 'c': (-1.0, 0.0, 3.1)}
+    figures = {n: {'dock_points': 400, 'offset_m': 0.003, 'free_space_share': 0.004, 'free_space_pair': (n, 'a'),
+                   'overlap_points': 350, 'overlap_rms_m': 0.002, 'change_xy_m': 1e-4, 'change_yaw_rad': 2e-5}
+               for n in ('b', 'c')}
+    first = JointCycle(1, False, 'first cycle: waiting for a second one that agrees', mountings=mountings,
+                       covariances=covariances, pose_scans=(100,), evidence=figures)
+    saved = JointCycle(2, True, 'ok', mountings=mountings, covariances=covariances, pose_scans=(200,),
+                       evidence=figures, loop_closure=(1e-4, -2e-4, 1e-5), loop_sigma=(3e-4, 2e-5),
+                       residual_rms=0.004, pairs=2400)
+    data = write_report(str(tmp_path / 'mountings_report.yaml'), joint_report(
+        [first, saved], params, 'a', 100.0, 130.0, 'mountings.yaml', 'reference.pcd', saved))
+    assert yaml.safe_load((tmp_path / 'mountings_report.yaml').read_text()) == yaml.safe_load(yaml.safe_dump(data))
+    assert (data['result'], data['cycles']['run'], data['cycles']['accepted']) == ('saved', 2, 1)
+    assert data['files'] == {'mountings': 'mountings.yaml', 'reference': 'reference.pcd'}
+    assert data['mode']['gauge'] == 'a' and data['time']['duration_s'] == 30.0
+    by_name = {s['name']: s for s in data['scanners']}
+    assert list(by_name) == ['a', 'b', 'c'] and 'checks' not in by_name['a']  # the gauge is as measured
+    assert [s['gauge'] for s in data['scanners']] == [True, False, False]
+    assert by_name['b']['xyz_yaw'] == [1.0, -0.5, -0.78]
+    assert math.isclose(by_name['b']['uncertainty']['sigma_x_m'], 2e-4)
+    assert math.isclose(by_name['c']['uncertainty']['weakest_translation']['sigma_m'], 3e-4)
+    assert abs(by_name['c']['uncertainty']['weakest_translation']['direction_deg_in_base_footprint']) == 90.0
+    checks = by_name['c']['checks']
+    assert checks['free_space_violations'] == {'share': 0.004, 'limit': params.max_free_space_violations,
+                                               'worst_pair': ['c', 'a']}
+    assert checks['overlap']['points'] == 350 and checks['offset_from_measured']['m'] == 0.003
+    assert data['loop_closure']['measured'] and data['loop_closure']['sigma_xy_yaw'] == [3e-4, 2e-5]
+    assert data['poses_used'] == {'count': 1, 'scans_per_pose': [200]}
+    text = report_text(data)
+    assert 'c: x -1.0000 m, y 0.0000 m' in text and '0.4 % free-space violations, 350 overlapping pairs' in text
+    assert 'loop closure: 0.22 mm / 0.0006 deg' in text
+    # A run that saved nothing says why, from the last cycle's figures.
+    refused = joint_report([first], params, 'a', 100.0, 110.0, refusal='not decided within 30 cycles')
+    assert (refused['result'], refused['reason']) == ('refused', 'not decided within 30 cycles')
+    assert not refused['loop_closure']['measured'] and refused['scanners'][1]['checks']['overlap']['points'] == 350
+
+
 @pytest.mark.slow
 def test_a_scanner_mounted_90_deg_off_its_measured_mounting_is_refused():
     sim = hall_robot(seed=4)
@@ -97,6 +139,8 @@ def test_a_scanner_mounted_90_deg_off_its_measured_mounting_is_refused():
     assert not any(c.accepted for c in calibrator.history)
     for cycle in calibrator.history:
         assert 'laser_rear_left' in cycle.reason, cycle.reason
+    data = joint_report(calibrator.history, calibrator.params, 'laser_front_left', 0.0, 1.0)
+    assert data['result'] == 'refused' and 'laser_rear_left' in data['reason']
 
 
 @pytest.mark.slow

@@ -19,8 +19,10 @@ N scanners (~scanners, the industrial robot: calibration.launch robot:=industria
 config/calibration_industrial.yaml): every listed scanner's mounting in base_footprint is calibrated at
 once from their overlaps (JointCalibrationNode, laser_node.calibration.joint; the first scanner is held
 at its measured pose), judged by the same checks scanner by scanner and by the loop closure; an
-accepted calibration writes the reference (every scanner) and ``~mountings_file`` (mountings.yaml),
-each atomically, a refused one nothing; ~cycles and the exit statuses as below. ``~scanners`` [] (the
+accepted calibration writes the reference (every scanner), ``~mountings_file`` (mountings.yaml) and
+the calibration report beside it (``<mountings>_report.yaml``, or ``~report_file``; per scanner its
+mounting, 1-sigma and the checks' figures, the loop closure), each atomically, a refused one only
+``<report>.refused.yaml``; ~cycles and the exit statuses as below. ``~scanners`` [] (the
 default) is the two-scanner calibration described here.
 
 The mounting on TF: with ``~use_tf`` laser_left's mounting is read once at
@@ -70,14 +72,13 @@ import sys
 import threading
 import time
 
-import yaml
-
 import rospy
 from sensor_msgs.msg import LaserScan, PointCloud2
 from std_msgs.msg import Header
 
 from laser_node import cloud, files, geometry, icp, mounting, pipeline
-from laser_node.calibration import CycleResult, progress, report, report_text, stopping_decision, target_sigma
+from laser_node.calibration import (CycleResult, joint_report, progress, report, report_text, stopping_decision,
+                                   target_sigma, write_report)
 from laser_node.msg import CalibrationProgress
 from laser_node.scan import check_scan
 from laser_node_ros.common import ParameterError, ThrottledLog, left_mounting, path_value, read_params, run_node
@@ -319,30 +320,29 @@ class CalibrationNode:
         data = self.report()
         if self.saved_mounting is not None and self.saved:
             data['laser_right_mounting'] = dict(self.saved_mounting)
-
-        def write(tmp):
-            with open(tmp, 'w') as f:
-                f.write('# laser_calibration report (laser_node): units in the keys; see README "Calibration report"\n')
-                yaml.safe_dump(data, f, default_flow_style=None, sort_keys=False, width=120)
-        files.atomic_write(path, write)
-        return data
+        return write_report(path, data)
 
     def finish(self, error):
         if self.done.is_set():
             return
         self.exit_reason = error
         self.done.set()
-        try:
-            # A run that saved nothing must not overwrite the report of the files it kept.
-            root, ext = os.path.splitext(self.report_file)
-            data = self.write_report(self.report_file if self.saved else root + '.refused' + ext)
-            rospy.loginfo('laser_calibration report:\n%s', report_text(data))
-        except (OSError, ValueError) as exc:
-            rospy.logerr('laser_calibration: could not write the report: %s', exc)
+        write_final_report(self)
         if error:
             rospy.logerr('laser_calibration: %s%s', error,
                          '' if not self.saved else ' (an earlier accepted cycle was saved)')
         rospy.signal_shutdown('calibration finished')
+
+
+def write_final_report(node):
+    """The report at the end of a run: over the saved one's, or beside it as <report>.refused.yaml when the run
+    saved nothing (a run that saved nothing must not overwrite the report of the files it kept); logged."""
+    try:
+        root, ext = os.path.splitext(node.report_file)
+        data = node.write_report(node.report_file if node.saved else root + '.refused' + ext)
+        rospy.loginfo('laser_calibration report:\n%s', report_text(data))
+    except (OSError, ValueError) as exc:
+        rospy.logerr('laser_calibration: could not write the report: %s', exc)
 
 
 # [s] of scan stamps fed to the averages at a time. A turn between batches shows in the first chunk that
@@ -359,7 +359,8 @@ class JointCalibrationNode:
     the callbacks only queue, at most ~scans_per_cycle scans per scanner, the newest). Every
     ~scans_per_cycle scans at the current pose a cycle runs laser_node.calibration.JointCalibrator, which judges the joint result by the same named checks,
     scanner by scanner, then the loop closure. An accepted cycle writes the reference (every scanner at
-    the first pose) and then mountings.yaml, each atomically; a refused calibration writes nothing.
+    the first pose), then mountings.yaml and the report (laser_node.calibration.joint_report), each atomically;
+    a refused calibration writes only the report, as <report>.refused.yaml.
     ~cycles and the default length (~cycles 0, laser_node.calibration.stopping) end it as they end the
     two-scanner calibration, with the same exit statuses. With ~poses > 1 the robot is turned in place
     between batches: the chunk in which it turned is left out, the next pose averaged from the one after.
@@ -378,11 +379,14 @@ class JointCalibrationNode:
         self.scans_per_cycle, self.scan_timeout = values['scans_per_cycle'], values['scan_timeout']
         self.mountings_file = path_value(values, 'mountings_file')
         self.reference_file = path_value(values, 'reference_file')
-        for path in (self.reference_file, self.mountings_file):
+        # '' (config/calibration.yaml) = <mountings>_report.yaml beside the mountings file
+        self.report_file = (path_value(values, 'report_file') if values['report_file']
+                            else os.path.splitext(self.mountings_file)[0] + '_report.yaml')
+        for path in (self.reference_file, self.mountings_file, self.report_file):
             problem = files.check_writable(path)
             if problem:
-                raise ParameterError('cannot write %s: %s; choose another path (~mountings_file, ~reference_file) '
-                                     'or fix the permissions' % (path, problem))
+                raise ParameterError('cannot write %s: %s; choose another path (~mountings_file, ~reference_file, '
+                                     '~report_file) or fix the permissions' % (path, problem))
         self.calibrator = pipeline.make_joint_calibrator(values)
         self.params = self.calibrator.params
         self.names = [s['name'] for s in self.scanners]
@@ -393,6 +397,9 @@ class JointCalibrationNode:
         self.averaged = 0                           # scans averaged at the current pose since the last cycle
         self.last_scan = [None] * len(self.scanners)  # [s] ROS time of each scanner's last scan
         self.saved = False
+        self.saved_cycle = None
+        self.exit_reason = None
+        self.wall_started = time.time()
         self.done = threading.Event()
         self.warn = ThrottledLog()
         self.pub_combined = rospy.Publisher('calibration/combined_cloud', PointCloud2, queue_size=1, latch=True)
@@ -505,13 +512,24 @@ class JointCalibrationNode:
         icp.write_pcd(self.reference_file, result.reference)
         self.calibrator.save(result, self.mountings_file)
         self.saved = True
-        rospy.loginfo('laser_calibration: calibration saved: %s (%d reference points) and %s', self.reference_file,
-                      len(result.reference), self.mountings_file)
+        self.saved_cycle = result
+        self.write_report(self.report_file)
+        rospy.loginfo('laser_calibration: calibration saved: %s (%d reference points), %s and %s',
+                      self.reference_file, len(result.reference), self.mountings_file, self.report_file)
+
+    def write_report(self, path):
+        calibrator = self.calibrator
+        return write_report(path, joint_report(calibrator.history, self.params, calibrator.names[calibrator.gauge],
+                                               self.wall_started, time.time(), self.mountings_file,
+                                               self.reference_file, self.saved_cycle,
+                                               None if self.saved else self.exit_reason))
 
     def finish(self, error):
         if self.done.is_set():
             return
+        self.exit_reason = error
         self.done.set()
+        write_final_report(self)
         if error:
             rospy.logerr('laser_calibration: %s%s', error,
                          '' if not self.saved else ' (an earlier accepted cycle was saved)')

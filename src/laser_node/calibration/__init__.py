@@ -15,7 +15,7 @@ module of its own:
   calibrator      Calibrator: a cycle's candidates, winner, rival, evidence and verdict
   result          CycleResult: one judged cycle
   stopping        the default length: when to save, when to refuse; the progress after each cycle
-  reporting       the calibration report (YAML dict, operator text)
+  reporting       the calibration report (YAML dict, operator text), the joint one per scanner
 
 Several poses (~poses > 1). The operator (or a command) turns the robot in
 place a few degrees between static batches; each batch is averaged on its
@@ -39,7 +39,7 @@ from laser_node.calibration.fit import FineResult, PoseClouds, fine_alignment
 from laser_node.calibration.joint import JointCalibrator, JointCycle, JointFit, joint_alignment
 from laser_node.calibration.params import MODES, CalibrationParams
 from laser_node.calibration.reference import near_robot, reference_cloud
-from laser_node.calibration.reporting import report, report_text
+from laser_node.calibration.reporting import joint_report, report, report_text, write_report
 from laser_node.calibration.result import CycleResult
 from laser_node.calibration.stopping import (DefaultLength, Progress, at_target, calibrate_to_target, progress,
                                              scans_to_target, stopping_decision, target_sigma)
@@ -48,6 +48,6 @@ __all__ = ['BeamAverager', 'ScanPairAverage', 'ScanSetAverage', 'Calibrator', 'R
            'Check',
            'BearingIndex', 'free_space_violations', 'nearest', 'nearest_distances', 'FineResult', 'PoseClouds',
            'fine_alignment', 'JointCalibrator', 'JointCycle', 'JointFit', 'joint_alignment', 'CalibrationParams',
-           'near_robot', 'reference_cloud', 'report', 'report_text',
+           'near_robot', 'reference_cloud', 'report', 'report_text', 'joint_report', 'write_report',
            'CycleResult', 'DefaultLength', 'at_target', 'calibrate_to_target', 'scans_to_target',
            'stopping_decision', 'target_sigma', 'MODES', 'Progress', 'progress']

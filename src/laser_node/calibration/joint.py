@@ -444,6 +444,10 @@ class JointCycle:
     loop_sigma: Optional[tuple] = None    # (xy m, yaw rad) 1-sigma of that closure, from the pairwise fits
     loop_note: str = ''                   # why the loop closure was not measured ('' when it was)
     overlap: Dict[str, int] = field(default_factory=dict)  # name -> its pairs within ~overlap_distance
+    evidence: Dict[str, dict] = field(default_factory=dict)  # name -> the figures its named checks judged
+    residual_rms: float = math.nan        # [m] RMS of the joint solve's point-to-line pairs in its last window
+    pairs: int = 0                        # those pairs, every ordered pair of scanners at every pose
+    inflation: Optional[dict] = None      # factors (>= 1) the covariances were scaled by (JointFit.inflation)
     poses: int = 1
     pose_scans: tuple = ()
     reference: Optional[np.ndarray] = None  # (N, 2) in base_footprint, every scanner at the first pose (accepted)
@@ -739,9 +743,15 @@ class JointCalibrator:
         best = min(candidates, key=lambda f: (not self._plausible(f, poses), f.cost))
         result.mountings = {n: tuple(float(v) for v in best.mountings[k]) for k, n in enumerate(self.names)}
         result.covariances = {n: best.covariance[k] for k, n in enumerate(self.names)}
+        result.residual_rms, result.pairs = best.residual_rms, int(sum(best.pairs.values()))
+        result.inflation = best.inflation
         last, self.last = self.last, None
         evidence = {k: self._evidence(best, k, None, current, poses, last) for k in self.free}
         result.overlap = {self.names[k]: e.overlap_points for k, e in evidence.items()}
+        result.evidence = {self.names[k]: {
+            'dock_points': e.right_dock, 'offset_m': e.offset, 'free_space_share': e.violations,
+            'free_space_pair': e.violation_pair, 'overlap_points': e.overlap_points, 'overlap_rms_m': e.rms,
+            'change_xy_m': e.change_xy, 'change_yaw_rad': e.change_yaw} for k, e in evidence.items()}
         before_rival = RESULT_CHECKS[:[c.name for c in RESULT_CHECKS].index('unambiguous')]
         checks = [(before_rival, k) for k in self.free]
         if all(first_refusal(before_rival, e)[0] is None for e in evidence.values()):

@@ -205,7 +205,7 @@ CALIBRATION = node_rows('laser_calibration', [
           low_open=True),
     PAIR_SLOP,
     Param('report_file', '', '', "the report of the saved calibration; '': next to ~transform_file "
-          '(with ~save_transform false, <reference>_report.yaml)'),
+          '(with ~save_transform false, <reference>_report.yaml; with ~scanners, <mountings_file>_report.yaml)'),
     Param('publish_tf', False, '', 'publish the saved mounting on /tf_static (base_footprint -> laser_right, and '
           '-> laser_left unless ~use_tf); false where a URDF already publishes them'),
 ], CALIBRATION_SCANNERS, TF_ROWS, table(CalibrationParams), icp_rows('icp_coarse/', CALIBRATION_COARSE_ICP))

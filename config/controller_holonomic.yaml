@@ -13,7 +13,8 @@ rate: 50.0                # [Hz] (> 0.0 and <= 1000.0) control loop
 marker_rate: 2.0          # [Hz] (> 0.0 and <= 30.0) ~markers for rviz: goal, staging pose, dock outline, state
 turn_tolerance: 0.02      # [rad] (> 0.0) heading error that, with the position within approach_tolerance,
                           # ends the approach
-turn_kp: 1.2              # [1/s] (> 0.0) the approach's turn rate per radian of heading error
+turn_kp: 1.2              # [1/s] (> 0.0) the approach's turn rate per radian of heading error within turn_tolerance;
+                          # outside it the turn brakes on half of angular_acceleration onto turn_kp x turn_tolerance
 turn_ki: 0.3              # [1/s^2] (>= 0.0) not read: no PI turn in this profile
 turn_integral_limit: 0.3  # [rad s] (>= 0.0) not read
 drive_heading_kp: 1.0     # [1/s] (>= 0.0) not read: the approach aims its line, it does not steer onto it
@@ -22,13 +23,16 @@ max_angular_speed: 0.6    # [rad/s] (> 0.0) fastest turn
 min_angular_speed: 0.03   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller turn commands are raised to this: above
                           # the mecanum wheels' dead band (5 mm/s at the lever (track + wheelbase) / 2 = 0.23 m: 0.022
                           # rad/s); lower than a differential base's, so the last tenths of a degree do not overshoot
-drive_speed: 0.07         # [m/s] (> 0.0) approach speed near the goal
-far_drive_speed: 0.2      # [m/s] (> 0.0 and <= 0.3) approach speed farther than slow_distance (bounded by stopping
-                          # within 0.5 s of a dead scanner, as the precise profile's)
-slow_distance: 0.2        # [m] (>= 0.0) where the approach begins to slow, in proportion to the distance left
-max_lateral_speed: 0.2    # [m/s] (> 0.0 and <= 0.3) fastest sideways (linear.y); a line needing more is driven
+drive_speed: 0.07         # [m/s] (> 0.0) approach speed at approach_tolerance: the end of its braking curve (on half
+                          # of linear_acceleration; the other half is the ramp's margin for the base's latency)
+far_drive_speed: 0.3      # [m/s] (> 0.0 and <= 0.3) fastest approach: a mecanum AGV drives 0.3-1 m/s near a station;
+                          # bounded by stopping within 0.5 s of a dead scanner (stale_timeout, then 0.3 m/s braked at
+                          # 0.5 m/s^2 in 0.6 s and 9 cm)
+slow_distance: 0.2        # [m] (>= 0.0) not read: the approach slows on its braking curve, not in proportion
+max_lateral_speed: 0.3    # [m/s] (> 0.0 and <= 0.3) fastest sideways (linear.y); a line needing more is driven
                           # slower along the same line
-linear_acceleration: 0.5  # [m/s^2] (> 0.0) the approach changes its speed at most this fast (at or below the base's)
+linear_acceleration: 0.5  # [m/s^2] (> 0.0) the approach changes its speed at most this fast (x and y together; at or
+                          # below the base's: a mecanum AGV ~0.5 m/s^2) and brakes on half of it
 angular_acceleration: 1.5 # [rad/s^2] (> 0.0) and its turn rate
 approach_tolerance: 0.03  # [m] (> 0.0) distance that ends the approach (with turn_tolerance)
 fine_speed: 0.04          # [m/s] (> 0.0) creep speed of the fine moves (above the wheel dead band)
@@ -44,7 +48,8 @@ turning_centre_prior_sigma: 0.01  # [m] (> 0.0) 1 sigma of that prior; each stil
 still_measurement_sigma: 0.0007   # [m] (> 0.0) 1 sigma of a still measurement (averaged alignments)
 max_turning_centre: 0.05  # [m] (> 0.0) an estimate farther than this from base_footprint is refused
 settle_time: 0.2          # [s] (>= 0.0) wait after stopping before a still measurement
-measure_frames: 10        # (>= 1) alignments averaged per still measurement
+measure_frames: 6         # (>= 1) alignments averaged per still measurement: 0.6 s of a 10 Hz scanner; their mean is
+                          # well inside the tolerances (bench/results_holonomic.md: within 0.8 mm and 0.06 deg)
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency
 autostart_max_time: 180.0 # [s] (> 0.0) with ~autostart: the deadline of the Dock goal sent at start

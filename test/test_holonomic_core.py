@@ -101,7 +101,8 @@ def test_the_approach_moves_toward_the_goal_and_turns_to_its_heading_at_once_whe
     direction = math.atan2(twist.vy, twist.vx)
     assert abs(geometry.wrap_angle(direction - math.atan2(goal[1], goal[0]))) < 1e-6
     assert math.hypot(twist.vx, twist.vy) > 0.1 and twist.wz * goal[2] > 0.0
-    assert math.hypot(twist.vx, twist.vy) <= 0.2 + 1e-9 and abs(twist.vy) <= 0.2 + 1e-9
+    p = regulator.p
+    assert math.hypot(twist.vx, twist.vy) <= p.far_drive_speed + 1e-9 and abs(twist.vy) <= p.max_lateral_speed + 1e-9
 
 
 def test_the_approach_ramps_within_its_accelerations_and_a_stale_target_stops_it_at_once():

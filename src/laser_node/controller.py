@@ -197,9 +197,9 @@ class HolonomicParams(RegulatorParams):
     final_tolerance: float = default_of(RegulatorParams, 'final_tolerance', 0.001)    # 0.06 deg
     # A mecanum wheel turns the base with the lever (track + wheelbase) / 2: its dead band is a slower turn.
     min_angular_speed: float = default_of(RegulatorParams, 'min_angular_speed', 0.03)
-    far_drive_speed: float = default_of(PreciseParams, 'far_drive_speed', 0.2)
-    slow_distance: float = default_of(PreciseParams, 'slow_distance', 0.2)
-    max_lateral_speed: float = param_field(0.2, 'm/s', 'fastest sideways (linear.y; a line needing more is driven '
+    far_drive_speed: float = default_of(PreciseParams, 'far_drive_speed', 0.3)
+    slow_distance: float = default_of(PreciseParams, 'slow_distance', 0.2)     # not read: braking curves instead
+    max_lateral_speed: float = param_field(0.3, 'm/s', 'fastest sideways (linear.y; a line needing more is driven '
                                            'slower along the same line)', low=0.0, low_open=True, high=0.3)
     linear_acceleration: float = param_field(0.5, 'm/s^2', 'the approach changes its speed at most this fast '
                                              '(x and y together; the base\'s own limit or below)',
@@ -216,7 +216,7 @@ class HolonomicParams(RegulatorParams):
     still_measurement_sigma: float = default_of(PreciseParams, 'still_measurement_sigma', 0.0007)
     max_turning_centre: float = default_of(PreciseParams, 'max_turning_centre', 0.05)
     settle_time: float = default_of(PreciseParams, 'settle_time', 0.2)
-    measure_frames: int = default_of(PreciseParams, 'measure_frames', 10)
+    measure_frames: int = default_of(PreciseParams, 'measure_frames', 6)
     max_fine_iterations: int = default_of(PreciseParams, 'max_fine_iterations', 8)
     stop_lead_time: float = default_of(PreciseParams, 'stop_lead_time', 0.05)
 
@@ -697,12 +697,18 @@ class HolonomicRegulator(PreciseRegulator):
 
     The approach drives the steered point straight at the goal from wherever
     it lies (ahead, beside or behind: nothing here turns to face it), turning
-    to the goal heading on the way, with the speed slowing into the goal as
-    the precise approach does and every command ramped within the
-    accelerations. Within `approach_tolerance` and `turn_tolerance` the
-    precise fine stage takes over: each correction after a still measurement
-    is one straight move onto the goal pose in x, y and yaw together (no
-    back-off: a sideways error is driven out sideways).
+    to the goal heading on the way, every command ramped within the
+    accelerations. It slows on braking curves (BRAKING_SHARE of the
+    accelerations) onto `drive_speed` at `approach_tolerance` and onto
+    `turn_kp` x `turn_tolerance` at `turn_tolerance`: it decelerates no sooner
+    than the base must, where a proportional slowing crawls the last
+    decimetres and radians. Within `approach_tolerance` and `turn_tolerance`
+    the precise fine stage takes over, at once with a move on odometry onto
+    the approach's last estimate of the goal (no still measurement where the
+    approach ended: the moving estimate is a few millimetres good, and the
+    move's end is measured still anyway); each correction after a still
+    measurement is one straight move onto the goal pose in x, y and yaw
+    together (no back-off: a sideways error is driven out sideways).
     """
     params_class = HolonomicParams
     bases = ('holonomic',)
@@ -717,7 +723,9 @@ class HolonomicRegulator(PreciseRegulator):
 
     def regulate(self, now, robot):
         if self.status in (TURNING, DRIVING):
-            return self.holonomic_approach(now, robot)
+            twist = self.holonomic_approach(now, robot)
+            if self.status in (TURNING, DRIVING):
+                return twist
         self.commanded = STOP
         stage = self.stage
         if stage.phase == FinePhase.MOVE:
@@ -735,8 +743,10 @@ class HolonomicRegulator(PreciseRegulator):
         gx, gy, gangle = relative_se2(robot, self.goal_odom)
         distance = math.hypot(gx, gy)
         if distance < p.approach_tolerance and abs(gangle) < p.turn_tolerance:
+            # On without stopping, on odometry onto the approach's last laser estimate of the goal: the fine
+            # stage's first still measurement then checks a move onto the goal, not where the approach ended.
             self.begin_fine(now)
-            self.commanded = STOP
+            self.start_plan(now, FINE, robot, self.route(robot, self.goal_odom))
             return STOP
         self.status = DRIVING
         vx = vy = 0.0
@@ -745,10 +755,27 @@ class HolonomicRegulator(PreciseRegulator):
             vx, vy = speed * gx / distance, speed * gy / distance
             if abs(vy) > p.max_lateral_speed:   # slower along the same line
                 vx, vy = vx * p.max_lateral_speed / abs(vy), math.copysign(p.max_lateral_speed, vy)
-        w = self.clamp_w(p.turn_kp * gangle, allow_small=distance >= p.approach_tolerance)
+        w = self.clamp_w(self.approach_turn_rate(gangle), allow_small=distance >= p.approach_tolerance)
         self.commanded = ramped(self.commanded, Twist(vx, vy, w), p.linear_acceleration * self.step_period,
                                 p.angular_acceleration * self.step_period)
         return self.commanded
+
+    def approach_speed(self, aim_distance):
+        """[m/s] on the braking curve onto the goal: `drive_speed` at `approach_tolerance`, faster farther out as
+        braking at BRAKING_SHARE of `linear_acceleration` allows, at most `far_drive_speed`."""
+        p = self.p
+        braking = 2.0 * BRAKING_SHARE * p.linear_acceleration * max(aim_distance - p.approach_tolerance, 0.0)
+        return min(p.far_drive_speed, math.sqrt(p.drive_speed ** 2 + braking))
+
+    def approach_turn_rate(self, gangle):
+        """[rad/s] toward the heading error `gangle` [rad]: within `turn_tolerance` turn_kp on it, outside on the
+        braking curve onto the tolerance (BRAKING_SHARE of `angular_acceleration`; clamp_w bounds it)."""
+        p = self.p
+        error = abs(gangle)
+        if error <= p.turn_tolerance:
+            return p.turn_kp * gangle
+        braking = 2.0 * BRAKING_SHARE * p.angular_acceleration * (error - p.turn_tolerance)
+        return math.copysign(math.sqrt((p.turn_kp * p.turn_tolerance) ** 2 + braking), gangle)
 
     def aim_point(self, robot):
         return self.goal_odom
@@ -760,6 +787,11 @@ class HolonomicRegulator(PreciseRegulator):
     def retreat_plan(self, robot, goal, distance):
         """One straight move onto the staging pose, heading as the goal on arrival: no turn to face anything."""
         return [(POSE, staging_pose(goal, distance))]
+
+
+# Share of the holonomic approach's accelerations its braking curves plan with: the rest is the ramp's margin, for
+# the base's actuation latency and for a goal that moves by the next Target's correction.
+BRAKING_SHARE = 0.5
 
 
 def ramped(last, wanted, linear_step, angular_step):

@@ -20,9 +20,12 @@ at most 0.5). Writes bench/results_holonomic.md.
 told: wheels and turning centre drawn with the seed, the scanners at a calibration's mountings,
 laser_node.sim.scenarios.calibrated_scanners) in industrial_hall.yaml, a dock taught at its station
 with the four-scanner Teach path, then `--trials` holonomic dockings over the six families of
-scenarios.ALL_SIDES (six per robot, seeds from --first); with --differential N the first robot's first N
-starts docked again by the precise profile (`~base differential`: linear.y 0) for the time ratio. Reported: docked, error,
-heading, time, the retries as a histogram. Writes bench/results_holonomic_industrial.md.
+scenarios.ALL_SIDES (six per robot, seeds from --first). A differential base cannot back onto the station
+(the precise profile's approach drives forward), so with --differential N the time ratio is measured front
+first: N robots (seeds from --first) dock onto a dock taught at the station turned half round (`~dock_side
+front`), from the same world starts of the thesis' four families, by the holonomic profile and by the precise
+one (`~base differential`: linear.y 0). Reported: docked, error, heading, time, the retries as a histogram.
+Writes bench/results_holonomic_industrial.md.
 """
 import argparse
 import collections
@@ -36,8 +39,8 @@ import numpy as np
 
 from laser_node import geometry
 from laser_node.pipeline import read_config as config
-from laser_node.sim.scenarios import (ALL_SIDES, calibrated_scanners, calibrated_sim, dock_from, industrial_sim,
-                                      industrial_start, reference_of, taught_industrial_dock)
+from laser_node.sim.scenarios import (ALL_SIDES, THESIS_FAMILIES, calibrated_scanners, calibrated_sim, dock_from,
+                                      industrial_sim, industrial_start, reference_of, taught_industrial_dock)
 
 HERE = Path(__file__).resolve().parent
 
@@ -82,37 +85,63 @@ def retries(run):
                default=0)
 
 
-def industrial_rows(trials, first, differential_starts):
-    """Rows of `trials` holonomic dockings of the industrial robot (six starts per seeded robot) and of
-    `differential_starts` of the first robot's starts docked by the precise profile."""
+def industrial_row(sim, goal, reference, scanners, seed, name, start, base_type, docking=None):
+    """One docking of the industrial robot from `start` (goal frame) by `base_type`'s profile (BASES); its row."""
+    profile, base = BASES[base_type]
+    run = dock_from(sim, goal, start, reference, None, profile=profile, aligner=INDUSTRIAL_ALIGNER,
+                    scan_combiner=scanners, timeout=INDUSTRIAL_TIMEOUT, base=base, docking=docking)
+    dx, dy, dyaw = geometry.relative_se2(goal, run.final)
+    row = {'seed': seed, 'start': name, 'base': base_type, 'result': run.result,
+           'error_mm': math.hypot(dx, dy) * 1e3, 'heading_deg': abs(math.degrees(dyaw)),
+           'time_s': run.time, 'retries': retries(run), 'detail': run.states[-1][2],
+           'distance_m': math.hypot(start[0], start[1])}
+    print('%s seed %2d %-6s %-7s %6.2f mm %6.3f deg %5.1f s  %d retries  %s' % (
+        base_type, seed, name, row['result'], row['error_mm'], row['heading_deg'], row['time_s'],
+        row['retries'], row['detail']), flush=True)
+    return row
+
+
+def industrial_robot(seed):
+    """(sim, scanners, station): the seeded industrial robot, its calibrated ~scanners, standing at the station's
+    goal (world), where it backs on."""
+    sim = industrial_sim(seed=seed)
+    return sim, calibrated_scanners(sim), sim.true_pose()
+
+
+def industrial_rows(trials, first):
+    """Rows of `trials` holonomic dockings of the industrial robot onto its station (six starts per seeded
+    robot, seeds from `first`)."""
     rows = []
     seed = first
     while len(rows) < trials:
-        sim = industrial_sim(seed=seed)
-        scanners = calibrated_scanners(sim)
+        sim, scanners, _ = industrial_robot(seed)
         reference, goal = taught_industrial_dock(sim, scanners)
         rng = np.random.default_rng(seed)
         starts = [(family, industrial_start(family, rng, mirrored=bool(seed % 2))) for family in ALL_SIDES]
-        bases = [('omni', 'holonomic', 'holonomic')]
-        if seed == first and differential_starts:
-            bases.append(('diff', 'precise', 'differential'))
-        for base_type, profile, base in bases:
-            for name, start in starts[:trials - len([r for r in rows if r['base'] == 'omni'])
-                                      if base_type == 'omni' else differential_starts]:
-                run = dock_from(sim, goal, start, reference, None, profile=profile, aligner=INDUSTRIAL_ALIGNER,
-                                scan_combiner=scanners, timeout=INDUSTRIAL_TIMEOUT, base=base)
-                dx, dy, dyaw = geometry.relative_se2(goal, run.final)
-                row = {'seed': seed, 'start': name, 'base': base_type, 'result': run.result,
-                       'error_mm': math.hypot(dx, dy) * 1e3, 'heading_deg': abs(math.degrees(dyaw)),
-                       'time_s': run.time, 'retries': retries(run), 'detail': run.states[-1][2],
-                       'distance_m': math.hypot(start[0], start[1])}
-                rows.append(row)
-                print('%s seed %2d %-6s %-7s %6.2f mm %6.3f deg %5.1f s  %d retries  %s' % (
-                    base_type, seed, name, row['result'], row['error_mm'], row['heading_deg'], row['time_s'],
-                    row['retries'], row['detail']), flush=True)
+        rows += [industrial_row(sim, goal, reference, scanners, seed, name, start, 'omni')
+                 for name, start in starts[:trials - len(rows)]]
         seed += 1
-        if len([r for r in rows if r['base'] == 'omni']) >= trials:
-            break
+    return rows
+
+
+def front_first_rows(robots, first):
+    """Rows of the industrial robot docking front first, by the holonomic profile and by the precise one
+    (linear.y 0), `robots` seeded robots from `first`: a dock taught at the station with the robot turned half
+    round (its front scanners facing the station, ~dock_side front), the same world starts as the station's
+    thesis families (near, far, left, right: out in the hall, facing the station), so no turn round on the way.
+    A differential base cannot back onto the station: the precise profile's approach drives forward."""
+    rows = []
+    for seed in range(first, first + robots):
+        sim, scanners, station = industrial_robot(seed)
+        sim.set_pose(sim.time, *geometry.compose_se2(station, (0.0, 0.0, math.pi)))
+        sim.advance_to(sim.time + 0.5)
+        reference, goal = taught_industrial_dock(sim, scanners)
+        rng = np.random.default_rng(seed)
+        starts = [(family, geometry.relative_se2(goal, geometry.compose_se2(
+            station, industrial_start(family, rng, mirrored=bool(seed % 2))))) for family in THESIS_FAMILIES]
+        for base_type in BASES:
+            rows += [industrial_row(sim, goal, reference, scanners, seed, name, start, base_type,
+                                    docking={'dock_side': 'front'}) for name, start in starts]
     return rows
 
 
@@ -120,8 +149,7 @@ def figure_from_behind(path, seed=3):
     """doc/docking_from_behind.png: the industrial robot docking from behind (the station behind it, out of
     view of its front scanners), its path on the ground truth and the final pose around the goal."""
     from laser_node import figures
-    sim = industrial_sim(seed=seed)
-    scanners = calibrated_scanners(sim)
+    sim, scanners, _ = industrial_robot(seed)
     reference, goal = taught_industrial_dock(sim, scanners)
     start = industrial_start('behind', np.random.default_rng(seed))
     run = dock_from(sim, goal, start, reference, None, profile='holonomic', aligner=INDUSTRIAL_ALIGNER,
@@ -134,9 +162,7 @@ def figure_from_behind(path, seed=3):
     print('wrote', path)
 
 
-def industrial_report(rows, args, wall):
-    omni = [r for r in rows if r['base'] == 'omni']
-    diff = [r for r in rows if r['base'] == 'diff']
+def industrial_report(omni, front, args, wall):
     lines = ['# Holonomic docking of the industrial robot from any side', '',
              'Command: `nice ./run.sh shell /usr/bin/python3 bench/bench_holonomic.py --robot industrial --trials %d '
              '--first %d --differential %d`' % (args.trials, args.first, args.differential),
@@ -147,17 +173,10 @@ def industrial_report(rows, args, wall):
              'behind (the station out of view of the front scanners). Timeout %.0f s.' % INDUSTRIAL_TIMEOUT, '',
              '| base (profile) | docked | mean mm | max mm | max heading deg | median time s |',
              '|---|---|---|---|---|---|']
-    for base_type, part in (('omni (holonomic)', omni), ('mecanum, linear.y 0 (precise)', diff)):
-        if part:
-            s = summary(part)
-            lines.append('| %s | %s | %.2f | %.2f | %.3f | %.1f |' % (
-                base_type, s['docked'], s['mean_mm'], s['max_mm'], s['max_heading_deg'], s['median_time_s']))
-    pairs = [(h, d) for h, d in zip(omni, diff) if h['result'] == d['result'] == 'docked']
-    ratios = [h['time_s'] / d['time_s'] for h, d in pairs]
-    lines += ['', 'Holonomic / precise time on the same starts, docked by both (%d of %d): median %s '
-              '(goal: median <= 0.5).' % (len(pairs), len(diff),
-                                          '%.2f' % float(np.median(ratios)) if ratios else 'n/a'), '',
-              '## Per family (holonomic)', '', '| family | docked | mean mm | max mm | median time s |',
+    s = summary(omni)
+    lines.append('| omni (holonomic) | %s | %.2f | %.2f | %.3f | %.1f |' % (
+        s['docked'], s['mean_mm'], s['max_mm'], s['max_heading_deg'], s['median_time_s']))
+    lines += ['', '## Per family (holonomic)', '', '| family | docked | mean mm | max mm | median time s |',
               '|---|---|---|---|---|']
     for family in ALL_SIDES:
         part = [r for r in omni if r['start'] == family]
@@ -168,12 +187,34 @@ def industrial_report(rows, args, wall):
     histogram = collections.Counter(r['retries'] for r in omni)
     lines += ['', '## Retries (holonomic)', '', '| retries | dockings |', '|---|---|']
     lines += ['| %d | %d |' % (k, histogram[k]) for k in sorted(histogram)]
-    lines += ['', '## Every run', '', '| base | seed | start | result | error mm | heading deg | time s | retries | '
-              'last state |', '|---|---|---|---|---|---|---|---|---|']
-    for r in rows:
-        lines.append('| %s | %d | %s | %s | %.2f | %.3f | %.1f | %d | %s |' % (
-            r['base'], r['seed'], r['start'], r['result'], r['error_mm'], r['heading_deg'], r['time_s'],
-            r['retries'], r['detail']))
+    if front:
+        holonomic = [r for r in front if r['base'] == 'omni']
+        precise = [r for r in front if r['base'] == 'diff']
+        pairs = [(h, d) for h, d in zip(holonomic, precise) if h['result'] == d['result'] == 'docked']
+        ratios = [h['time_s'] / d['time_s'] for h, d in pairs]
+        lines += ['', '## Front first: holonomic against differential', '',
+                  'A differential base cannot back onto the station (the precise profile\'s approach drives forward '
+                  'onto its goal), so the time ratio is measured on a dock taught at the station with the robot '
+                  'turned half round (`~dock_side front`), from the same world starts as the near, far, left and '
+                  'right families above (seeded robots: %d, from seed %d): no turn round on the way for either profile.'
+                  % (args.differential, args.first), '',
+                  '| base (profile) | docked | mean mm | max mm | max heading deg | median time s |',
+                  '|---|---|---|---|---|---|']
+        for name, part in (('omni (holonomic)', holonomic), ('mecanum, linear.y 0 (precise)', precise)):
+            s = summary(part)
+            lines.append('| %s | %s | %.2f | %.2f | %.3f | %.1f |' % (
+                name, s['docked'], s['mean_mm'], s['max_mm'], s['max_heading_deg'], s['median_time_s']))
+        lines += ['', 'Holonomic / precise time, per start docked by both (%d of %d): median %s, range %s '
+                  '(goal: median <= 0.5).' % (len(pairs), len(precise),
+                                              '%.2f' % float(np.median(ratios)) if ratios else 'n/a',
+                                              '%.2f - %.2f' % (min(ratios), max(ratios)) if ratios else 'n/a')]
+    lines += ['', '## Every run', '', '| dock | base | seed | start | result | error mm | heading deg | time s | '
+              'retries | last state |', '|---|---|---|---|---|---|---|---|---|---|']
+    for dock, part in (('station', omni), ('front first', front)):
+        for r in part:
+            lines.append('| %s | %s | %d | %s | %s | %.2f | %.3f | %.1f | %d | %s |' % (
+                dock, r['base'], r['seed'], r['start'], r['result'], r['error_mm'], r['heading_deg'], r['time_s'],
+                r['retries'], r['detail']))
     return lines
 
 
@@ -191,9 +232,8 @@ def main():
     ap.add_argument('--first', type=int, default=1)
     ap.add_argument('--robot', choices=('turtlebot', 'industrial'), default='turtlebot')
     ap.add_argument('--trials', type=int, default=40, help='industrial: holonomic dockings (six families)')
-    ap.add_argument('--differential', type=int, default=0,
-                    help="industrial: this many of the first robot's starts also docked by the precise profile "
-                         "(slow: it does not dock this robot, see the README)")
+    ap.add_argument('--differential', type=int, default=3,
+                    help='industrial: this many robots also dock front first by both profiles (the time ratio)')
     ap.add_argument('--out', default=None)
     ap.add_argument('--figure', default=None, help='industrial: only draw the docking from behind to this PNG')
     args = ap.parse_args()
@@ -202,8 +242,9 @@ def main():
         figure_from_behind(args.figure)
         return
     if args.robot == 'industrial':
-        rows = industrial_rows(args.trials, args.first, args.differential)
-        lines = industrial_report(rows, args, time.time() - t0)
+        rows = industrial_rows(args.trials, args.first)
+        front = front_first_rows(args.differential, args.first)
+        lines = industrial_report(rows, front, args, time.time() - t0)
         out = args.out or str(HERE / 'results_holonomic_industrial.md')
         Path(out).write_text('\n'.join(lines) + '\n')
         print('\n'.join(lines[:20]))

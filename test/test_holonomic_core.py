@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from laser_node import docking, geometry, pipeline
-from laser_node.controller import (DRIVING, HolonomicParams, HolonomicRegulator, OdomHistory, Target,
+from laser_node.controller import (DRIVING, FINE, HolonomicParams, HolonomicRegulator, OdomHistory, Target,
                                    fine_move_limits)
 from laser_node.motion import POSE, OdomMoves
 from laser_node.params import ParameterError
@@ -118,6 +118,32 @@ def test_the_approach_ramps_within_its_accelerations_and_a_stale_target_stops_it
     assert np.all(np.diff(speeds) <= p.linear_acceleration * 0.02 + 1e-12) and speeds[-1] > 0.1
     twist, _ = regulator.step(0.02 * 14 + p.stale_timeout + 0.01)
     assert (twist.vx, twist.vy, twist.wz) == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize('goal, seconds', [((1.0, 0.0, 0.0), 4.0), ((0.0, 0.0, math.pi - 0.01), 6.0)],
+                         ids=['1 m ahead', 'half a turn'])
+def test_the_approach_brakes_into_the_goal_no_sooner_than_its_accelerations_need(goal, seconds):
+    """A base obeying at once, the goal fixed in odometry: the approach ends within the time a ramp up, the top
+    speed and braking at half the acceleration take (a slowing in proportion crawls: 4.2 s, 7.3 s), and it
+    asks no faster change of speed than the ramp allows."""
+    p = HolonomicParams()
+    regulator = HolonomicRegulator(p)
+    pose, t, twists = (0.0, 0.0, 0.0), 0.0, []
+    regulator.add_odom(t, pose)
+    while regulator.status != FINE and t < 10.0:
+        regulator.add_target(Target(*geometry.relative_se2(pose, goal), fitness=1e-5, stamp=t))
+        twist, _ = regulator.step(t)
+        twists.append(twist)
+        pose = geometry.compose_se2(pose, (twist.vx * 0.02, twist.vy * 0.02, twist.wz * 0.02))
+        t += 0.02
+        regulator.add_odom(t, pose)
+    assert regulator.status == FINE and t < seconds, 'the approach ended at %.2f s' % t
+    ramped = twists[:-1]   # the last: the fine stage's move takes over
+    speeds = np.array([math.hypot(w.vx, w.vy) for w in ramped])
+    rates = np.array([w.wz for w in ramped])
+    assert np.all(np.abs(np.diff(speeds)) <= p.linear_acceleration * 0.02 + 1e-9)
+    assert np.all(np.abs(np.diff(rates)) <= p.angular_acceleration * 0.02 + 1e-9)
+    assert speeds.max() <= p.far_drive_speed + 1e-9 and np.abs(rates).max() <= p.max_angular_speed + 1e-9
 
 
 def test_a_failed_holonomic_attempt_backs_off_to_the_staging_pose_in_one_straight_move():

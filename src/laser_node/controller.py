@@ -193,12 +193,13 @@ class PreciseParams(RegulatorParams):
 class HolonomicParams(RegulatorParams):
     # config/controller_holonomic.yaml holds the same. The approach moves in x, y and yaw at once (turn_kp on the
     # heading error, no turn first: turn_ki, turn_integral_limit, drive_heading_kp and retarget_bearing are not
-    # read); the fine stage is the precise one's, each correction one straight move in x, y and yaw.
+    # read), slowing on braking curves (slow_distance is not read); the fine stage is the precise one's, each
+    # correction one straight move in x, y and yaw.
     final_tolerance: float = default_of(RegulatorParams, 'final_tolerance', 0.001)    # 0.06 deg
     # A mecanum wheel turns the base with the lever (track + wheelbase) / 2: its dead band is a slower turn.
     min_angular_speed: float = default_of(RegulatorParams, 'min_angular_speed', 0.03)
     far_drive_speed: float = default_of(PreciseParams, 'far_drive_speed', 0.3)
-    slow_distance: float = default_of(PreciseParams, 'slow_distance', 0.2)     # not read: braking curves instead
+    slow_distance: float = default_of(PreciseParams, 'slow_distance', 0.2)
     max_lateral_speed: float = param_field(0.3, 'm/s', 'fastest sideways (linear.y; a line needing more is driven '
                                            'slower along the same line)', low=0.0, low_open=True, high=0.3)
     linear_acceleration: float = param_field(0.5, 'm/s^2', 'the approach changes its speed at most this fast '

@@ -26,8 +26,7 @@ min_angular_speed: 0.03   # [rad/s] (>= 0.0 and < ~max_angular_speed) smaller tu
 drive_speed: 0.07         # [m/s] (> 0.0) approach speed at approach_tolerance: the end of its braking curve (on half
                           # of linear_acceleration; the other half is the ramp's margin for the base's latency)
 far_drive_speed: 0.3      # [m/s] (> 0.0 and <= 0.3) fastest approach: a mecanum AGV drives 0.3-1 m/s near a station;
-                          # bounded by stopping within 0.5 s of a dead scanner (stale_timeout, then 0.3 m/s braked at
-                          # 0.5 m/s^2 in 0.6 s and 9 cm)
+                          # the bound is the precise profile's (stopping within 0.5 s of a dead scanner)
 slow_distance: 0.2        # [m] (>= 0.0) not read: the approach slows on its braking curve, not in proportion
 max_lateral_speed: 0.3    # [m/s] (> 0.0 and <= 0.3) fastest sideways (linear.y); a line needing more is driven
                           # slower along the same line
@@ -49,7 +48,7 @@ still_measurement_sigma: 0.0007   # [m] (> 0.0) 1 sigma of a still measurement (
 max_turning_centre: 0.05  # [m] (> 0.0) an estimate farther than this from base_footprint is refused
 settle_time: 0.2          # [s] (>= 0.0) wait after stopping before a still measurement
 measure_frames: 6         # (>= 1) alignments averaged per still measurement: 0.6 s of a 10 Hz scanner; their mean is
-                          # well inside the tolerances (bench/results_holonomic.md: within 0.8 mm and 0.06 deg)
+                          # well inside the tolerances (bench/results_holonomic.md: within 0.9 mm and 0.06 deg)
 max_fine_iterations: 8    # (>= 1) measure / move rounds before the docking is declared failed
 stop_lead_time: 0.05      # [s] (>= 0.0) odometry moves stop this early: the base's actuation latency
 autostart_max_time: 180.0 # [s] (> 0.0) with ~autostart: the deadline of the Dock goal sent at start

@@ -1,9 +1,11 @@
 #!/usr/bin/python3
-"""rostest node: the joint calibration of the industrial robot's four scanners (rosrun laser_node calibration
-with ~scanners) against the simulator, judged against the simulator's true mountings (~true/<scanner>_pose).
+"""rostest node: the industrial robot's whole chain through ROS on a robot not as told (issue 18's acceptance):
+the joint calibration of its four scanners (rosrun laser_node calibration with ~scanners), judged against the
+simulator's true mountings (~true/<scanner>_pose); then the docking pipeline of launch/includes/industrial.launch.xml
+on the mountings.yaml it saved, and a dock taught at the hall's station with the Teach action on those mountings.
 
 Started by test/calibration_industrial.test. The robot stands at the hall's goal; one pose there leaves
-laser_front_right free along x, so the accepted case turns the robot in place (the simulator's set_pose)
+laser_front_right free along x, so the calibration turns the robot in place (the simulator's set_pose)
 after each of the node's first cycles, as an operator turns it between static batches (~poses 3). The
 refusals (a guess 90 deg off, an overlap blocked) are proven in-process (test/test_joint_calibration.py;
 the node exits 1 on a refusal as the two-scanner one does, test/calibration_check.py).
@@ -16,16 +18,18 @@ import tempfile
 import threading
 import unittest
 
+import actionlib
 import numpy as np
 import rospkg
 import rospy
 import rostest
 import yaml
-from geometry_msgs.msg import Pose2D
 from rosgraph_msgs.msg import Log
 
 from laser_node import files, geometry, icp, pipeline
+from laser_node.msg import DockAction, TeachAction, TeachGoal
 from laser_node.sim import load_world
+from laser_node_ros.harness import Harness, Processes, package_path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rostest_util import run_captured  # noqa: E402
@@ -34,6 +38,7 @@ CONFIG = os.path.join(rospkg.RosPack().get_path('laser_node'), 'config')
 GOAL = load_world(os.path.join(CONFIG, 'worlds', 'industrial_hall.yaml')).goal
 NAMES = [s['name'] for s in pipeline.read_config('calibration_industrial.yaml')['scanners']]
 TURNS = (20.0, -20.0)  # [deg] the robot turned about its goal after the node's first and second cycle
+DOCK_ID = 'station'
 
 
 def calibration(args, timeout=120):
@@ -49,11 +54,20 @@ class CalibrationIndustrialCheck(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('calibration_industrial_check')
         cls.out = tempfile.mkdtemp(prefix='laser_node_calibration_industrial_')
-        cls.set_pose = rospy.Publisher('/simulator/set_pose', Pose2D, queue_size=1)
+        os.makedirs(os.path.join(cls.out, 'logs'))
+        cls.processes = Processes(os.path.join(cls.out, 'logs'))
+        # Runs even when setUpClass fails after starting processes (tearDownClass would not).
+        cls.addClassCleanup(cls.processes.stop_all)
+        cls.h = Harness(cls.out, cls.processes, init_node=False, scan_topics=['/%s/scan' % n for n in NAMES],
+                        cloud_topics=())
+        folder = os.path.join(cls.out, 'good')
+        cls.mountings_file = os.path.join(folder, 'mountings.yaml')
+        cls.reference_file = os.path.join(folder, 'reference.pcd')
+        cls.docks_dir = os.path.join(cls.out, 'docks')
         cls.cycles_seen = 0
         cls.turn_on_cycles = False
         cls.lock = threading.Lock()
-        rospy.Subscriber('/rosout', Log, cls.on_log, queue_size=50)
+        cls.rosout = rospy.Subscriber('/rosout', Log, cls.on_log, queue_size=50)
         for name in NAMES:
             rospy.wait_for_message('/%s/scan' % name, rospy.AnyMsg, timeout=60)
 
@@ -70,12 +84,11 @@ class CalibrationIndustrialCheck(unittest.TestCase):
     @classmethod
     def put_robot(cls, turn_deg):
         x, y, yaw = geometry.compose_se2(tuple(GOAL), (0.0, 0.0, math.radians(turn_deg)))
-        cls.set_pose.publish(Pose2D(x=x, y=y, theta=yaw))
+        cls.h.pub_pose.publish(cls.h.Pose2D(x=x, y=y, theta=yaw))
 
     def test_1_four_s300_scanners_are_calibrated_together_to_2_mm_and_0_05_deg_and_the_loop_closes(self):
         self.put_robot(0.0)
-        folder = os.path.join(self.out, 'good')
-        mountings_file, reference_file = os.path.join(folder, 'mountings.yaml'), os.path.join(folder, 'reference.pcd')
+        mountings_file, reference_file = self.mountings_file, self.reference_file
         with self.lock:
             self.__class__.cycles_seen, self.__class__.turn_on_cycles = 0, True
         try:
@@ -83,6 +96,8 @@ class CalibrationIndustrialCheck(unittest.TestCase):
                                           '_reference_file:=' + reference_file])
         finally:
             self.__class__.turn_on_cycles = False
+            # Every node's log would come here: the pipeline's below too, on a machine it needs.
+            self.rosout.unregister()
         self.assertEqual(status, 0, output[-4000:])
         self.assertIn('calibration saved', output)
         print(output[-6000:])  # the node's cycles, in the result XML's system-out
@@ -115,6 +130,51 @@ class CalibrationIndustrialCheck(unittest.TestCase):
         self.assertGreater(len(points), 1000)
         self.assertLess(r.max(), 12.0)
         self.assertGreater(r.min(), 1.15)
+
+    def start_pipeline(self):
+        """The docking pipeline of the industrial robot as a user starts it on a calibrated robot
+        (launch/includes/industrial.launch.xml, what docking.launch robot:=industrial includes) against the
+        running simulator, on the mountings.yaml and reference the calibration saved; its Dock and Teach
+        servers."""
+        cmd = ['roslaunch', package_path('launch', 'includes', 'industrial.launch.xml'), 'sim:=false', 'output:=log',
+               'mountings_file:=' + self.mountings_file, 'reference_file:=' + self.reference_file,
+               'docks_dir:=' + self.docks_dir]
+        self.__class__.pipeline = self.processes.start('pipeline', cmd)
+        clients = {}
+        for name, action in (('dock', DockAction), ('teach', TeachAction)):
+            clients[name] = actionlib.SimpleActionClient('/controller/' + name, action)
+            self.assertTrue(clients[name].wait_for_server(rospy.Duration(60.0)),
+                            'no /controller/%s action server (see %s)' % (name, os.path.join(self.out, 'logs',
+                                                                                            'pipeline.log')))
+        self.__class__.clients = clients
+
+    def send(self, name, goal, timeout):
+        client = self.clients[name]
+        client.send_goal(goal)
+        self.assertTrue(client.wait_for_result(rospy.Duration(timeout)), '%s goal never ended' % name)
+        return client.get_result()
+
+    def test_2_a_dock_is_taught_on_the_saved_mountings_not_the_told_ones(self):
+        self.assertTrue(os.path.exists(self.mountings_file), 'test_1 saved no mountings.yaml: nothing to dock on')
+        saved = files.read_mountings(self.mountings_file)[0]
+        self.start_pipeline()
+        self.assertEqual(rospy.get_param('/scan_combiner/mountings_file'), self.mountings_file)
+        self.h.place(tuple(GOAL))
+        result = self.send('teach', TeachGoal(dock_id=DOCK_ID), 60.0)   # ~teach_scans, as a user's goal
+        self.assertTrue(result.success, result.error_msg)
+        self.assertGreater(result.points, 500)
+        # The taught pose by the ground truth: the goal every docking below is judged against.
+        self.__class__.goal = self.h.mean_pose(0.5)
+        with open(os.path.join(os.path.dirname(result.reference_file), 'dock.yaml')) as f:
+            dock = yaml.safe_load(f)
+        self.assertNotIn('right_to_left', dock)   # the two-scanner record: not for a robot of N scanners
+        taught = dock['mountings']
+        told = {s['name']: s['pose'] for s in pipeline.read_config('scan_combiner_industrial.yaml')['scanners']}
+        self.assertEqual(sorted(taught), sorted(NAMES))
+        for name in NAMES:
+            np.testing.assert_allclose(taught[name], saved[name], atol=1e-9, err_msg=name)
+        self.assertGreater(max(math.hypot(*np.subtract(saved[n], told[n])[:2]) for n in NAMES), 0.002,
+                           'the saved mountings are the told ones: the check cannot tell which were used')
 
 
 if __name__ == '__main__':

@@ -1,16 +1,12 @@
 #!/usr/bin/python3
 """rostest node: the simulator as the industrial robot publishes four scanners and obeys linear.y; the
-scan_combiner merges the four into one cloud; the controller's Teach averages all four into a dock.
+scan_combiner merges the four into one cloud (Teach and docking on them: test/calibration_industrial_check.py).
 
 Started by test/simulator_industrial.test next to a running simulator.
 """
 import math
-import os
 import time
 import unittest
-
-import actionlib
-import yaml
 
 import numpy as np
 import rospy
@@ -20,7 +16,6 @@ from geometry_msgs.msg import PoseStamped, Twist
 from sensor_msgs.msg import LaserScan, PointCloud2
 
 from laser_node import cloud, pipeline
-from laser_node.msg import TeachAction, TeachGoal
 from laser_node_ros.harness import wait_for
 from simulator_topics_check import Recorder, yaw_of
 
@@ -106,23 +101,6 @@ class SimulatorIndustrial(unittest.TestCase):
             self.assertEqual(m.header.frame_id, 'base_footprint')
             self.assertTrue(any(m.header.stamp in stamps for stamps in newest.values()),
                             'a cloud is stamped with one of its scans (the newest)')
-
-    def test_5_teach_averages_every_scanner_of_the_combiners_list_into_a_dock(self):
-        client = actionlib.SimpleActionClient('/controller/teach', TeachAction)
-        self.assertTrue(client.wait_for_server(rospy.Duration(30.0)), 'no /controller/teach action server')
-        client.send_goal(TeachGoal(dock_id='hall', scans=20))
-        self.assertTrue(client.wait_for_result(rospy.Duration(30.0)), 'Teach never ended')
-        result = client.get_result()
-        self.assertTrue(result.success, result.error_msg)
-        self.assertGreater(result.points, 100)
-        with open(os.path.join(os.path.dirname(result.reference_file), 'dock.yaml')) as f:
-            taught = yaml.safe_load(f)
-        told = {entry['name']: entry['pose'] for entry in INDUSTRIAL['scanners']}
-        self.assertEqual(sorted(taught['mountings']), sorted(told))
-        for name, pose in told.items():
-            for got, want in zip(taught['mountings'][name], pose):
-                self.assertAlmostEqual(got, want, places=6)
-        self.assertNotIn('right_to_left', taught)
 
 
 if __name__ == '__main__':

@@ -15,5 +15,4 @@ def test_the_industrial_robot_publishes_four_scanners_and_obeys_linear_y(tmp_pat
     assert_cases_ran(tmp_path, ('test_1_four_s300_scanners_each_on_its_own_clock_in_its_own_frame',
                                 'test_2_tf_carries_the_told_mountings_and_the_true_ones_differ',
                                 'test_3_linear_y_moves_the_robot_sideways',
-                                'test_4_the_combiner_merges_the_four_scanners_stamped_with_the_newest_scan',
-                                'test_5_teach_averages_every_scanner_of_the_combiners_list_into_a_dock'))
+                                'test_4_the_combiner_merges_the_four_scanners_stamped_with_the_newest_scan'))

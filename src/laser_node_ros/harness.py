@@ -13,8 +13,8 @@ Harness.watch lets time pass only where the duration is what a check watches.
 Topics used by a Harness: simulator/set_pose (geometry_msgs/Pose2D, published),
 experiments/trial (std_msgs/String, published, latched), ground_truth/pose
 (geometry_msgs/PoseStamped), controller/state (std_msgs/String), odom
-(nav_msgs/Odometry: is the base at rest?), laser_left/scan and laser_right/scan
-(sensor_msgs/LaserScan: a scan from the pose the robot was put at), and the
+(nav_msgs/Odometry: is the base at rest?), laser_left/scan and laser_right/scan or the
+scan topics it is given (sensor_msgs/LaserScan: a scan from the pose the robot was put at), and the
 calibration and pipeline clouds (sensor_msgs/PointCloud2) for the figures.
 """
 import math
@@ -31,6 +31,8 @@ from laser_node.geometry import quaternion_yaw, relative_se2
 from laser_node_ros.trial_outcome import FINAL_WINDOW, FINISHED, average_pose, finished_at, record_outcome
 
 SCAN_TOPICS = ('laser_left/scan', 'laser_right/scan')
+CLOUD_TOPICS = ('calibration/left_cloud', 'calibration/right_cloud', 'calibration/combined_cloud',
+                'combined_cloud', 'aligned_reference')
 REST_WINDOW = 0.2   # [s] of ROS time of odometry without motion that say the base is at rest
 
 
@@ -114,7 +116,11 @@ class Processes:
 class Harness:
     """The ROS side of a run: places the robot, watches the controller, reads ground truth."""
 
-    def __init__(self, out_dir, processes, init_node=True):
+    def __init__(self, out_dir, processes, init_node=True, scan_topics=SCAN_TOPICS, cloud_topics=CLOUD_TOPICS):
+        """scan_topics: the robot's scanners, each of which must have scanned from a pose `place` put it at
+        (the TurtleBot's two by default; the industrial robot's `<name>/scan` for its four). cloud_topics: the
+        clouds kept for the figures (save_snapshots, save_calibration_clouds); () for a check that draws none
+        (each cloud taken is a cloud deserialised, on a machine the pipeline needs)."""
         import rospy
         from geometry_msgs.msg import Pose2D, PoseStamped
         from nav_msgs.msg import Odometry
@@ -129,6 +135,7 @@ class Harness:
         self.states = []                  # (t, state) of the current trial
         self.scan_stamps = {}             # topic: stamp [s] of its last scan
         self.odom_stamp = None            # stamp [s] of the last odometry
+        self.scan_topics = tuple(scan_topics)
         self.still_since = None           # stamp [s] from which odometry shows no motion, or None
         if init_node:
             rospy.init_node('experiments', disable_signals=True)
@@ -137,12 +144,11 @@ class Harness:
         rospy.Subscriber('ground_truth/pose', PoseStamped, self.on_ground_truth, queue_size=50)
         rospy.Subscriber('controller/state', String, self.on_state, queue_size=10)
         rospy.Subscriber('odom', Odometry, self.on_odometry, queue_size=50)
-        for topic in SCAN_TOPICS:
+        for topic in self.scan_topics:
             rospy.Subscriber(topic, LaserScan, self.on_scan, topic, queue_size=1)
         from sensor_msgs.msg import PointCloud2
         self.clouds = {}
-        for topic in ('calibration/left_cloud', 'calibration/right_cloud', 'calibration/combined_cloud',
-                      'combined_cloud', 'aligned_reference'):
+        for topic in cloud_topics:
             rospy.Subscriber(topic, PointCloud2, self.on_cloud, topic, queue_size=1, buff_size=2 ** 22)
         self.snapshot_goal = None
         self.snapshots = []
@@ -274,7 +280,7 @@ class Harness:
         self.pub_pose.publish(self.Pose2D(x=pose[0], y=pose[1], theta=pose[2]))
         wait_for(lambda: self.at(pose), 10.0, 'the simulator to put the robot at %s' % (pose,))
         placed = self.ground_truth[0]
-        wait_for(lambda: all(self.scan_stamps.get(t, -math.inf) >= placed for t in SCAN_TOPICS), 10.0,
+        wait_for(lambda: all(self.scan_stamps.get(t, -math.inf) >= placed for t in self.scan_topics), 10.0,
                  'a scan of each scanner from %s' % (pose,))
 
     def calibrate(self, transform_file, reference_file, cycles, extra=()):

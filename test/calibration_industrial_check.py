@@ -2,7 +2,8 @@
 """rostest node: the industrial robot's whole chain through ROS on a robot not as told (issue 18's acceptance):
 the joint calibration of its four scanners (rosrun laser_node calibration with ~scanners), judged against the
 simulator's true mountings (~true/<scanner>_pose); then the docking pipeline of launch/includes/industrial.launch.xml
-on the mountings.yaml it saved, and a dock taught at the hall's station with the Teach action on those mountings.
+on the mountings.yaml it saved, a dock taught at the hall's station with the Teach action, and Dock goals from one
+start of each of the six families (laser_node.sim.scenarios.ALL_SIDES), judged on the ground truth.
 
 Started by test/calibration_industrial.test. The robot stands at the hall's goal; one pose there leaves
 laser_front_right free along x, so the calibration turns the robot in place (the simulator's set_pose)
@@ -27,8 +28,9 @@ import yaml
 from rosgraph_msgs.msg import Log
 
 from laser_node import files, geometry, icp, pipeline
-from laser_node.msg import DockAction, TeachAction, TeachGoal
+from laser_node.msg import DockAction, DockGoal, Target, TeachAction, TeachGoal
 from laser_node.sim import load_world
+from laser_node.sim.scenarios import ALL_SIDES, industrial_start
 from laser_node_ros.harness import Harness, Processes, package_path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -39,6 +41,9 @@ GOAL = load_world(os.path.join(CONFIG, 'worlds', 'industrial_hall.yaml')).goal
 NAMES = [s['name'] for s in pipeline.read_config('calibration_industrial.yaml')['scanners']]
 TURNS = (20.0, -20.0)  # [deg] the robot turned about its goal after the node's first and second cycle
 DOCK_ID = 'station'
+DOCKING_DEADLINE = 60.0  # [s] of ROS time: each Dock goal's max_time (bench/results_holonomic_industrial.md: the
+                         # slowest of 40 dockings took 41 s, a retry included)
+START_SEED = 18        # of the starts drawn in each family (test/test_docking_any_side_core.py's)
 
 
 def calibration(args, timeout=120):
@@ -175,6 +180,37 @@ class CalibrationIndustrialCheck(unittest.TestCase):
             np.testing.assert_allclose(taught[name], saved[name], atol=1e-9, err_msg=name)
         self.assertGreater(max(math.hypot(*np.subtract(saved[n], told[n])[:2]) for n in NAMES), 0.002,
                            'the saved mountings are the told ones: the check cannot tell which were used')
+
+    def test_3_holonomic_dockings_from_six_sides_reach_a_millimetre_on_the_ground_truth(self):
+        self.assertTrue(hasattr(self, 'goal'), 'test_2 taught no dock')
+        # How old each Target is when it arrives [s of ROS time]: what a docking lost to a loaded machine shows
+        # (the controller stops on a Target older than ~stale_timeout 0.35 s).
+        target_ages = []
+        rospy.Subscriber('/target', Target, lambda m: target_ages.append(rospy.get_time() - m.header.stamp.to_sec()),
+                         queue_size=50)
+        rng = np.random.default_rng(START_SEED)
+        outcomes, report = [], []
+        for i, family in enumerate(ALL_SIDES):
+            start = industrial_start(family, rng, mirrored=bool(i % 2))
+            self.h.place(geometry.compose_se2(self.goal, start))
+            del target_ages[:]
+            result = self.send('dock', DockGoal(dock_id=DOCK_ID, max_time=DOCKING_DEADLINE), DOCKING_DEADLINE + 30.0)
+            self.h.wait_at_rest()
+            dx, dy, dyaw = geometry.relative_se2(self.goal, self.h.mean_pose())
+            outcomes.append((result.success, math.hypot(dx, dy), abs(math.degrees(dyaw))))
+            report.append('%s from (%.2f m, %.2f m, %.1f deg): %s, %.2f mm, %.3f deg, %d retries, %.1f s, Target age '
+                          'p95 %.2f s%s' % (family, start[0], start[1], math.degrees(start[2]),
+                                            'docked' if result.success else 'not docked', math.hypot(dx, dy) * 1e3,
+                                            math.degrees(dyaw), result.num_retries, result.docking_time,
+                                            np.percentile(target_ages, 95) if target_ages else math.nan,
+                                            '' if result.success else ' (%s)' % result.error_msg))
+        said = '\n'.join(report)
+        print(said)  # in the result XML's system-out
+        for success, error, heading_deg in outcomes:
+            self.assertTrue(success, said)
+            self.assertLessEqual(error, 0.002, said)
+            self.assertLessEqual(heading_deg, 0.1, said)
+        self.assertLessEqual(np.mean([error for _, error, _ in outcomes]), 0.001, said)
 
 
 if __name__ == '__main__':

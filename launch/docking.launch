@@ -3,8 +3,8 @@
      with sim:=true, or neither with drivers:=false; then pipeline.launch.
      robot:=industrial: the four-scanner mecanum robot instead (launch/includes/industrial.launch.xml:
      its simulator with sim:=true or its drivers, the pipeline with its YAMLs and the holonomic profile); of
-     the args below it takes sim, drivers, rviz, reference_file, autostart, output and scanner_driver, and
-     the industrial ones. -->
+     the args below it takes sim, drivers, rviz, reference_file, docks_dir, mountings_file, autostart, output
+     and scanner_driver, and the industrial ones. -->
 <launch>
   <arg name="robot" default="turtlebot"/>             <!-- turtlebot (two URG-04LX, Kobuki) or industrial -->
   <arg name="checked_robot" value="$(eval robot if robot in ('turtlebot', 'industrial') else arg('robot:=' + robot + ' is not one of turtlebot, industrial'))"/>
@@ -35,6 +35,9 @@
   <arg name="base_driver" default="turtlebot_bringup"/>  <!-- turtlebot_bringup or kobuki_node -->
   <arg name="transform_file" default="$(env HOME)/.ros/laser_node/transform.txt"/>  <!-- right -> left 4x4 -->
   <arg name="reference_file" default="$(env HOME)/.ros/laser_node/reference.pcd"/>  <!-- the dock from the goal -->
+  <arg name="docks_dir" default="$(env HOME)/.ros/laser_node/docks"/>  <!-- the named docks Teach writes -->
+  <!-- robot:=industrial: the joint calibration's mountings of its scanners (calibration.launch robot:=industrial) -->
+  <arg name="mountings_file" default="$(env HOME)/.ros/laser_node/mountings.yaml"/>
   <arg name="left_to_base" default="[0.10, 0.10, 1.1781]"/>  <!-- [m, m, rad] -->
   <!-- true: laser_left's mounting from TF (base_footprint -> laser_left: the robot's URDF), not left_to_base -->
   <arg name="use_tf" default="false"/>
@@ -50,6 +53,8 @@
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="world" value="$(arg industrial_world)"/>
     <arg name="reference_file" value="$(arg reference_file)"/>
+    <arg name="docks_dir" value="$(arg docks_dir)"/>
+    <arg name="mountings_file" value="$(arg mountings_file)"/>
     <arg name="autostart" value="$(arg autostart)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="scanner_driver" value="$(arg scanner_driver)"/>
@@ -82,6 +87,7 @@
   <include file="$(find laser_node)/launch/pipeline.launch">
     <arg name="transform_file" value="$(arg transform_file)"/>
     <arg name="reference_file" value="$(arg reference_file)"/>
+    <arg name="docks_dir" value="$(arg docks_dir)"/>
     <arg name="left_to_base" value="$(arg left_to_base)"/>
     <arg name="use_tf" value="$(arg use_tf)"/>
     <arg name="crop_radius" value="$(arg crop_radius)"/>

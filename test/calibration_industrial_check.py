@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rostest node: the industrial robot's whole chain through ROS on a robot not as told (issue 18's acceptance):
 the joint calibration of its four scanners (rosrun laser_node calibration with ~scanners), judged against the
-simulator's true mountings (~true/<scanner>_pose); then the docking pipeline of launch/includes/industrial.launch.xml
+simulator's true mountings (~true/<scanner>_pose); then the docking pipeline of docking.launch robot:=industrial
 on the mountings.yaml it saved, a dock taught at the hall's station with the Teach action, and Dock goals from one
 start of each of the six families (laser_node.sim.scenarios.ALL_SIDES), judged on the ground truth.
 
@@ -31,7 +31,7 @@ from laser_node import files, geometry, icp, pipeline
 from laser_node.msg import DockAction, DockGoal, Target, TeachAction, TeachGoal
 from laser_node.sim import load_world
 from laser_node.sim.scenarios import ALL_SIDES, industrial_start
-from laser_node_ros.harness import Harness, Processes, package_path
+from laser_node_ros.harness import Harness, Processes
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rostest_util import run_captured  # noqa: E402
@@ -138,10 +138,9 @@ class CalibrationIndustrialCheck(unittest.TestCase):
 
     def start_pipeline(self):
         """The docking pipeline of the industrial robot as a user starts it on a calibrated robot
-        (launch/includes/industrial.launch.xml, what docking.launch robot:=industrial includes) against the
-        running simulator, on the mountings.yaml and reference the calibration saved; its Dock and Teach
-        servers."""
-        cmd = ['roslaunch', package_path('launch', 'includes', 'industrial.launch.xml'), 'sim:=false', 'output:=log',
+        (docking.launch robot:=industrial, drivers:=false: the simulator already runs), on the mountings.yaml
+        and reference the calibration saved; its Dock and Teach servers."""
+        cmd = ['roslaunch', 'laser_node', 'docking.launch', 'robot:=industrial', 'drivers:=false', 'output:=log',
                'mountings_file:=' + self.mountings_file, 'reference_file:=' + self.reference_file,
                'docks_dir:=' + self.docks_dir]
         self.__class__.pipeline = self.processes.start('pipeline', cmd)

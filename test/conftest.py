@@ -30,6 +30,7 @@ def pytest_configure(config):
     config.addinivalue_line('markers', 'slow: takes more than a few seconds')
 
 
+@pytest.hookimpl(tryfirst=True)   # before pytest-xdist's own, which reads the xdist_group marks
 def pytest_collection_modifyitems(items):
     for item in items:
         if item.get_closest_marker('ros') is None:

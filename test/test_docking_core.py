@@ -343,3 +343,19 @@ def test_odometry_moves_end_where_the_plan_says(limits, position, heading):
     assert moves.done, 'the plan did not end in 60 s'
     dx, dy, dyaw = geometry.relative_se2(goal, pose)
     assert math.hypot(dx, dy) < position and abs(dyaw) < heading, (dx, dy, dyaw)
+
+
+def test_a_move_stops_early_by_what_the_base_covered_since_the_odometry_it_read():
+    """Odometry `age` s old at the step: the base has gone on for that long at the speed odometry shows, so a
+    turn or a line ends that much sooner; with fresh odometry the same step still drives."""
+    from laser_node.controller import OdomHistory, PreciseParams, fine_move_limits
+    from laser_node.motion import OdomMoves
+    p = fine_move_limits(PreciseParams())
+    for kind, target, rate in (('turn', 0.02, (0.0, 0.1)), ('move', (0.004, 0.0), (0.04, 0.0))):
+        odom = OdomHistory()
+        for i in range(6):   # 0.1 s turning at 0.1 rad/s or driving at 0.04 m/s, ending at the origin
+            t = -0.1 + i * 0.02
+            odom.add(t, (rate[0] * t, 0.0, rate[1] * t))
+        fresh = OdomMoves([(kind, target)]).step(odom, p, now=0.0)
+        late = OdomMoves([(kind, target)]).step(odom, p, now=0.2)   # 0.2 s later: 0.02 rad / 8 mm gone on
+        assert fresh != (0.0, 0.0) and late == (0.0, 0.0), (kind, fresh, late)

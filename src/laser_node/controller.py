@@ -246,6 +246,12 @@ class OdomHistory:
     def latest(self):
         return self.poses[-1][1] if self.poses else None
 
+    def age(self, now):
+        """[s] how old the latest pose is at `now` (0.0 without odometry or `now`)."""
+        if now is None or not self.poses:
+            return 0.0
+        return max(0.0, now - self.poses[-1][0])
+
     def twist(self, window=0.06):
         """(forward [m/s], leftward [m/s], turn rate [rad/s]) over the last `window` seconds of odometry,
         in the robot frame at the window's start."""
@@ -604,7 +610,7 @@ class PreciseRegulator(Regulator):
             self.turning_centre.add(robot, seen)
             return self.plan_correction(now, robot, self.centre_goal(robot, seen))
         if stage.phase == FinePhase.MOVE:
-            v, w = stage.moves.step(self.odom, fine_move_limits(p))
+            v, w = stage.moves.step(self.odom, fine_move_limits(p), now)
             if stage.moves.done:
                 stage.enter(FinePhase.SETTLE, now)
             return v, w
@@ -736,7 +742,8 @@ class HolonomicRegulator(PreciseRegulator):
         self.commanded = STOP
         stage = self.stage
         if stage.phase == FinePhase.MOVE:
-            twist = Twist(*stage.moves.twist(self.odom, fine_move_limits(self.p, self.p.long_fine_speed, self.p.max_lateral_speed)))
+            twist = Twist(*stage.moves.twist(self.odom, fine_move_limits(self.p, self.p.long_fine_speed,
+                                                                     self.p.max_lateral_speed), now))
             if stage.moves.done:
                 stage.enter(FinePhase.SETTLE, now)
             return twist

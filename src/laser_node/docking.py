@@ -478,7 +478,7 @@ class DockingSession(Session):
                 return STOP
             if robot is None:
                 return STOP
-            command = Twist(*self.retreat.twist(self.odom, retreat_limits(self.p)))
+            command = Twist(*self.retreat.twist(self.odom, retreat_limits(self.p), now))
             if self.retreat.done:
                 self.retreat = None
                 if self.last_failure is not None:

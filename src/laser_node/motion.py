@@ -12,7 +12,8 @@ sessions (laser_node.docking). They differ only in their `MoveLimits`.
 
 A move ends when what is left, less what the base still covers after a stop
 command (`stop_lead_time` x the speed odometry measures: the actuation
-latency), is within its tolerance, or when the base has already gone past
+latency; plus the odometry's age at the step, as the base has gone on since
+the pose it read), is within its tolerance, or when the base has already gone past
 the target by less than `overshoot` tolerances (going back would cost more
 than it wins). With `settle_between_moves` the executor waits for the base
 to stop before the next move reads where it is. `twist` gives the command
@@ -58,35 +59,37 @@ class OdomMoves:
         """Every move done, and (with settle_between_moves) the base at rest after the last."""
         return not self.plan and not self.waiting
 
-    def step(self, odom, limits):
+    def step(self, odom, limits, now=None):
         """(v [m/s], w [rad/s]) of a plan of turns and lines (a differential base's); see `twist`."""
-        vx, vy, wz = self.twist(odom, limits)
+        vx, vy, wz = self.twist(odom, limits, now)
         if vy:
             raise ValueError('a pose move commands linear.y: run it with OdomMoves.twist on a holonomic base')
         return vx, wz
 
-    def twist(self, odom, limits):
-        """(vx [m/s], vy [m/s], wz [rad/s]) for the first unfinished move; `odom` a controller.OdomHistory."""
+    def twist(self, odom, limits, now=None):
+        """(vx [m/s], vy [m/s], wz [rad/s]) for the first unfinished move; `odom` a controller.OdomHistory,
+        `now` [s] the step's time (None: the latest odometry's)."""
         robot = odom.latest()
         p = limits
+        lead = p.stop_lead_time + odom.age(now)
         self.waiting = False
         while self.plan:
             kind, target = self.plan[0]
             vx_now, vy_now, w_now = odom.twist()
             if kind == TURN:
                 error = wrap_angle(target - robot[2])
-                remaining = abs(error) - abs(w_now) * p.stop_lead_time
+                remaining = abs(error) - abs(w_now) * lead
                 past = error * w_now < 0 and abs(error) < p.overshoot * p.turn_tolerance
                 if remaining > p.turn_tolerance and not past:
                     return 0.0, 0.0, turn_rate(p.turn_kp * error, p.max_turn_speed, p.min_turn_speed)
             elif kind == MOVE:
                 along = relative_se2(robot, (target[0], target[1], robot[2]))[0]
-                remaining = abs(along) - abs(vx_now) * p.stop_lead_time
+                remaining = abs(along) - abs(vx_now) * lead
                 past = along * vx_now < 0 and abs(along) < p.overshoot * p.move_tolerance
                 if remaining > p.move_tolerance and not past:
                     return math.copysign(self.move_speed(p, abs(along)), along), 0.0, 0.0
             else:
-                command = self.pose_move(robot, target, (vx_now, vy_now, w_now), p)
+                command = self.pose_move(robot, target, (vx_now, vy_now, w_now), p, lead)
                 if command is not None:
                     return command
             self.plan.pop(0)
@@ -100,15 +103,16 @@ class OdomMoves:
         top = p.long_move_speed if len(self.plan) > 1 or distance > p.long_move else p.speed
         return min(top, max(p.min_speed, distance * p.drive_kp))
 
-    def pose_move(self, robot, target, moving, p):
-        """(vx, vy, wz) of a straight holonomic move onto the pose `target`, or None when it is done."""
+    def pose_move(self, robot, target, moving, p, lead):
+        """(vx, vy, wz) of a straight holonomic move onto the pose `target`, or None when it is done; `lead` [s]
+        how long the base goes on at its speed `moving` before a stop command takes hold."""
         ex, ey, eyaw = relative_se2(robot, target)
         distance = math.hypot(ex, ey)
         vx_now, vy_now, w_now = moving
-        travel = distance - math.hypot(vx_now, vy_now) * p.stop_lead_time
+        travel = distance - math.hypot(vx_now, vy_now) * lead
         past = ex * vx_now + ey * vy_now < 0 and distance < p.overshoot * p.move_tolerance
         arrived = travel <= p.move_tolerance or past
-        turning = abs(eyaw) - abs(w_now) * p.stop_lead_time > p.turn_tolerance and not (
+        turning = abs(eyaw) - abs(w_now) * lead > p.turn_tolerance and not (
             eyaw * w_now < 0 and abs(eyaw) < p.overshoot * p.turn_tolerance)
         if arrived and not turning:
             return None

@@ -33,6 +33,22 @@ class PlanarIcp : public pcl::IterativeClosestPoint<Point, Point, float> {
     convergence_criteria_.reset(new Criteria(nr_iterations_, transformation_, *correspondences_));
     pcl::IterativeClosestPoint<Point, Point, float>::computeTransformation(output, guess);
   }
+
+  // PCL's transformCloud, planar: every transform here is a rotation about z
+  // plus an x/y translation (the estimators, the guess and their products),
+  // so z stays 0, and the source's normals are zero (toCloud, voxelize) and
+  // read by neither estimator. x and y get PCL's own sums: t00 x + t01 y,
+  // then + t03 (z = 0, w = 1 add nothing).
+  void transformCloud(const PointCloudSource& input, PointCloudSource& output,
+                      const Matrix4& transform) override {
+    const float t00 = transform(0, 0), t01 = transform(0, 1), t03 = transform(0, 3);
+    const float t10 = transform(1, 0), t11 = transform(1, 1), t13 = transform(1, 3);
+    for (std::size_t i = 0; i < input.size(); ++i) {
+      const float x = input[i].x, y = input[i].y;
+      output[i].x = (t00 * x + t01 * y) + t03;
+      output[i].y = (t10 * x + t11 * y) + t13;
+    }
+  }
 };
 
 // The binding has checked the arrays (shape, point count, NaN: icp_module.cpp).
@@ -139,6 +155,7 @@ Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const Cloud::Ptr& tar
   auto tree = std::make_shared<NanoflannSearch2D>(target, index);
   PlanarIcp icp;
   icp.setSearchMethodTarget(tree, true);  // built once with the target
+  icp.setCorrespondenceEstimation(std::make_shared<HintedCorrespondences>(index));
   icp.setInputTarget(target);
   icp.setInputSource(source);
   icp.setTransformationEpsilon(cfg.transformation_epsilon);
@@ -307,25 +324,31 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
 
   // getFitnessScore()'s definition with the roles swapped: as if the
   // reference had been aligned onto the live cloud.
-  const NanoflannSearch2D live_tree(src, std::make_shared<Index2D>(*src));
+  const Index2D live_index(*src);
   const Eigen::Matrix2d r = run.transform.topLeftCorner<2, 2>();
   const Eigen::Vector2d t = run.transform.block<2, 1>(0, 3);
-  pcl::Indices nn(1);
-  std::vector<float> d2(1);
   // With a finite fitness_max_range, parts of the reference hidden from
   // the robot (occluded, out of view) do not count as a bad fit; the share
   // of the reference that has a partner says how much of it is seen.
   const double max_sqr = config_.fitness_max_range * config_.fitness_max_range;
+  // The search keeps points below this float: exactly those within max_sqr.
+  float below = std::numeric_limits<float>::max();
+  if (max_sqr < below) {
+    below = float(max_sqr);
+    if (double(below) <= max_sqr) below = std::nextafter(below, std::numeric_limits<float>::infinity());
+  }
   double sum = 0;
   std::size_t seen = 0;
-  Point q;
+  // Neighbouring reference points (the stored order follows the voxel grid)
+  // have nearby partners: each search is hinted with the last one found.
+  std::uint32_t hint = Index2D::kNone;
   for (const Point& p : *ref->cloud) {
     const Eigen::Vector2d x = r * Eigen::Vector2d(p.x, p.y) + t;
-    q.x = float(x(0));
-    q.y = float(x(1));
-    live_tree.nearestKSearch(q, 1, nn, d2);
-    if (d2[0] <= max_sqr) {
-      sum += d2[0];
+    std::uint32_t nn;
+    float d2;
+    if (live_index.nearest(float(x(0)), float(x(1)), below, hint, nn, d2)) {
+      hint = nn;
+      sum += d2;
       ++seen;
     }
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace laser_node {
 
@@ -28,6 +29,63 @@ void Index2D::radius(const Point& p, double r, bool sorted,
   nanoflann::SearchParams params;
   params.sorted = sorted;
   tree_->radiusSearch(q, static_cast<float>(r * r), found, params);
+}
+
+bool Index2D::nearest(float x, float y, float max_sqr, std::uint32_t hint, std::uint32_t& idx,
+                      float& d2) const {
+  float bound = max_sqr;
+  if (hint < xy_.size()) {
+    const float dx = x - xy_[hint][0], dy = y - xy_[hint][1];
+    const float h = dx * dx + dy * dy;
+    // A little above the hint's distance, so that rounding in the search's own
+    // sum cannot leave the hint itself out.
+    bound = std::min(bound, h + h * 1e-4f + std::numeric_limits<float>::min());
+  }
+  nanoflann::KNNResultSet<float, std::uint32_t> result(1);
+  result.init(&idx, &d2);
+  d2 = bound;
+  const float q[2] = {x, y};
+  tree_->findNeighbors(result, q, nanoflann::SearchParams());
+  return result.size() > 0;
+}
+
+HintedCorrespondences::HintedCorrespondences(std::shared_ptr<const Index2D> target_index)
+    : index_(std::move(target_index)) {
+  corr_name_ = "HintedCorrespondences";
+}
+
+void HintedCorrespondences::determineCorrespondences(pcl::Correspondences& correspondences,
+                                                     double max_distance) {
+  const Cloud& source = *input_;
+  previous_.resize(source.size(), Index2D::kNone);
+  // PCL's CorrespondenceEstimation through NanoflannSearch2D::setMaxDistance:
+  // the search keeps points below float(d^2), PCL then those within d^2.
+  const float max_sqr = std::isfinite(max_distance) ? float(max_distance * max_distance)
+                                                    : std::numeric_limits<float>::max();
+  const double max_dist_sqr = max_distance * max_distance;
+  correspondences.resize(source.size());
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    std::uint32_t j;
+    float d2;
+    if (!index_->nearest(source[i].x, source[i].y, max_sqr, previous_[i], j, d2) ||
+        d2 > max_dist_sqr) {
+      previous_[i] = Index2D::kNone;
+      continue;
+    }
+    previous_[i] = j;
+    correspondences[n++] = pcl::Correspondence(int(i), int(j), d2);
+  }
+  correspondences.resize(n);
+}
+
+void HintedCorrespondences::determineReciprocalCorrespondences(pcl::Correspondences&, double) {
+  throw std::logic_error("HintedCorrespondences: reciprocal correspondences are not implemented");
+}
+
+pcl::registration::CorrespondenceEstimationBase<Point, Point, float>::Ptr
+HintedCorrespondences::clone() const {
+  return std::make_shared<HintedCorrespondences>(*this);
 }
 
 NanoflannSearch2D::NanoflannSearch2D(const Cloud::ConstPtr& cloud,

@@ -2,6 +2,7 @@
 // PCL's search interface.
 #pragma once
 
+#include <pcl/registration/correspondence_estimation.h>
 #include <pcl/search/kdtree.h>
 
 #include <nanoflann.hpp>
@@ -34,6 +35,18 @@ class Index2D {
   void radius(const Point& p, double r, bool sorted,
               std::vector<std::pair<std::uint32_t, float>>& found) const;
 
+  // No point: the `hint` of a search that has none.
+  static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+  // The nearest point (index `idx`, squared distance `d2`) closer than
+  // sqrt(max_sqr); false if none. `hint` (or kNone) is a point expected
+  // close, such as the query's nearest point of the last ICP iteration: the
+  // search is bounded by its distance first, which prunes most of the tree.
+  // The bound only prunes: the point found is the one the search without a
+  // hint finds (nanoflann breaks ties by index, in the same traversal order).
+  bool nearest(float x, float y, float max_sqr, std::uint32_t hint, std::uint32_t& idx,
+               float& d2) const;
+
  private:
   struct Adaptor {
     const std::vector<std::array<float, 2>>* xy;
@@ -47,6 +60,31 @@ class Index2D {
   std::vector<std::array<float, 2>> xy_;
   Adaptor adaptor_;
   std::unique_ptr<Tree> tree_;
+};
+
+// PCL's correspondence estimation for the ICP over an Index2D of the target:
+// the nearest target point of every source point within the stage's
+// distance, the pairs PCL's CorrespondenceEstimation gives through
+// NanoflannSearch2D, in the same order. Each search is hinted with the
+// point's pair of the previous iteration (Index2D::nearest): the source moves
+// by one ICP step between iterations, so its nearest target point is the same
+// or one close by. One instance serves the stages of one alignment (the
+// source's indices stay the same).
+class HintedCorrespondences
+    : public pcl::registration::CorrespondenceEstimationBase<Point, Point, float> {
+ public:
+  explicit HintedCorrespondences(std::shared_ptr<const Index2D> target_index);
+
+  void determineCorrespondences(pcl::Correspondences& correspondences,
+                                double max_distance) override;
+  // Not used by the ICP here (no reciprocal correspondences).
+  void determineReciprocalCorrespondences(pcl::Correspondences& correspondences,
+                                          double max_distance) override;
+  pcl::registration::CorrespondenceEstimationBase<Point, Point, float>::Ptr clone() const override;
+
+ private:
+  std::shared_ptr<const Index2D> index_;
+  std::vector<std::uint32_t> previous_;  // each source point's last pair, or Index2D::kNone
 };
 
 // PCL's search interface over an Index2D: PCL's KdTreeFLANN is several times

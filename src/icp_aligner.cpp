@@ -119,6 +119,9 @@ bool criterionMet(Criteria::ConvergenceState s) {
 struct IcpAligner::Target {
   Cloud::Ptr cloud;
   std::shared_ptr<const Index2D> index;
+  // The reference's only: its nearest points at the final stage's distance
+  // (a per-call target is searched too few times to pay for it).
+  std::shared_ptr<const NearestGrid2D> grid;
 };
 
 namespace {
@@ -130,9 +133,8 @@ struct Run {
   double source_fitness;  // PCL's getFitnessScore (source side); NaN if not asked
 };
 
-Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const Cloud::Ptr& target,
-           const std::shared_ptr<const Index2D>& index, const Eigen::Matrix4d& guess,
-           bool warm_start, bool want_fitness) {
+Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const IcpAligner::Target& target,
+           const Eigen::Matrix4d& guess, bool warm_start, bool want_fitness) {
   // PCL's closed-form point-to-point fit in the plane: the 3D SVD turns a
   // reflection of a flat cloud into a 180 deg roll instead.
   auto point_to_point =
@@ -152,11 +154,11 @@ Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const Cloud::Ptr& tar
       stages.push_back({d, std::min(cfg.coarse_max_iterations, cfg.max_iterations), point_to_point});
   stages.push_back({cfg.max_correspondence_distance, cfg.max_iterations, fine});
 
-  auto tree = std::make_shared<NanoflannSearch2D>(target, index);
+  auto tree = std::make_shared<NanoflannSearch2D>(target.cloud, target.index);
   PlanarIcp icp;
   icp.setSearchMethodTarget(tree, true);  // built once with the target
-  icp.setCorrespondenceEstimation(std::make_shared<HintedCorrespondences>(index));
-  icp.setInputTarget(target);
+  icp.setCorrespondenceEstimation(std::make_shared<HintedCorrespondences>(target.index, target.grid));
+  icp.setInputTarget(target.cloud);
   icp.setInputSource(source);
   icp.setTransformationEpsilon(cfg.transformation_epsilon);
   icp.setEuclideanFitnessEpsilon(cfg.euclidean_fitness_epsilon);
@@ -247,7 +249,9 @@ std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef
 }
 
 void IcpAligner::setReference(const PointsRef& reference) {
-  auto built = makeTarget(reference, "reference");
+  auto made = makeTarget(reference, "reference");
+  auto built = std::make_shared<Target>(*made);
+  built->grid = std::make_shared<NearestGrid2D>(*built->index, config_.max_correspondence_distance);
   std::lock_guard<std::mutex> lock(mutex_);
   reference_ = std::move(built);
 }
@@ -290,7 +294,7 @@ IcpResult alignSourceOnto(const IcpConfig& config, const PointsRef& source, cons
   Cloud::Ptr src = voxelize(toCloud(source, "source"), config.voxel_size);
   requireEnough(*src, "source");
   const auto tgt = target_of();
-  const Run run = runIcp(config, src, tgt->cloud, tgt->index, g, warm_start, true);
+  const Run run = runIcp(config, src, *tgt, g, warm_start, true);
   return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
 }
 
@@ -319,7 +323,7 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
   Cloud::Ptr src = voxelize(toCloud(live, "live"), config_.voxel_size);
   requireEnough(*src, "live");
   auto ref = currentReference();
-  Run run = runIcp(config_, src, ref->cloud, ref->index, planarInverse(g), warm_start, false);
+  Run run = runIcp(config_, src, *ref, planarInverse(g), warm_start, false);
   run.transform = planarInverse(run.transform);
 
   // getFitnessScore()'s definition with the roles swapped: as if the

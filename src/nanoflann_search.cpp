@@ -49,8 +49,99 @@ bool Index2D::nearest(float x, float y, float max_sqr, std::uint32_t hint, std::
   return result.size() > 0;
 }
 
-HintedCorrespondences::HintedCorrespondences(std::shared_ptr<const Index2D> target_index)
-    : index_(std::move(target_index)) {
+NearestGrid2D::NearestGrid2D(const Index2D& index, double distance) : distance_(distance) {
+  const std::size_t n = index.size();
+  xy_.resize(n);
+  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  double hi[2] = {-lo[0], -lo[1]};
+  for (std::size_t i = 0; i < n; ++i) {
+    xy_[i] = index.xy(i);
+    for (int k = 0; k < 2; ++k) {
+      lo[k] = std::min(lo[k], double(xy_[i][k]));
+      hi[k] = std::max(hi[k], double(xy_[i][k]));
+    }
+  }
+  // Cells of a quarter of the distance hold a few candidates each; at most
+  // 4 million cells (16 MB of offsets), coarser on a wide cloud.
+  cell_ = std::max(distance / 4, 0.005);
+  for (;;) {
+    x0_ = lo[0] - distance - cell_;
+    y0_ = lo[1] - distance - cell_;
+    nx_ = long((hi[0] + distance + cell_ - x0_) / cell_) + 1;
+    ny_ = long((hi[1] + distance + cell_ - y0_) / cell_) + 1;
+    if (double(nx_) * double(ny_) <= 4e6) break;
+    cell_ *= 2;
+  }
+  // Only cells within `distance` of a point can hold a pair.
+  std::vector<char> near(std::size_t(nx_ * ny_), 0);
+  for (const auto& p : xy_) {
+    const long ix0 = long((p[0] - distance - x0_) / cell_), ix1 = long((p[0] + distance - x0_) / cell_);
+    const long iy0 = long((p[1] - distance - y0_) / cell_), iy1 = long((p[1] + distance - y0_) / cell_);
+    for (long iy = std::max(iy0, 0L); iy <= std::min(iy1, ny_ - 1); ++iy)
+      for (long ix = std::max(ix0, 0L); ix <= std::min(ix1, nx_ - 1); ++ix) near[iy * nx_ + ix] = 1;
+  }
+  // Cell rectangle R around centre c, half side s, half diagonal h. Any
+  // point's farthest distance from R bounds every query's nearest distance
+  // (U); the nearest point of a query in R then lies within min(U, distance)
+  // of R, and within that + h of c. The margin covers float rounding.
+  const double s = cell_ / 2, h = cell_ * std::sqrt(0.5), margin = 1e-5;
+  begin_.assign(std::size_t(nx_ * ny_) + 1, 0);
+  std::uint32_t hint = Index2D::kNone;
+  std::vector<std::pair<std::uint32_t, float>> found;
+  Point centre;
+  for (long k = 0; k < nx_ * ny_; ++k) {
+    begin_[k] = std::uint32_t(candidates_.size());
+    if (!near[k]) continue;
+    const double cx = x0_ + (double(k % nx_) + 0.5) * cell_, cy = y0_ + (double(k / nx_) + 0.5) * cell_;
+    std::uint32_t p0;
+    float d2;
+    index.nearest(float(cx), float(cy), std::numeric_limits<float>::max(), hint, p0, d2);
+    hint = p0;
+    const double r0 = std::sqrt(double(d2));
+    if (r0 - h > distance + margin) continue;
+    centre.x = float(cx);
+    centre.y = float(cy);
+    index.radius(centre, std::min(r0 + h, distance) + h + margin, false, found);
+    double bound = r0 + h;
+    for (const auto& f : found) {
+      const double ax = std::abs(xy_[f.first][0] - cx) + s, ay = std::abs(xy_[f.first][1] - cy) + s;
+      bound = std::min(bound, std::sqrt(ax * ax + ay * ay));
+    }
+    const double limit = std::min(bound, distance) + margin;
+    const std::size_t first = candidates_.size();
+    for (const auto& f : found) {
+      const double ax = std::max(std::abs(xy_[f.first][0] - cx) - s, 0.0);
+      const double ay = std::max(std::abs(xy_[f.first][1] - cy) - s, 0.0);
+      if (ax * ax + ay * ay <= limit * limit) candidates_.push_back(f.first);
+    }
+    std::sort(candidates_.begin() + first, candidates_.end());
+  }
+  begin_[std::size_t(nx_ * ny_)] = std::uint32_t(candidates_.size());
+}
+
+bool NearestGrid2D::nearest(float x, float y, float max_sqr, std::uint32_t& idx, float& d2) const {
+  const double fx = (double(x) - x0_) / cell_, fy = (double(y) - y0_) / cell_;
+  if (!(fx >= 0 && fy >= 0 && fx < double(nx_) && fy < double(ny_))) return false;
+  const std::size_t k = std::size_t(long(fy) * nx_ + long(fx));
+  float best = max_sqr;
+  bool any = false;
+  for (std::uint32_t c = begin_[k]; c < begin_[k + 1]; ++c) {
+    const std::uint32_t j = candidates_[c];
+    const float dx = x - xy_[j][0], dy = y - xy_[j][1];
+    const float e = dx * dx + dy * dy;
+    if (e < best) {
+      best = e;
+      idx = j;
+      any = true;
+    }
+  }
+  if (any) d2 = best;
+  return any;
+}
+
+HintedCorrespondences::HintedCorrespondences(std::shared_ptr<const Index2D> target_index,
+                                             std::shared_ptr<const NearestGrid2D> grid)
+    : index_(std::move(target_index)), grid_(std::move(grid)) {
   corr_name_ = "HintedCorrespondences";
 }
 
@@ -63,13 +154,15 @@ void HintedCorrespondences::determineCorrespondences(pcl::Correspondences& corre
   const float max_sqr = std::isfinite(max_distance) ? float(max_distance * max_distance)
                                                     : std::numeric_limits<float>::max();
   const double max_dist_sqr = max_distance * max_distance;
+  const NearestGrid2D* grid = grid_ && max_distance <= grid_->distance() ? grid_.get() : nullptr;
   correspondences.resize(source.size());
   std::size_t n = 0;
   for (std::size_t i = 0; i < source.size(); ++i) {
     std::uint32_t j;
     float d2;
-    if (!index_->nearest(source[i].x, source[i].y, max_sqr, previous_[i], j, d2) ||
-        d2 > max_dist_sqr) {
+    const bool found = grid ? grid->nearest(source[i].x, source[i].y, max_sqr, j, d2)
+                            : index_->nearest(source[i].x, source[i].y, max_sqr, previous_[i], j, d2);
+    if (!found || d2 > max_dist_sqr) {
       previous_[i] = Index2D::kNone;
       continue;
     }

@@ -88,8 +88,10 @@ class IcpAligner {
   IcpResult alignReferenceOnto(const PointsRef& live, const Eigen::Matrix4d& guess,
                                bool warm_start) const;
 
- private:
+  // A cloud prepared as an ICP target (icp_aligner.cpp), opaque outside it.
   struct Target;
+
+ private:
   // `what` names the cloud in errors.
   std::shared_ptr<const Target> makeTarget(const PointsRef& points, const char* what,
                                            const PointsRef* normals = nullptr) const;

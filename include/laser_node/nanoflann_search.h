@@ -47,6 +47,8 @@ class Index2D {
   bool nearest(float x, float y, float max_sqr, std::uint32_t hint, std::uint32_t& idx,
                float& d2) const;
 
+  const std::array<float, 2>& xy(std::size_t i) const { return xy_[i]; }
+
  private:
   struct Adaptor {
     const std::vector<std::array<float, 2>>* xy;
@@ -62,6 +64,31 @@ class Index2D {
   std::unique_ptr<Tree> tree_;
 };
 
+// The nearest point of a fixed cloud to any query within `distance` of it,
+// from a grid of small square cells, each listing the points that can be
+// nearest to a query in it (within `distance`): a query reads one cell's few
+// candidates instead of descending the k-d tree. Built once for a cloud that
+// many alignments search (the reference), at the final stage's distance; a
+// query gives the point the k-d tree gives (the least squared distance, the
+// same float sum; an exact tie goes to the lower index).
+class NearestGrid2D {
+ public:
+  NearestGrid2D(const Index2D& index, double distance);
+
+  double distance() const { return distance_; }
+
+  // As Index2D::nearest without a hint, for max_sqr <= distance^2.
+  bool nearest(float x, float y, float max_sqr, std::uint32_t& idx, float& d2) const;
+
+ private:
+  double distance_;
+  double x0_, y0_, cell_;  // [m] the grid's corner and cell side
+  long nx_, ny_;
+  std::vector<std::uint32_t> begin_;       // cell k's candidates: [begin_[k], begin_[k + 1])
+  std::vector<std::uint32_t> candidates_;  // point indices, ascending within a cell
+  std::vector<std::array<float, 2>> xy_;
+};
+
 // PCL's correspondence estimation for the ICP over an Index2D of the target:
 // the nearest target point of every source point within the stage's
 // distance, the pairs PCL's CorrespondenceEstimation gives through
@@ -73,7 +100,10 @@ class Index2D {
 class HintedCorrespondences
     : public pcl::registration::CorrespondenceEstimationBase<Point, Point, float> {
  public:
-  explicit HintedCorrespondences(std::shared_ptr<const Index2D> target_index);
+  // `grid`, optional: the target's NearestGrid2D, for the stages whose
+  // distance it covers.
+  HintedCorrespondences(std::shared_ptr<const Index2D> target_index,
+                        std::shared_ptr<const NearestGrid2D> grid);
 
   void determineCorrespondences(pcl::Correspondences& correspondences,
                                 double max_distance) override;
@@ -84,6 +114,7 @@ class HintedCorrespondences
 
  private:
   std::shared_ptr<const Index2D> index_;
+  std::shared_ptr<const NearestGrid2D> grid_;
   std::vector<std::uint32_t> previous_;  // each source point's last pair, or Index2D::kNone
 };
 

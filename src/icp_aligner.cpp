@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +25,8 @@ using Criteria = pcl::registration::DefaultConvergenceCriteria<float>;
 class PlanarIcp : public pcl::IterativeClosestPoint<Point, Point, float> {
  public:
   int iterations() const { return nr_iterations_; }
+  // The pairs of the last iteration (source index -> target index).
+  const pcl::Correspondences& pairs() const { return *correspondences_; }
   Criteria::ConvergenceState state() const { return convergence_criteria_->getConvergenceState(); }
 
  protected:
@@ -131,6 +134,7 @@ struct Run {
   bool converged;
   int iterations;
   double source_fitness;  // PCL's getFitnessScore (source side); NaN if not asked
+  pcl::Correspondences pairs;  // the final stage's last pairs, when the fitness is not asked
 };
 
 Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const IcpAligner::Target& target,
@@ -183,7 +187,10 @@ Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const IcpAligner::Tar
   }
   run.transform = projectToPlanar(current.cast<double>());
   tree->setMaxDistance(std::numeric_limits<double>::infinity());
-  if (want_fitness) run.source_fitness = icp.getFitnessScore(cfg.fitness_max_range);
+  if (want_fitness)
+    run.source_fitness = icp.getFitnessScore(cfg.fitness_max_range);
+  else
+    run.pairs = icp.pairs();
   return run;
 }
 
@@ -328,7 +335,11 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
 
   // getFitnessScore()'s definition with the roles swapped: as if the
   // reference had been aligned onto the live cloud.
-  const Index2D live_index(*src);
+  // The live cloud's points in 5 cm cells, searched within a hint's distance;
+  // its k-d tree is built only for a search the hints do not bound to 30 cm.
+  const BucketGrid2D live_grid(*src, 0.05);
+  const float grid_reach_sqr = 0.3f * 0.3f;
+  std::unique_ptr<const Index2D> live_index;
   const Eigen::Matrix2d r = run.transform.topLeftCorner<2, 2>();
   const Eigen::Vector2d t = run.transform.block<2, 1>(0, 3);
   // With a finite fitness_max_range, parts of the reference hidden from
@@ -343,15 +354,34 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
   }
   double sum = 0;
   std::size_t seen = 0;
-  // Neighbouring reference points (the stored order follows the voxel grid)
-  // have nearby partners: each search is hinted with the last one found.
-  std::uint32_t hint = Index2D::kNone;
-  for (const Point& p : *ref->cloud) {
+  // Each search is hinted with a live point close by: the one the ICP last
+  // paired with this reference point, else the last partner found
+  // (neighbouring reference points, the stored order follows the voxel grid).
+  std::vector<std::uint32_t> paired(ref->cloud->size(), Index2D::kNone);
+  for (const pcl::Correspondence& c : run.pairs) paired[c.index_match] = std::uint32_t(c.index_query);
+  std::uint32_t last = Index2D::kNone;
+  for (std::size_t j = 0; j < ref->cloud->size(); ++j) {
+    const Point& p = (*ref->cloud)[j];
     const Eigen::Vector2d x = r * Eigen::Vector2d(p.x, p.y) + t;
+    const float qx = float(x(0)), qy = float(x(1));
+    const std::uint32_t hint = paired[j] != Index2D::kNone ? paired[j] : last;
+    float bound = below;
+    if (hint != Index2D::kNone) {
+      const float dx = qx - (*src)[hint].x, dy = qy - (*src)[hint].y;
+      const float h = dx * dx + dy * dy;
+      bound = std::min(bound, h + h * 1e-4f + std::numeric_limits<float>::min());
+    }
     std::uint32_t nn;
     float d2;
-    if (live_index.nearest(float(x(0)), float(x(1)), below, hint, nn, d2)) {
-      hint = nn;
+    bool found;
+    if (bound <= grid_reach_sqr) {
+      found = live_grid.nearest(qx, qy, bound, nn, d2);
+    } else {
+      if (!live_index) live_index = std::make_unique<const Index2D>(*src);
+      found = live_index->nearest(qx, qy, below, hint, nn, d2);
+    }
+    if (found) {
+      last = nn;
       sum += d2;
       ++seen;
     }

@@ -61,9 +61,9 @@ NearestGrid2D::NearestGrid2D(const Index2D& index, double distance) : distance_(
       hi[k] = std::max(hi[k], double(xy_[i][k]));
     }
   }
-  // Cells of a quarter of the distance hold a few candidates each; at most
+  // Cells of an eighth of the distance hold a few candidates each; at most
   // 4 million cells (16 MB of offsets), coarser on a wide cloud.
-  cell_ = std::max(distance / 4, 0.005);
+  cell_ = std::max(distance / 8, 0.005);
   for (;;) {
     x0_ = lo[0] - distance - cell_;
     y0_ = lo[1] - distance - cell_;
@@ -135,6 +135,68 @@ bool NearestGrid2D::nearest(float x, float y, float max_sqr, std::uint32_t& idx,
       any = true;
     }
   }
+  if (any) d2 = best;
+  return any;
+}
+
+BucketGrid2D::BucketGrid2D(const Cloud& cloud, double cell) : cell_(cell) {
+  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  double hi[2] = {-lo[0], -lo[1]};
+  for (const Point& p : cloud) {
+    lo[0] = std::min(lo[0], double(p.x));
+    hi[0] = std::max(hi[0], double(p.x));
+    lo[1] = std::min(lo[1], double(p.y));
+    hi[1] = std::max(hi[1], double(p.y));
+  }
+  for (;;) {  // at most a million cells, coarser on a wide cloud
+    x0_ = lo[0];
+    y0_ = lo[1];
+    nx_ = long((hi[0] - x0_) / cell_) + 1;
+    ny_ = long((hi[1] - y0_) / cell_) + 1;
+    if (double(nx_) * double(ny_) <= 1e6) break;
+    cell_ *= 2;
+  }
+  const std::size_t cells = std::size_t(nx_ * ny_);
+  std::vector<std::uint32_t> cell_of(cloud.size());
+  begin_.assign(cells + 1, 0);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const long ix = std::min(long((double(cloud[i].x) - x0_) / cell_), nx_ - 1);
+    const long iy = std::min(long((double(cloud[i].y) - y0_) / cell_), ny_ - 1);
+    cell_of[i] = std::uint32_t(iy * nx_ + ix);
+    ++begin_[cell_of[i] + 1];
+  }
+  for (std::size_t k = 0; k < cells; ++k) begin_[k + 1] += begin_[k];
+  index_.resize(cloud.size());
+  xy_.resize(cloud.size());
+  std::vector<std::uint32_t> next(begin_.begin(), begin_.end() - 1);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const std::uint32_t slot = next[cell_of[i]]++;
+    index_[slot] = std::uint32_t(i);
+    xy_[slot] = {cloud[i].x, cloud[i].y};
+  }
+}
+
+bool BucketGrid2D::nearest(float x, float y, float bound_sqr, std::uint32_t& idx, float& d2) const {
+  const double r = std::sqrt(double(bound_sqr)) + 1e-5;  // the margin covers float rounding
+  const long ix0 = std::max(long(std::floor((double(x) - r - x0_) / cell_)), 0L);
+  const long ix1 = std::min(long(std::floor((double(x) + r - x0_) / cell_)), nx_ - 1);
+  const long iy0 = std::max(long(std::floor((double(y) - r - y0_) / cell_)), 0L);
+  const long iy1 = std::min(long(std::floor((double(y) + r - y0_) / cell_)), ny_ - 1);
+  float best = bound_sqr;
+  bool any = false;
+  for (long iy = iy0; iy <= iy1; ++iy)
+    for (long ix = ix0; ix <= ix1; ++ix) {
+      const std::size_t k = std::size_t(iy * nx_ + ix);
+      for (std::uint32_t c = begin_[k]; c < begin_[k + 1]; ++c) {
+        const float dx = x - xy_[c][0], dy = y - xy_[c][1];
+        const float e = dx * dx + dy * dy;
+        if (e < best) {
+          best = e;
+          idx = index_[c];
+          any = true;
+        }
+      }
+    }
   if (any) d2 = best;
   return any;
 }

@@ -89,6 +89,26 @@ class NearestGrid2D {
   std::vector<std::array<float, 2>> xy_;
 };
 
+// A cloud's points in square cells, sorted in one pass: cheaper to build per
+// frame than a k-d tree, and as quick to search within a short bound (the
+// fitness's partners, hinted). x and y as the cloud holds them.
+class BucketGrid2D {
+ public:
+  BucketGrid2D(const Cloud& cloud, double cell);
+
+  // The least squared distance below bound_sqr from (x, y) to a point (the
+  // same float sum as Index2D's), with the point's index; false if none.
+  // Reads every cell within sqrt(bound_sqr): for short bounds.
+  bool nearest(float x, float y, float bound_sqr, std::uint32_t& idx, float& d2) const;
+
+ private:
+  double x0_, y0_, cell_;  // [m] the grid's corner and cell side
+  long nx_, ny_;
+  std::vector<std::uint32_t> begin_;      // cell k's points: [begin_[k], begin_[k + 1]) of the two below
+  std::vector<std::uint32_t> index_;      // their indices in the cloud
+  std::vector<std::array<float, 2>> xy_;  // their x, y
+};
+
 // PCL's correspondence estimation for the ICP over an Index2D of the target:
 // the nearest target point of every source point within the stage's
 // distance, the pairs PCL's CorrespondenceEstimation gives through

@@ -254,7 +254,7 @@ def main():
     def verdict(ok):
         return 'met' if ok else '**missed**'
 
-    out = ['# Cost with four scanners (bench/bench_cost.py)', '',
+    out = ['# Cost with four scanners (bench/bench_cost.py)', '', 'Command: `%s`' % bench_icp.command_line(), '',
            'The industrial robot (four S300-class scanners, 541 beams, 25 Hz each, not synchronised) in '
            'industrial_hall.yaml; reference taught at the goal from all four (%d points, 3.0 m radius); combined '
            'clouds %d-%d points (median %d) after the %.0f m crop (two URG-04LX: about 1000 within 2 m, at 10 Hz). Load average (1 min, 2 cores) at the start %.2f, after '

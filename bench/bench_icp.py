@@ -186,6 +186,12 @@ def make_trials(n_trials):
     return trials
 
 
+def command_line():
+    """How this run was started, for its results file."""
+    script = os.path.relpath(os.path.abspath(sys.argv[0]), HERE.parent)
+    return ' '.join(['./run.sh shell /usr/bin/python3', script] + sys.argv[1:])
+
+
 def timed(fn, reps):
     times, out = [], None
     for _ in range(reps):
@@ -415,7 +421,7 @@ def table(results, trials, notes, reps):
     n = len(next(iter(trials.values())))
     sizes = [(len(t['reference']), len(t['live'])) for ts in trials.values() for t in ts]
     ref_n, live_n = np.array(sizes).T
-    head = ['# ICP benchmark (bench/bench_icp.py)', '',
+    head = ['# ICP benchmark (bench/bench_icp.py)', '', 'Command: `%s`' % command_line(), '',
             '%d seeded trials per case, each timed %d times; reference %d-%d points (median %d), '
             'live %d-%d (median %d) before the 1 cm voxel filter; single thread; all ratios '
             'from this run. Success: final error < %.0f mm and < %.1f deg (docking accuracy); '

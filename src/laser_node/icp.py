@@ -75,9 +75,13 @@ The thesis aligns the dock reference (the ICP *source*) onto each live cloud
 (the *target*): the result maps goal-frame points into the robot frame, the
 goal's pose. The binding computes that transform the other way round, because
 the reference never changes: ``set_reference`` filters it and builds its k-d
-tree, line normals and line-smoothed points once, so that each frame only
-aligns the live cloud onto it (no tree or normals of a noisy live cloud to
-build per frame) and inverts the result. ``align_reference_onto(live, guess)``
+tree, line normals and line-smoothed points once, and a grid of its nearest
+points at ``max_correspondence_distance`` (each small cell lists the
+reference points that can be nearest to a query in it: the final stage's
+pairs read a few candidates instead of searching the tree), so that each
+frame only aligns the live cloud onto it (no tree or normals of a noisy live
+cloud to build per frame) and inverts the result. The pairs are exactly the
+nearest points a k-d tree gives. ``align_reference_onto(live, guess)``
 does both::
 
     icp = IcpAligner(voxel_size=0.01)

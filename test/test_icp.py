@@ -212,6 +212,42 @@ def test_fixed_reference_reused_and_reference_pattern():
     assert pose_error(g.transform, ref_to_live)[0] < 3e-3
 
 
+@pytest.mark.parametrize('fitness_max_range', [float('inf'), 0.03])
+def test_reference_search_structures_give_the_plain_nearest_points(fitness_max_range):
+    """The reference's nearest-point grid (final stage) pairs as the k-d tree of
+    a per-call target does, and the hinted reference-side fitness is the
+    brute-force one over every live point."""
+    rng = np.random.default_rng(5)
+    reference = dock_cloud(rng, noise=0.005)
+    live = apply(se2(-0.05, 0.08, 3.0), dock_cloud(rng, noise=0.005, spacing=0.007))
+    live = np.vstack([live, rng.uniform(-2, 2, (200, 2)) + [0, 3.0]])   # clutter away from the dock
+    settings = dict(voxel_size=0.0, fitness_max_range=fitness_max_range)
+    aligner = icp_aligner(**settings)
+    aligner.set_reference(reference)
+    live_to_ref_guess = np.linalg.inv(se2(-0.06, 0.07, 2.0))
+    for warm in (True, False):
+        plain = icp_aligner(**settings).align(live, reference, live_to_ref_guess, warm_start=warm)
+        gridded = aligner.align_to_reference(live, live_to_ref_guess, warm_start=warm)
+        np.testing.assert_array_equal(gridded.transform, plain.transform)
+        assert (gridded.iterations, gridded.fitness_score) == (plain.iterations, plain.fitness_score)
+
+    onto = aligner.align_reference_onto(live, se2(-0.06, 0.07, 2.0), warm_start=True)
+    # The binding's arithmetic: the reference moved in float64, then float32 like the clouds.
+    r, t = onto.transform[:2, :2], onto.transform[:2, 3]
+    ref = aligner.reference_points()
+    qx = ((r[0, 0] * ref[:, 0] + r[0, 1] * ref[:, 1]) + t[0]).astype(np.float32)
+    qy = ((r[1, 0] * ref[:, 0] + r[1, 1] * ref[:, 1]) + t[1]).astype(np.float32)
+    lx, ly = live[:, 0].astype(np.float32), live[:, 1].astype(np.float32)
+    dx, dy = qx[:, None] - lx[None, :], qy[:, None] - ly[None, :]
+    d2 = (dx * dx + dy * dy).min(axis=1).astype(float)
+    seen = d2 <= fitness_max_range ** 2
+    total = 0.0
+    for v in d2[seen]:      # summed in the binding's order
+        total += v
+    assert onto.inlier_fraction == seen.mean()
+    assert onto.fitness_score == pytest.approx(total / seen.sum(), rel=1e-12)
+
+
 def test_concurrent_alignments_on_one_aligner_agree():
     rng = np.random.default_rng(11)
     aligner = icp_aligner(voxel_size=0.01)

@@ -30,7 +30,11 @@ point-to-plane gets our point_to_line target (line-smoothed points with our
 2D normals: its own normals of a flat cloud would be +-z), the other peers
 our point_to_point target (voxel filtered only). Coarse stages are
 point-to-point for everyone, as in ours; the warm start (a) runs only the
-final stage for everyone (ours: warm_start=True). Peers run
+final stage for everyone (ours: warm_start=True). Open3D's stopping rule
+has no step test like ours (transformation_epsilon): it stops when no pair
+enters or leaves and the RMSE holds, on some frames later than ours; in (a)
+it also runs capped at our iteration count of that trial, the same work as
+ours. Peers run
 in bench/.venv (bench/requirements-peers.txt) in a subprocess; if that venv
 or a peer is missing, the table says so and ours still run.
 
@@ -235,7 +239,7 @@ def run_ours(trials, reps):
                 rows.append(dict(times=times, iterations=res.iterations, err_m=err_m, err_deg=err_deg))
                 if name in ('ours point_to_line', 'ours point_to_point'):
                     prepared.setdefault((name, case), []).append(
-                        (aligner.reference_points(), aligner.reference_normals()))
+                        (aligner.reference_points(), aligner.reference_normals(), res.iterations))
             results[(name, case)] = rows
     return results, prepared
 
@@ -267,19 +271,24 @@ def run_peers(npz_path, reps):
                 target.normals = o3d.utility.Vector3dVector(normals)
             return target
 
-        def o3d_method(fine):
-            def align(target, live, guess, case):
+        def o3d_method(fine, our_cap=False):
+            def align(target, live, guess, case, our_iterations):
                 src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(live)).voxel_down_sample(vox)
                 t = np.linalg.inv(guess)
                 for d, cap, coarse in stages(case):
-                    criteria = reg.ICPConvergenceCriteria(relative_fitness=fit_eps,
-                                                          relative_rmse=fit_eps, max_iteration=cap)
+                    criteria = reg.ICPConvergenceCriteria(relative_fitness=fit_eps, relative_rmse=fit_eps,
+                                                          max_iteration=our_iterations if our_cap else cap)
                     t = reg.registration_icp(src, target, d, t, p2p if coarse else fine,
                                              criteria).transformation
-                return np.linalg.inv(t), None
+                return np.linalg.inv(t), our_iterations if our_cap else None
             return align
-        methods['Open3D point-to-plane (our 2D normals)'] = (o3d_prepare, o3d_method(p2plane), True)
-        methods['Open3D point-to-point'] = (o3d_prepare, o3d_method(p2p), False)
+        methods['Open3D point-to-plane (our 2D normals)'] = (o3d_prepare, o3d_method(p2plane), True, cases)
+        # Open3D's criteria have no step test (ours: transformation_epsilon): it stops when no
+        # pair enters or leaves and the RMSE holds to 1e-6 m, later than ours on some frames.
+        # Capped at our iteration count it does the same work as ours (warm start: one stage).
+        methods['Open3D point-to-plane, our iteration count'] = (o3d_prepare, o3d_method(p2plane, True), True,
+                                                                 ['a'])
+        methods['Open3D point-to-point'] = (o3d_prepare, o3d_method(p2p), False, cases)
         notes.append('Open3D %s' % o3d.__version__)
     except Exception as e:  # noqa: BLE001 - any import failure is reported
         notes.append('Open3D unavailable: %s' % e)
@@ -293,7 +302,7 @@ def run_peers(npz_path, reps):
             return target, tree
 
         def sg_method(fine):
-            def align(prepared, live, guess, case):
+            def align(prepared, live, guess, case, our_iterations):
                 target, tree = prepared
                 src = small_gicp.voxelgrid_sampling(live, vox, num_threads=1)
                 if fine != 'ICP':
@@ -309,8 +318,8 @@ def run_peers(npz_path, reps):
                     t, it = r.T_target_source, it + r.iterations
                 return np.linalg.inv(t), it
             return align
-        methods['small_gicp ICP'] = (sg_prepare, sg_method('ICP'), False)
-        methods['small_gicp GICP'] = (sg_prepare, sg_method('GICP'), False)
+        methods['small_gicp ICP'] = (sg_prepare, sg_method('ICP'), False, cases)
+        methods['small_gicp GICP'] = (sg_prepare, sg_method('GICP'), False, cases)
         notes.append('small_gicp (PyPI small-gicp). Its covariances of a flat cloud regularise '
                      'to diag(1, 1, 1e-3), isotropic in the plane, so its GICP gives exactly the '
                      'poses of its ICP; its PLANE_ICP is left out: its own 3D normals of a flat '
@@ -318,8 +327,8 @@ def run_peers(npz_path, reps):
     except Exception as e:  # noqa: BLE001
         notes.append('small_gicp unavailable: %s' % e)
 
-    for name, (prepare, align, with_normals) in methods.items():
-        for case in cases:
+    for name, (prepare, align, with_normals, method_cases) in methods.items():
+        for case in method_cases:
             rows = []
             for i in range(n):
                 key = '%s_%d_' % (case, i)
@@ -329,7 +338,8 @@ def run_peers(npz_path, reps):
                 target = (prepare(data[key + 'target'], data[key + 'normals']) if with_normals
                           else prepare(data[key + 'raw'], None))
                 live, guess, truth = data[key + 'live'], data[key + 'guess'], data[key + 'truth']
-                (est, iterations), times = timed(lambda: align(target, live, guess, case), reps)
+                ours = int(data[key + 'iterations'])
+                (est, iterations), times = timed(lambda: align(target, live, guess, case, ours), reps)
                 err_m, err_deg = pose_error(est, truth)
                 rows.append(dict(times=times, iterations=iterations, err_m=err_m, err_deg=err_deg))
             out['%s|%s' % (name, case)] = rows
@@ -346,11 +356,12 @@ def peers_in_venv(trials, prepared, reps):
         for case, case_trials in trials.items():
             for i, t in enumerate(case_trials):
                 key = '%s_%d_' % (case, i)
-                target, normals = prepared[('ours point_to_line', case)][i]
-                raw, _ = prepared[('ours point_to_point', case)][i]
+                target, normals, iterations = prepared[('ours point_to_line', case)][i]
+                raw = prepared[('ours point_to_point', case)][i][0]
                 arrays.update({key + 'target': target, key + 'normals': normals, key + 'raw': raw,
                                key + 'live': np.column_stack([t['live'], np.zeros(len(t['live']))]),
-                               key + 'guess': t['guess'], key + 'truth': t['truth']})
+                               key + 'guess': t['guess'], key + 'truth': t['truth'],
+                               key + 'iterations': np.array(iterations)})
         npz, js = os.path.join(tmp, 'clouds.npz'), os.path.join(tmp, 'peers.json')
         np.savez(npz, **arrays)
         env = dict(os.environ, OMP_NUM_THREADS='1')

@@ -335,8 +335,9 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
 
   // getFitnessScore()'s definition with the roles swapped: as if the
   // reference had been aligned onto the live cloud.
-  // The live cloud's points in 5 cm cells, searched within a hint's distance;
-  // its k-d tree is built only for a search the hints do not bound to 30 cm.
+  // The live cloud's points in 5 cm cells, searched within a hint's distance
+  // and at most 30 cm; its k-d tree is built only for a reference point with
+  // no live point that close (one hidden from every scanner).
   const BucketGrid2D live_grid(*src, 0.05);
   const float grid_reach_sqr = 0.3f * 0.3f;
   std::unique_ptr<const Index2D> live_index;
@@ -373,10 +374,9 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
     }
     std::uint32_t nn;
     float d2;
-    bool found;
-    if (bound <= grid_reach_sqr) {
-      found = live_grid.nearest(qx, qy, bound, nn, d2);
-    } else {
+    // Found within the reach, it is the nearest point of all.
+    bool found = live_grid.nearest(qx, qy, std::min(bound, grid_reach_sqr), nn, d2);
+    if (!found && bound > grid_reach_sqr) {
       if (!live_index) live_index = std::make_unique<const Index2D>(*src);
       found = live_index->nearest(qx, qy, below, hint, nn, d2);
     }

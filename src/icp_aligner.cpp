@@ -335,14 +335,31 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
 
   // getFitnessScore()'s definition with the roles swapped: as if the
   // reference had been aligned onto the live cloud.
-  // The live cloud's points in 5 cm cells, searched within a hint's distance
-  // and at most 30 cm; its k-d tree is built only for a reference point with
-  // no live point that close (one hidden from every scanner).
-  const BucketGrid2D live_grid(*src, 0.05);
-  const float grid_reach_sqr = 0.3f * 0.3f;
-  std::unique_ptr<const Index2D> live_index;
+  // The reference moved into the live frame (float, as the clouds are).
   const Eigen::Matrix2d r = run.transform.topLeftCorner<2, 2>();
   const Eigen::Vector2d t = run.transform.block<2, 1>(0, 3);
+  const std::size_t m = ref->cloud->size();
+  std::vector<std::array<float, 2>> moved(m);
+  std::array<double, 2> lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  std::array<double, 2> hi{-lo[0], -lo[1]};
+  for (std::size_t j = 0; j < m; ++j) {
+    const Point& p = (*ref->cloud)[j];
+    const Eigen::Vector2d x = r * Eigen::Vector2d(p.x, p.y) + t;
+    moved[j] = {float(x(0)), float(x(1))};
+    for (int k = 0; k < 2; ++k) {
+      lo[k] = std::min(lo[k], double(moved[j][k]));
+      hi[k] = std::max(hi[k], double(moved[j][k]));
+    }
+  }
+  // The live points within reach of the moved reference in 5 cm cells,
+  // searched within a hint's distance and at most 30 cm; the live k-d tree
+  // is built only for a reference point with no live point that close (one
+  // hidden from every scanner).
+  const double grid_reach = 0.3;
+  const float grid_reach_sqr = float(grid_reach * grid_reach);
+  const BucketGrid2D live_grid(*src, 0.05, {lo[0] - grid_reach - 0.01, lo[1] - grid_reach - 0.01},
+                               {hi[0] + grid_reach + 0.01, hi[1] + grid_reach + 0.01});
+  std::unique_ptr<const Index2D> live_index;
   // With a finite fitness_max_range, parts of the reference hidden from
   // the robot (occluded, out of view) do not count as a bad fit; the share
   // of the reference that has a partner says how much of it is seen.
@@ -358,13 +375,11 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
   // Each search is hinted with a live point close by: the one the ICP last
   // paired with this reference point, else the last partner found
   // (neighbouring reference points, the stored order follows the voxel grid).
-  std::vector<std::uint32_t> paired(ref->cloud->size(), Index2D::kNone);
+  std::vector<std::uint32_t> paired(m, Index2D::kNone);
   for (const pcl::Correspondence& c : run.pairs) paired[c.index_match] = std::uint32_t(c.index_query);
   std::uint32_t last = Index2D::kNone;
-  for (std::size_t j = 0; j < ref->cloud->size(); ++j) {
-    const Point& p = (*ref->cloud)[j];
-    const Eigen::Vector2d x = r * Eigen::Vector2d(p.x, p.y) + t;
-    const float qx = float(x(0)), qy = float(x(1));
+  for (std::size_t j = 0; j < m; ++j) {
+    const float qx = moved[j][0], qy = moved[j][1];
     const std::uint32_t hint = paired[j] != Index2D::kNone ? paired[j] : last;
     float bound = below;
     if (hint != Index2D::kNone) {
@@ -387,7 +402,7 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
     }
   }
   const double fitness = seen ? sum / double(seen) : std::numeric_limits<double>::infinity();
-  return toResult(run, fitness, double(seen) / double(ref->cloud->size()));
+  return toResult(run, fitness, double(seen) / double(m));
 }
 
 }  // namespace laser_node

@@ -139,15 +139,9 @@ bool NearestGrid2D::nearest(float x, float y, float max_sqr, std::uint32_t& idx,
   return any;
 }
 
-BucketGrid2D::BucketGrid2D(const Cloud& cloud, double cell) : cell_(cell) {
-  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  double hi[2] = {-lo[0], -lo[1]};
-  for (const Point& p : cloud) {
-    lo[0] = std::min(lo[0], double(p.x));
-    hi[0] = std::max(hi[0], double(p.x));
-    lo[1] = std::min(lo[1], double(p.y));
-    hi[1] = std::max(hi[1], double(p.y));
-  }
+BucketGrid2D::BucketGrid2D(const Cloud& cloud, double cell, const std::array<double, 2>& lo,
+                           const std::array<double, 2>& hi)
+    : cell_(cell) {
   for (;;) {  // at most a million cells, coarser on a wide cloud
     x0_ = lo[0];
     y0_ = lo[1];
@@ -157,19 +151,25 @@ BucketGrid2D::BucketGrid2D(const Cloud& cloud, double cell) : cell_(cell) {
     cell_ *= 2;
   }
   const std::size_t cells = std::size_t(nx_ * ny_);
-  std::vector<std::uint32_t> cell_of(cloud.size());
+  constexpr std::uint32_t kOutside = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> cell_of(cloud.size(), kOutside);
   begin_.assign(cells + 1, 0);
+  std::size_t kept = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const long ix = std::min(long((double(cloud[i].x) - x0_) / cell_), nx_ - 1);
-    const long iy = std::min(long((double(cloud[i].y) - y0_) / cell_), ny_ - 1);
+    const double x = cloud[i].x, y = cloud[i].y;
+    if (!(x >= lo[0] && x <= hi[0] && y >= lo[1] && y <= hi[1])) continue;
+    const long ix = std::min(long((x - x0_) / cell_), nx_ - 1);
+    const long iy = std::min(long((y - y0_) / cell_), ny_ - 1);
     cell_of[i] = std::uint32_t(iy * nx_ + ix);
     ++begin_[cell_of[i] + 1];
+    ++kept;
   }
   for (std::size_t k = 0; k < cells; ++k) begin_[k + 1] += begin_[k];
-  index_.resize(cloud.size());
-  xy_.resize(cloud.size());
+  index_.resize(kept);
+  xy_.resize(kept);
   std::vector<std::uint32_t> next(begin_.begin(), begin_.end() - 1);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cell_of[i] == kOutside) continue;
     const std::uint32_t slot = next[cell_of[i]]++;
     index_[slot] = std::uint32_t(i);
     xy_[slot] = {cloud[i].x, cloud[i].y};

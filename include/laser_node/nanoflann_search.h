@@ -91,10 +91,13 @@ class NearestGrid2D {
 
 // A cloud's points in square cells, sorted in one pass: cheaper to build per
 // frame than a k-d tree, and as quick to search within a short bound (the
-// fitness's partners, hinted). x and y as the cloud holds them.
+// fitness's partners, hinted). x and y as the cloud holds them. Only the
+// points within the box [lo, hi] are kept: a search finds them all if its
+// query and bound lie in that box.
 class BucketGrid2D {
  public:
-  BucketGrid2D(const Cloud& cloud, double cell);
+  BucketGrid2D(const Cloud& cloud, double cell, const std::array<double, 2>& lo,
+               const std::array<double, 2>& hi);
 
   // The least squared distance below bound_sqr from (x, y) to a point (the
   // same float sum as Index2D's), with the point's index; false if none.

@@ -1,5 +1,6 @@
-// The correspondence search behind the ICP: a nanoflann 2D k-d tree behind
-// PCL's search interface.
+// The nearest-point searches behind the ICP: a nanoflann 2D k-d tree (also
+// behind PCL's search interface), the reference's grid of nearest points, a
+// per-frame bucket grid, and the correspondence estimation that uses them.
 #pragma once
 
 #include <pcl/registration/correspondence_estimation.h>
@@ -115,7 +116,8 @@ class BucketGrid2D {
 // PCL's correspondence estimation for the ICP over an Index2D of the target:
 // the nearest target point of every source point within the stage's
 // distance, the pairs PCL's CorrespondenceEstimation gives through
-// NanoflannSearch2D, in the same order. Each search is hinted with the
+// NanoflannSearch2D, in the same order. A stage within the target's
+// NearestGrid2D distance reads the grid; any other search is hinted with the
 // point's pair of the previous iteration (Index2D::nearest): the source moves
 // by one ICP step between iterations, so its nearest target point is the same
 // or one close by. One instance serves the stages of one alignment (the

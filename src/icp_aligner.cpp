@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +25,8 @@ using Criteria = pcl::registration::DefaultConvergenceCriteria<float>;
 class PlanarIcp : public pcl::IterativeClosestPoint<Point, Point, float> {
  public:
   int iterations() const { return nr_iterations_; }
+  // The pairs of the last iteration (source index -> target index).
+  const pcl::Correspondences& pairs() const { return *correspondences_; }
   Criteria::ConvergenceState state() const { return convergence_criteria_->getConvergenceState(); }
 
  protected:
@@ -32,6 +35,22 @@ class PlanarIcp : public pcl::IterativeClosestPoint<Point, Point, float> {
     // alignment whose first MSE happens to be close stops after one iteration.
     convergence_criteria_.reset(new Criteria(nr_iterations_, transformation_, *correspondences_));
     pcl::IterativeClosestPoint<Point, Point, float>::computeTransformation(output, guess);
+  }
+
+  // PCL's transformCloud, planar: every transform here is a rotation about z
+  // plus an x/y translation (the estimators, the guess and their products),
+  // so z stays 0, and the source's normals are zero (toCloud, voxelize) and
+  // read by neither estimator. x and y get PCL's own sums: t00 x + t01 y,
+  // then + t03 (z = 0, w = 1 add nothing).
+  void transformCloud(const PointCloudSource& input, PointCloudSource& output,
+                      const Matrix4& transform) override {
+    const float t00 = transform(0, 0), t01 = transform(0, 1), t03 = transform(0, 3);
+    const float t10 = transform(1, 0), t11 = transform(1, 1), t13 = transform(1, 3);
+    for (std::size_t i = 0; i < input.size(); ++i) {
+      const float x = input[i].x, y = input[i].y;
+      output[i].x = (t00 * x + t01 * y) + t03;
+      output[i].y = (t10 * x + t11 * y) + t13;
+    }
   }
 };
 
@@ -103,6 +122,9 @@ bool criterionMet(Criteria::ConvergenceState s) {
 struct IcpAligner::Target {
   Cloud::Ptr cloud;
   std::shared_ptr<const Index2D> index;
+  // The reference's only: its nearest points at the final stage's distance
+  // (a per-call target is searched too few times to pay for it).
+  std::shared_ptr<const NearestGrid2D> grid;
 };
 
 namespace {
@@ -112,11 +134,11 @@ struct Run {
   bool converged;
   int iterations;
   double source_fitness;  // PCL's getFitnessScore (source side); NaN if not asked
+  pcl::Correspondences pairs;  // the final stage's last pairs, when the fitness is not asked
 };
 
-Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const Cloud::Ptr& target,
-           const std::shared_ptr<const Index2D>& index, const Eigen::Matrix4d& guess,
-           bool warm_start, bool want_fitness) {
+Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const IcpAligner::Target& target,
+           const Eigen::Matrix4d& guess, bool warm_start, bool want_fitness) {
   // PCL's closed-form point-to-point fit in the plane: the 3D SVD turns a
   // reflection of a flat cloud into a 180 deg roll instead.
   auto point_to_point =
@@ -136,10 +158,11 @@ Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const Cloud::Ptr& tar
       stages.push_back({d, std::min(cfg.coarse_max_iterations, cfg.max_iterations), point_to_point});
   stages.push_back({cfg.max_correspondence_distance, cfg.max_iterations, fine});
 
-  auto tree = std::make_shared<NanoflannSearch2D>(target, index);
+  auto tree = std::make_shared<NanoflannSearch2D>(target.cloud, target.index);
   PlanarIcp icp;
   icp.setSearchMethodTarget(tree, true);  // built once with the target
-  icp.setInputTarget(target);
+  icp.setCorrespondenceEstimation(std::make_shared<HintedCorrespondences>(target.index, target.grid));
+  icp.setInputTarget(target.cloud);
   icp.setInputSource(source);
   icp.setTransformationEpsilon(cfg.transformation_epsilon);
   icp.setEuclideanFitnessEpsilon(cfg.euclidean_fitness_epsilon);
@@ -164,7 +187,10 @@ Run runIcp(const IcpConfig& cfg, const Cloud::Ptr& source, const Cloud::Ptr& tar
   }
   run.transform = projectToPlanar(current.cast<double>());
   tree->setMaxDistance(std::numeric_limits<double>::infinity());
-  if (want_fitness) run.source_fitness = icp.getFitnessScore(cfg.fitness_max_range);
+  if (want_fitness)
+    run.source_fitness = icp.getFitnessScore(cfg.fitness_max_range);
+  else
+    run.pairs = icp.pairs();
   return run;
 }
 
@@ -230,7 +256,9 @@ std::shared_ptr<const IcpAligner::Target> IcpAligner::makeTarget(const PointsRef
 }
 
 void IcpAligner::setReference(const PointsRef& reference) {
-  auto built = makeTarget(reference, "reference");
+  auto made = makeTarget(reference, "reference");
+  auto built = std::make_shared<Target>(*made);
+  built->grid = std::make_shared<NearestGrid2D>(*built->index, config_.max_correspondence_distance);
   std::lock_guard<std::mutex> lock(mutex_);
   reference_ = std::move(built);
 }
@@ -273,7 +301,7 @@ IcpResult alignSourceOnto(const IcpConfig& config, const PointsRef& source, cons
   Cloud::Ptr src = voxelize(toCloud(source, "source"), config.voxel_size);
   requireEnough(*src, "source");
   const auto tgt = target_of();
-  const Run run = runIcp(config, src, tgt->cloud, tgt->index, g, warm_start, true);
+  const Run run = runIcp(config, src, *tgt, g, warm_start, true);
   return toResult(run, run.source_fitness, std::numeric_limits<double>::quiet_NaN());
 }
 
@@ -302,35 +330,79 @@ IcpResult IcpAligner::alignReferenceOnto(const PointsRef& live, const Eigen::Mat
   Cloud::Ptr src = voxelize(toCloud(live, "live"), config_.voxel_size);
   requireEnough(*src, "live");
   auto ref = currentReference();
-  Run run = runIcp(config_, src, ref->cloud, ref->index, planarInverse(g), warm_start, false);
+  Run run = runIcp(config_, src, *ref, planarInverse(g), warm_start, false);
   run.transform = planarInverse(run.transform);
 
   // getFitnessScore()'s definition with the roles swapped: as if the
   // reference had been aligned onto the live cloud.
-  const NanoflannSearch2D live_tree(src, std::make_shared<Index2D>(*src));
+  // The reference moved into the live frame (float, as the clouds are).
   const Eigen::Matrix2d r = run.transform.topLeftCorner<2, 2>();
   const Eigen::Vector2d t = run.transform.block<2, 1>(0, 3);
-  pcl::Indices nn(1);
-  std::vector<float> d2(1);
+  const std::size_t m = ref->cloud->size();
+  std::vector<std::array<float, 2>> moved(m);
+  std::array<double, 2> lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  std::array<double, 2> hi{-lo[0], -lo[1]};
+  for (std::size_t j = 0; j < m; ++j) {
+    const Point& p = (*ref->cloud)[j];
+    const Eigen::Vector2d x = r * Eigen::Vector2d(p.x, p.y) + t;
+    moved[j] = {float(x(0)), float(x(1))};
+    for (int k = 0; k < 2; ++k) {
+      lo[k] = std::min(lo[k], double(moved[j][k]));
+      hi[k] = std::max(hi[k], double(moved[j][k]));
+    }
+  }
+  // The live points within reach of the moved reference in 5 cm cells,
+  // searched within a hint's distance and at most 30 cm; the live k-d tree
+  // is built only for a reference point with no live point that close (one
+  // hidden from every scanner).
+  const double grid_reach = 0.3;
+  const float grid_reach_sqr = float(grid_reach * grid_reach);
+  const BucketGrid2D live_grid(*src, 0.05, {lo[0] - grid_reach - 0.01, lo[1] - grid_reach - 0.01},
+                               {hi[0] + grid_reach + 0.01, hi[1] + grid_reach + 0.01});
+  std::unique_ptr<const Index2D> live_index;
   // With a finite fitness_max_range, parts of the reference hidden from
   // the robot (occluded, out of view) do not count as a bad fit; the share
   // of the reference that has a partner says how much of it is seen.
   const double max_sqr = config_.fitness_max_range * config_.fitness_max_range;
+  // The search keeps points below this float: exactly those within max_sqr.
+  float below = std::numeric_limits<float>::max();
+  if (max_sqr < below) {
+    below = float(max_sqr);
+    if (double(below) <= max_sqr) below = std::nextafter(below, std::numeric_limits<float>::infinity());
+  }
   double sum = 0;
   std::size_t seen = 0;
-  Point q;
-  for (const Point& p : *ref->cloud) {
-    const Eigen::Vector2d x = r * Eigen::Vector2d(p.x, p.y) + t;
-    q.x = float(x(0));
-    q.y = float(x(1));
-    live_tree.nearestKSearch(q, 1, nn, d2);
-    if (d2[0] <= max_sqr) {
-      sum += d2[0];
+  // Each search is hinted with a live point close by: the one the ICP last
+  // paired with this reference point, else the last partner found
+  // (neighbouring reference points, the stored order follows the voxel grid).
+  std::vector<std::uint32_t> paired(m, Index2D::kNone);
+  for (const pcl::Correspondence& c : run.pairs) paired[c.index_match] = std::uint32_t(c.index_query);
+  std::uint32_t last = Index2D::kNone;
+  for (std::size_t j = 0; j < m; ++j) {
+    const float qx = moved[j][0], qy = moved[j][1];
+    const std::uint32_t hint = paired[j] != Index2D::kNone ? paired[j] : last;
+    float bound = below;
+    if (hint != Index2D::kNone) {
+      const float dx = qx - (*src)[hint].x, dy = qy - (*src)[hint].y;
+      const float h = dx * dx + dy * dy;
+      bound = std::min(bound, h + h * 1e-4f + std::numeric_limits<float>::min());
+    }
+    std::uint32_t nn;
+    float d2;
+    // Found within the reach, it is the nearest point of all.
+    bool found = live_grid.nearest(qx, qy, std::min(bound, grid_reach_sqr), nn, d2);
+    if (!found && bound > grid_reach_sqr) {
+      if (!live_index) live_index = std::make_unique<const Index2D>(*src);
+      found = live_index->nearest(qx, qy, below, hint, nn, d2);
+    }
+    if (found) {
+      last = nn;
+      sum += d2;
       ++seen;
     }
   }
   const double fitness = seen ? sum / double(seen) : std::numeric_limits<double>::infinity();
-  return toResult(run, fitness, double(seen) / double(ref->cloud->size()));
+  return toResult(run, fitness, double(seen) / double(m));
 }
 
 }  // namespace laser_node

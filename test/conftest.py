@@ -10,10 +10,11 @@ The tiers, each a `-m` expression (`./run.sh test -m "..."`):
                        calibration node and a pipeline that must not move without its dock
   (none)               everything, what CI runs
 
-`./run.sh test` runs two pytest-xdist workers (`-n`, `--dist loadgroup`): every ros test is in one
-xdist group, so the ROS suites run one after another on one worker, in file order (docking.test
-calibrates what health.test docks on, one master at a time, their simulated clocks paced against
-the wall as on a robot), while the unit tests, a module at a time, share out the other worker's time and the gaps.
+`./run.sh test` runs two pytest-xdist workers (`-n`, `--dist loadgroup`). Every ros test but the
+launch-file checks (roslaunch's parser, no master) is in one xdist group, so the ROS suites run one
+after another on one worker, in file order (docking.test calibrates what health.test docks on; one
+master at a time, their simulated clocks paced against the wall as on a robot), while the unit tests,
+a module at a time, and the launch-file checks share out the other worker's time.
 """
 import sys
 from pathlib import Path
@@ -30,6 +31,9 @@ def pytest_configure(config):
     config.addinivalue_line('markers', 'slow: takes more than a few seconds')
 
 
+LAUNCH_FILE_CHECKS = 'test/test_launch.py'
+
+
 @pytest.hookimpl(tryfirst=True)   # before pytest-xdist's own, which reads the xdist_group marks
 def pytest_collection_modifyitems(items):
     for item in items:
@@ -37,6 +41,9 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.unit)
             # A module's tests on one worker: its module-scoped fixtures (a calibrated simulator) are built once.
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split('::')[0]))
+        elif item.nodeid.startswith(LAUNCH_FILE_CHECKS):
+            # roslaunch's parser in one ROS interpreter, no master, no clock: beside the ROS suites.
+            item.add_marker(pytest.mark.xdist_group(LAUNCH_FILE_CHECKS))
         else:
             item.add_marker(pytest.mark.xdist_group('ros'))
 

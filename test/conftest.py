@@ -32,6 +32,11 @@ def pytest_configure(config):
 
 
 LAUNCH_FILE_CHECKS = 'test/test_launch.py'
+# The ROS suites whose closed-loop dockings need the pipeline's full rate: last in the ROS queue, so that they run
+# once the unit tests on the other worker are done (in file order among themselves: docking.test calibrates what
+# health.test docks on).
+CLOSED_LOOP_SUITES = ('test/test_docking_navigation_ros.py', 'test/test_calibration_industrial_ros.py',
+                      'test/test_docking_ros.py', 'test/test_health_ros.py', 'test/test_docking_server_ros.py')
 
 
 @pytest.hookimpl(tryfirst=True)   # before pytest-xdist's own, which reads the xdist_group marks
@@ -46,6 +51,7 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.xdist_group(LAUNCH_FILE_CHECKS))
         else:
             item.add_marker(pytest.mark.xdist_group('ros'))
+    items.sort(key=lambda item: item.nodeid.startswith(CLOSED_LOOP_SUITES))   # stable: file order otherwise
 
 
 @pytest.fixture(scope='session')

@@ -59,8 +59,8 @@ def test_a_docks_own_window_wins_over_the_parameters(floor):
     world, sim = floor
     bay_4 = world.contacts[3]
     centre = bay_4.mated_pose(PRESS)
-    assert sim.mated_contacts(compose_se2(centre, (0.0, 0.0002, 0.0))) == 'bay_4'
-    assert sim.mated_contacts(compose_se2(centre, (0.0, 0.0005, 0.0))) is None
+    assert sim.mated_contacts(compose_se2(centre, (0.0, 0.00002, 0.0))) == 'bay_4'
+    assert sim.mated_contacts(compose_se2(centre, (0.0, 0.00005, 0.0))) is None
     wide = Simulation(world, {'seed': 1, 'contacts_across': 0.01, 'contacts_press': [0.0, 0.02]})
     bay_1 = world.contacts[0]
     assert wide.mated_contacts(compose_se2(bay_1.mated_pose(PRESS), (0.0, 0.008, 0.0))) == 'bay_1'

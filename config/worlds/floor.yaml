@@ -8,7 +8,7 @@ description: >
   right-angle dock (two 1 m boards, battens at irregular spacing, each bay its own pattern); bay_3
   is a flat station (a 1 m block with one notch) on the corridor's north wall, 1 m beside a
   look-alike block of the same size whose notch sits mirrored; bay_4 is a flat station like bay_3 on the hall's west
-  wall whose contacts mate only within +-0.3 mm and +-0.05 deg (narrower than any docking
+  wall whose contacts mate only within +-0.03 mm and +-0.005 deg (far narrower than any docking
   tolerance: the dock where charging fails).
 
 # Goals (base_footprint at the middle of each dock's press window, where Teach records the dock):
@@ -95,7 +95,8 @@ groups:
     pose: [0.1, 5.0, 3.14159265]
     contacts:
       pose: [-0.4535, 0.0, 0.0]
-      window: {across: 0.0003, yaw: 0.00087, press: [0.0033, 0.0037]}
+      # A docking within its 1 mm / 0.17 deg tolerances lands in this window by chance well under 1 % of the time.
+      window: {across: 0.00003, yaw: 0.00009, press: [0.0033, 0.0037]}
     polylines:
       - name: face_with_notch
         points: [[0.1, -0.5], [0.0, -0.5], [0.0, 0.08], [0.04, 0.08], [0.04, 0.20], [0.0, 0.20], [0.0, 0.5],

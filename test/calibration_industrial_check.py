@@ -44,10 +44,11 @@ DOCK_ID = 'station'
 DOCKING_DEADLINE = 60.0  # [s] of ROS time: each Dock goal's max_time (bench/results_holonomic_industrial.md: the
                          # slowest of 40 dockings took 41 s, a retry included)
 # [m] what a docking over ROS on the joint calibration's mountings must reach (the targets are 1 mm
-# mean and 2 mm max: test_docking_any_side_core.py asserts them in process, on mountings as true). Over ROS
-# the six starts measured 0.57-1.15 mm mean and 0.81-1.93 mm max in six runs on two cores, every one docked
-# within 0.084 deg: the fine stage stops once the still measurement says 1 mm, and that measurement reads
-# short of the truth here (the point-to-point refinement near the taught pose).
+# mean and 2 mm max: test_docking_any_side_core.py asserts them in process, on mountings as true). Over ROS,
+# in four runs on two cores with the machine to themselves, every start docked within 0.084 deg at 0.85-1.15 mm
+# mean and 1.07-1.93 mm max (two runs within the bounds, two not): the fine stage stops once the still
+# measurement says 1 mm, and that measurement reads short of the truth here (the point-to-point refinement
+# near the taught pose).
 ROS_MEAN_ERROR, ROS_MAX_ERROR = 0.0015, 0.0025
 START_SEED = 18        # of the starts drawn in each family (test/test_docking_any_side_core.py's)
 

@@ -307,6 +307,14 @@ class FineResult:
         return math.sqrt(max(values[-1], 0.0)), vectors[:, -1]
 
 
+def weakest_translation(covariance):
+    """(1-sigma [m], direction [deg] in [-90, 90): a direction, not a heading) of the least constrained translation
+    of an [x, y, yaw] covariance, in the frame the covariance is in."""
+    values, vectors = np.linalg.eigh(np.asarray(covariance)[:2, :2])
+    direction = (math.degrees(math.atan2(vectors[1, -1], vectors[0, -1])) + 90.0) % 180.0 - 90.0
+    return math.sqrt(max(values[-1], 0.0)), direction
+
+
 def _pose_weights(poses):
     """Least-squares weight of each pose's pairs: 1 / (left + right scanner's noise variance), mean 1.
 

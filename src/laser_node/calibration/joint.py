@@ -56,7 +56,7 @@ from laser_node.calibration.checks import (RESULT_CHECKS, SCENE_CHECKS, WEAK_SCE
                                            SceneEvidence, first_refusal)
 from laser_node.calibration.correspondence import BearingIndex, free_space_violations
 from laser_node.calibration.fit import (_gradient_noise, _line_noise, _noise_correlation, _perp,
-                                        _predicted_pair_variance)
+                                        _predicted_pair_variance, weakest_translation)
 from laser_node.calibration.reference import near_robot
 
 
@@ -471,12 +471,7 @@ class JointCycle:
         """(1-sigma m, direction deg in base_footprint) of the least constrained translation of any scanner."""
         if not self.covariances:
             return None
-        worst = (-1.0, 0.0)
-        for c in self.covariances.values():
-            values, vectors = np.linalg.eigh(c[:2, :2])
-            if values[-1] > worst[0]:
-                worst = (float(values[-1]), math.degrees(math.atan2(vectors[1, -1], vectors[0, -1])))
-        return math.sqrt(max(worst[0], 0.0)), (worst[1] + 90.0) % 180.0 - 90.0
+        return max((weakest_translation(c) for c in self.covariances.values()), key=lambda weak: weak[0])
 
     @property
     def covariance(self):
@@ -811,8 +806,7 @@ class JointCalibrator:
         residuals = np.concatenate([r for (a, b), r in best.residuals.items() if k in (a, b)] or [np.zeros(0)])
         overlap = np.abs(residuals) < p.overlap_distance
         rms = float(np.sqrt(np.mean(residuals[overlap] ** 2))) if overlap.any() else math.inf
-        weak_sigma, weak_dir = best.weakest(k)
-        weak_deg = (math.degrees(math.atan2(weak_dir[1], weak_dir[0])) + 90.0) % 180.0 - 90.0
+        weak_sigma, weak_deg = weakest_translation(best.covariance[k])
         change_xy = change_yaw = None
         if last is not None:
             dx, dy, dyaw = geometry.relative_se2(tuple(last.mountings[k]), tuple(best.mountings[k]))

@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from laser_node import files, geometry
+from laser_node.calibration.fit import weakest_translation
 from laser_node.calibration.stopping import target_sigma
 
 
@@ -106,12 +107,10 @@ def joint_report(history, params, gauge, started, finished, mountings_file=None,
     scanners = []
     for name, (x, y, yaw) in shown.mountings.items():
         covariance = np.asarray(shown.covariances[name])
-        values, vectors = np.linalg.eigh(covariance[:2, :2])
-        weak_deg = (math.degrees(math.atan2(vectors[1, -1], vectors[0, -1])) + 90.0) % 180.0 - 90.0
         entry = {'name': name, 'gauge': name == gauge, 'xyz_yaw': [float(x), float(y), float(yaw)],
                  'yaw_deg': math.degrees(yaw),
                  'uncertainty': _uncertainty(np.sqrt(np.maximum(np.diag(covariance), 0.0)), covariance,
-                                             (math.sqrt(max(values[-1], 0.0)), weak_deg),
+                                             weakest_translation(covariance),
                                              'x [m], y [m], yaw [rad] of %s in base_footprint' % name, params,
                                              shown.inflation)}
         figures = shown.evidence.get(name)

@@ -12,9 +12,10 @@ The tiers, each a `-m` expression (`./run.sh test -m "..."`):
 
 `./run.sh test` runs two pytest-xdist workers (`-n`, `--dist loadgroup`). Every ros test but the
 launch-file checks (roslaunch's parser, no master) is in one xdist group, so the ROS suites run one
-after another on one worker, in file order (docking.test calibrates what health.test docks on; one
-master at a time, their simulated clocks paced against the wall as on a robot), while the unit tests,
-a module at a time, and the launch-file checks share out the other worker's time.
+after another on one worker, in file order with the closed-loop ones last (CLOSED_LOOP_SUITES;
+docking.test calibrates what health.test docks on; one master at a time, their simulated clocks
+paced against the wall as on a robot), while the unit tests, a module at a time, and the launch-file
+checks share out the other worker's time.
 """
 import sys
 from pathlib import Path
